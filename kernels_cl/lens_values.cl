@@ -1,0 +1,61 @@
+// Lens values: the OpenCL twin of zpnlos_cl/lenses.py (read its docstring for the table).
+// For a lateral offset with r2 = dx^2 + dy^2 (m^2) on a plane at depth z (m), and inv_lam = 1/lambda
+// (1/m): zone number M = 2 r2 / (lambda (R + z)), R = sqrt(r2 + z^2) (paper eq. 1, no cancellation).
+// Values leave out the plane carrier exp(2 pi i z / lambda), applied per plane on the host side.
+
+// No fused multiply-adds: the NumPy reference forms the zone number with the same float32
+// operations (lenses.zone_number_float32), so both quantise the same value.
+#pragma OPENCL FP_CONTRACT OFF
+
+#define LENS_RSD 0
+#define LENS_TRIMMED 1
+#define LENS_FZP 2
+#define LENS_BZP 3
+#define LENS_SZP 4
+#define LENS_PZP 5
+
+inline float zone_number(float r2, float z, float inv_lam, float distance)
+{
+    return 2.0f * r2 * inv_lam / (distance + z);
+}
+
+// Integer code of a quantised lens: ring parity (FZP, bZP) or phase level (b-bit PZP).
+inline int lens_code(int lens, int bits, float zone)
+{
+    if (lens == LENS_PZP)
+        return ((int)floor(zone * (float)(1 << (bits - 1)))) & ((1 << bits) - 1);
+    return ((int)floor(zone)) & 1;
+}
+
+// Value of a quantised code, as a complex number (x: real, y: imaginary).
+inline float2 code_value(int lens, int bits, int code)
+{
+    if (lens == LENS_FZP)
+        return (float2)((float)code, 0.0f);
+    if (lens == LENS_BZP)
+        return (float2)(2.0f * (float)code - 1.0f, 0.0f);
+    float turns = 2.0f * (float)code / (float)(1 << bits);
+    return (float2)(cospi(turns), sinpi(turns));
+}
+
+// Value of any lens at offset (dx, dy) metres on the plane at depth z.
+inline float2 lens_value(int lens, int bits, float dx, float dy, float z, float inv_lam)
+{
+    float r2 = dx * dx + dy * dy;
+    float distance = sqrt(r2 + z * z);
+    float zone = zone_number(r2, z, inv_lam, distance);
+    if (lens == LENS_RSD || lens == LENS_TRIMMED) {
+        float inv_r = 1.0f / fmax(distance, FLT_MIN);
+        return (float2)(cospi(zone) * inv_r, sinpi(zone) * inv_r);
+    }
+    if (lens == LENS_SZP)
+        return (float2)(cospi(zone), 0.0f);
+    return code_value(lens, bits, lens_code(lens, bits, zone));
+}
+
+// Whether the sample at integer offset (oy, ox) from the kernel centre is inside the lens's
+// window of (wy, wx) samples (the whole kernel for every lens but the trimmed RSD).
+inline int in_window(int oy, int ox, int wy, int wx)
+{
+    return abs(oy) <= (wy - 1) / 2 && abs(ox) <= (wx - 1) / 2;
+}

@@ -1,0 +1,27 @@
+"""zpnlos-cl: non-line-of-sight imaging with Phasor Fields and zone-plate virtual lenses on OpenCL.
+
+Data flows one way: capture -> phasor field -> propagation with a lens -> volume -> metrics.
+
+>>> from zpnlos_cl import point_capture, reconstruct
+>>> capture = point_capture([(0.1, -0.05, 0.5)])
+>>> recon = reconstruct(capture, lens="bzp", storage="fly")     # OpenCL, default device
+>>> recon.volume.shape, recon.device, recon.timings["total"]
+"""
+
+from .captures import Capture, wall_axis
+from .errors import CaptureError, DeviceError, OptionError, ZpnlosError
+from .lenses import LENS_NAMES, Lens, matched_window
+from .metrics import correlation, peak_position, plane_rmse, psnr, rmse
+from .propagation import STORAGES
+from .reconstruction import BACKENDS, Reconstruction, reconstruct
+from .scenes import point_capture
+from .volumes import VolumeGrid, depth_planes
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BACKENDS", "LENS_NAMES", "STORAGES", "Capture", "CaptureError", "DeviceError", "Lens",
+    "OptionError", "Reconstruction", "VolumeGrid", "ZpnlosError", "correlation", "depth_planes",
+    "matched_window", "peak_position", "plane_rmse", "point_capture", "psnr", "reconstruct",
+    "rmse", "wall_axis",
+]

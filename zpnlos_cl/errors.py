@@ -1,0 +1,21 @@
+"""Errors a user can cause, each with a one-line message that names the problem and the fix.
+
+The command line prints these without a traceback and exits with status 2; anything else that
+escapes is a bug.
+"""
+
+
+class ZpnlosError(Exception):
+    """Base class of every error a user can cause (bad input, bad option, missing device)."""
+
+
+class CaptureError(ZpnlosError, ValueError):
+    """A capture (in memory or in a file) is malformed or not supported."""
+
+
+class OptionError(ZpnlosError, ValueError):
+    """A reconstruction option (lens, bits, wavelength, planes, storage, ...) is out of range."""
+
+
+class DeviceError(ZpnlosError, RuntimeError):
+    """No usable OpenCL device, or an OpenCL program failed to build on the chosen device."""

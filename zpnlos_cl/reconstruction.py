@@ -1,0 +1,162 @@
+"""One call from a capture to a reconstructed volume: ``reconstruct(capture, lens="bzp", ...)``.
+
+Data flows one way: capture -> phasor field -> propagation with a lens -> volume. The result
+holds the volume, its axes, the timings, the memory figures and the device that ran it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from . import phasor_field as pf
+from .captures import Capture
+from .errors import OptionError
+from .lenses import Lens
+from .propagation import NumpyPropagator, check_storage, plane_geometry
+from .volumes import VolumeGrid, depth_planes, volume_grid
+
+BACKENDS = ("opencl", "numpy")
+
+
+@dataclass
+class Reconstruction:
+    """A reconstructed volume and how it was made.
+
+    Attributes:
+        volume: image intensity |Φ|, float32, shape ``(P, Ny, Nx)`` = ``[z, y, x]``.
+        x, y, z: voxel centres along each axis, metres.
+        lens: the lens used (name, bits, window, packing).
+        storage: ``fly``, ``spatial`` or ``spectral``.
+        backend: ``opencl`` or ``numpy``.
+        device: the device that ran it (``numpy`` for the NumPy path).
+        wavelength: (central) wavelength λ, metres.
+        cycles: virtual-pulse length in periods (0: single frequency).
+        frequencies: the frequencies used, cycles per metre.
+        timings: seconds of ``phasor_field``, ``generation`` (bank), ``propagation``, ``total``.
+        bank_bytes: exact bytes of the kernel bank (0 for ``fly``).
+        allocated_bytes: device bytes (host bytes for NumPy) allocated for data and work frames
+            (the FFT library's own scratch excluded).
+        fft_shape: FFT frame per plane.
+        batch: planes per FFT batch.
+    """
+
+    volume: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    lens: Lens
+    storage: str
+    backend: str
+    device: str
+    wavelength: float
+    cycles: float
+    frequencies: np.ndarray
+    timings: dict = field(default_factory=dict)
+    bank_bytes: int = 0
+    allocated_bytes: int = 0
+    fft_shape: tuple[int, int] = (0, 0)
+    batch: int = 0
+
+    @property
+    def grid(self) -> VolumeGrid:
+        """The volume's grid."""
+        return VolumeGrid(self.x, self.y, self.z)
+
+    def summary(self) -> dict:
+        """Everything but the arrays, as plain JSON-ready values."""
+        return {
+            "lens": self.lens.name, "lens_label": self.lens.label, "bits": int(self.lens.bits),
+            "window": None if self.lens.name != "trimmed" else int(
+                self.lens.window_for((2 * len(self.y) - 1, 2 * len(self.x) - 1))[0]),
+            "packed": bool(self.lens.packed), "storage": self.storage, "backend": self.backend,
+            "device": self.device, "wavelength_m": float(self.wavelength),
+            "cycles": float(self.cycles), "frequencies": len(self.frequencies),
+            "shape": list(self.volume.shape), "timings_s": dict(self.timings),
+            "bank_bytes": int(self.bank_bytes), "allocated_bytes": int(self.allocated_bytes),
+            "fft_shape": list(self.fft_shape), "batch": int(self.batch),
+        }
+
+
+def resolve_wavelength(capture: Capture, wavelength: float | None,
+                       wavelength_delta: float | None) -> float:
+    """λ in metres from ``wavelength`` (metres) or ``wavelength_delta`` (units of Δ; default 4)."""
+    if wavelength is not None and wavelength_delta is not None:
+        raise OptionError("give the wavelength in metres or in units of Δ, not both")
+    if wavelength is not None:
+        return float(wavelength)
+    factor = 4.0 if wavelength_delta is None else float(wavelength_delta)
+    if not (np.isfinite(factor) and factor > 0):
+        raise OptionError(f"wavelength in units of Δ must be > 0, got {wavelength_delta}")
+    return factor * capture.delta
+
+
+def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int = 2,
+                window: int | None = None, packed: bool = True, storage: str = "fly",
+                backend: str = "opencl", device=None, wavelength: float | None = None,
+                wavelength_delta: float | None = None, cycles: float = 0.0,
+                depths=None, z_min: float | None = None, z_max: float | None = None,
+                planes: int | None = None, progress=None) -> Reconstruction:
+    """Reconstruct a hidden scene from a capture.
+
+    Args:
+        capture: the transient capture.
+        lens: lens name (``rsd``, ``trimmed``, ``fzp``, ``bzp``, ``szp``, ``pzp``) or a Lens.
+        bits: bits of the phase zone plate (``pzp``), 1 to 8.
+        window: trimmed RSD window side in samples (odd); default memory-matched to int8 bZP.
+        packed: store quantised lenses at their bit depth (True) or one byte per value.
+        storage: kernel storage, ``fly``, ``spatial`` or ``spectral``.
+        backend: ``opencl`` (default) or ``numpy`` (the float64 reference).
+        device: OpenCL device spec (``"0:1"``, a name part) or a :class:`~zpnlos_cl.device.Device`.
+        wavelength: λ in metres; or ``wavelength_delta``: λ in units of Δ (default 4Δ).
+        cycles: 0 for a single frequency, else the virtual pulse's length in periods.
+        depths: explicit plane depths (m); else ``z_min``, ``z_max``, ``planes`` (defaults: the
+            depths the capture's time window can reach, spaced by Δ).
+        progress: optional callable receiving the number of planes finished at each step.
+    """
+    start = time.perf_counter()
+    lens = lens if isinstance(lens, Lens) else Lens(str(lens).lower(), bits=bits, window=window,
+                                                      packed=packed)
+    check_storage(storage)
+    if backend not in BACKENDS:
+        raise OptionError(f"unknown backend '{backend}'; choose one of {', '.join(BACKENDS)}")
+    lam = resolve_wavelength(capture, wavelength, wavelength_delta)
+    freqs = (pf.virtual_pulse(capture, lam, cycles) if cycles else
+             pf.single_frequency(capture, lam))
+    if depths is None:
+        depths = depth_planes(capture, z_min, z_max, planes)
+    grid = volume_grid(capture, depths)
+    geometry = plane_geometry(capture.shape, capture.spacing, backend)
+
+    timings = {}
+    t0 = time.perf_counter()
+    if backend == "numpy":
+        device_name = "numpy"
+        fields = pf.phasor_field_numpy(capture, freqs)
+        timings["phasor_field"] = time.perf_counter() - t0
+        propagator = NumpyPropagator(lens, storage, geometry, freqs, grid, capture.laser)
+    else:
+        from .device import Device, get_device
+        from .propagation_opencl import OpenCLPropagator
+
+        dev = device if isinstance(device, Device) else get_device(device)
+        device_name = dev.name
+        fields = pf.phasor_field_opencl(dev, capture, freqs)
+        dev.queue.finish()
+        timings["phasor_field"] = time.perf_counter() - t0
+        t_setup = time.perf_counter()
+        propagator = OpenCLPropagator(dev, lens, storage, geometry, freqs, grid, capture.laser)
+        timings["compile"] = time.perf_counter() - t_setup
+    propagator.generate()
+    volume = propagator.propagate(fields, progress=progress)
+    report = propagator.report
+    timings["generation"] = report.generation_s
+    timings["propagation"] = report.propagation_s
+    timings["total"] = time.perf_counter() - start
+    return Reconstruction(
+        volume=volume, x=grid.x, y=grid.y, z=grid.z, lens=lens, storage=storage, backend=backend,
+        device=device_name, wavelength=lam, cycles=float(cycles), frequencies=freqs.values,
+        timings=timings, bank_bytes=report.bank_bytes, allocated_bytes=report.allocated_bytes,
+        fft_shape=report.fft_shape, batch=report.batch)

@@ -1,0 +1,54 @@
+"""Hidden scenes. For now: point reflectors with an analytic transient, for tests and examples.
+
+A point reflector at x_p with albedo a, lit from the laser point x_l, returns to wall point x_s
+after the hidden path d = |x_l − x_p| + |x_p − x_s|, with amplitude a · cos θ_s / (d_l² · d_s²)
+(inverse-square falloff both ways and the wall's cosine at x_s); its histogram is that amplitude
+in the bin of path d.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .captures import Capture, wall_axis
+from .errors import OptionError
+
+
+def point_capture(points, albedo=None, *, wall_size: float = 1.0, wall_points: int = 32,
+                  wavelength_delta: float = 4.0, bins_per_wavelength: int = 8,
+                  n_bins: int | None = None, t_start: float = 0.0,
+                  laser: tuple[float, float] = (0.0, 0.0)) -> Capture:
+    """An analytic capture of point reflectors in front of a square wall centred at the origin.
+
+    Args:
+        points: reflector positions ``(x, y, z)`` in metres, z > 0, shape (n, 3).
+        albedo: per-point reflectance (default 1).
+        wall_size: wall side, metres; wall_points: samples per side (Δ = size / points).
+        wavelength_delta, bins_per_wavelength: bin width delta_t = (wavelength_delta · Δ) / bins.
+        n_bins: number of bins (default: just enough for the longest path, plus 10%).
+        t_start: path length of bin 0, metres.
+        laser: (x, y) of the laser point on the wall, metres.
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    if points.shape[1] != 3 or np.any(points[:, 2] <= 0):
+        raise OptionError("points must be (x, y, z) triples with z > 0 (in front of the wall)")
+    albedo = np.ones(len(points)) if albedo is None else np.asarray(albedo, dtype=np.float64)
+    axis = wall_axis(wall_size, wall_points)
+    delta_t = wavelength_delta * (wall_size / wall_points) / bins_per_wavelength
+    laser_xyz = np.array([laser[0], laser[1], 0.0])
+    xs, ys = np.meshgrid(axis, axis)
+    d_laser = np.linalg.norm(points - laser_xyz, axis=1)
+    d_sensor = np.sqrt((xs[None] - points[:, 0, None, None]) ** 2
+                       + (ys[None] - points[:, 1, None, None]) ** 2 + points[:, 2, None, None] ** 2)
+    paths = d_laser[:, None, None] + d_sensor
+    if n_bins is None:
+        n_bins = int(np.ceil(1.1 * (paths.max() - t_start) / delta_t)) + 1
+    amplitude = (albedo[:, None, None] * points[:, 2, None, None] / d_sensor
+                 / (d_laser[:, None, None] ** 2 * d_sensor ** 2))
+    H = np.zeros((n_bins,) + xs.shape, np.float32)
+    bins = np.rint((paths - t_start) / delta_t).astype(np.int64)
+    inside = (bins >= 0) & (bins < n_bins)
+    point_index, iy, ix = np.nonzero(inside)
+    np.add.at(H, (bins[inside], iy, ix), amplitude[point_index, iy, ix].astype(np.float32))
+    info = {"scene": "points", "points": points.tolist(), "albedo": albedo.tolist()}
+    return Capture(H, axis, axis, laser_xyz, delta_t, t_start, scene_info=info)
