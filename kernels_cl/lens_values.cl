@@ -16,7 +16,7 @@
 
 inline float zone_number(float r2, float z, float inv_lam, float distance)
 {
-    return 2.0f * r2 * inv_lam / (distance + z);
+    return 2.0f * r2 * inv_lam / fmax(distance + z, FLT_MIN);
 }
 
 // Integer code of a quantised lens: ring parity (FZP, bZP) or phase level (b-bit PZP).

@@ -134,7 +134,7 @@ def zone_number(r2: np.ndarray, z: float, wavelength: float) -> tuple[np.ndarray
         wavelength: λ, m.
     """
     distance = np.sqrt(r2 + z * z)
-    return 2.0 * r2 / (wavelength * (distance + z)), distance
+    return 2.0 * r2 / (wavelength * np.maximum(distance + z, np.finfo(np.float64).tiny)), distance
 
 
 def zone_number_float32(dy: np.ndarray, dx: np.ndarray, z: float, wavelength: float) -> np.ndarray:
@@ -148,7 +148,7 @@ def zone_number_float32(dy: np.ndarray, dx: np.ndarray, z: float, wavelength: fl
     z, inv_lam = np.float32(z), np.float32(1.0 / wavelength)
     r2 = dx * dx + dy * dy
     distance = np.sqrt(r2 + z * z)
-    return np.float32(2.0) * r2 * inv_lam / (distance + z)
+    return np.float32(2.0) * r2 * inv_lam / np.maximum(distance + z, np.finfo(np.float32).tiny)
 
 
 def lens_codes(lens: Lens, zone: np.ndarray) -> np.ndarray:

@@ -17,7 +17,8 @@ from .errors import OptionError
 def point_capture(points, albedo=None, *, wall_size: float = 1.0, wall_points: int = 32,
                   wavelength_delta: float = 4.0, bins_per_wavelength: int = 8,
                   n_bins: int | None = None, t_start: float = 0.0,
-                  laser: tuple[float, float] = (0.0, 0.0)) -> Capture:
+                  laser: tuple[float, float] = (0.0, 0.0),
+                  devices: tuple | None = None) -> Capture:
     """An analytic capture of point reflectors in front of a square wall centred at the origin.
 
     Args:
@@ -28,6 +29,9 @@ def point_capture(points, albedo=None, *, wall_size: float = 1.0, wall_points: i
         n_bins: number of bins (default: just enough for the longest path, plus 10%).
         t_start: path length of bin 0, metres.
         laser: (x, y) of the laser point on the wall, metres.
+        devices: optional ``(laser_device, sensor_device)`` positions (m); the device paths
+            device -> x_l and x_s -> device are then added to t and the capture says so
+            (``t_accounts_first_and_last_bounces``).
     """
     points = np.atleast_2d(np.asarray(points, dtype=np.float64))
     if points.shape[1] != 3 or np.any(points[:, 2] <= 0):
@@ -41,6 +45,10 @@ def point_capture(points, albedo=None, *, wall_size: float = 1.0, wall_points: i
     d_sensor = np.sqrt((xs[None] - points[:, 0, None, None]) ** 2
                        + (ys[None] - points[:, 1, None, None]) ** 2 + points[:, 2, None, None] ** 2)
     paths = d_laser[:, None, None] + d_sensor
+    if devices is not None:
+        laser_device, sensor_device = (np.asarray(d, dtype=np.float64) for d in devices)
+        paths = paths + np.linalg.norm(laser_xyz - laser_device) + np.sqrt(
+            (xs - sensor_device[0]) ** 2 + (ys - sensor_device[1]) ** 2 + sensor_device[2] ** 2)
     if n_bins is None:
         n_bins = int(np.ceil(1.1 * (paths.max() - t_start) / delta_t)) + 1
     amplitude = (albedo[:, None, None] * points[:, 2, None, None] / d_sensor
@@ -51,4 +59,7 @@ def point_capture(points, albedo=None, *, wall_size: float = 1.0, wall_points: i
     point_index, iy, ix = np.nonzero(inside)
     np.add.at(H, (bins[inside], iy, ix), amplitude[point_index, iy, ix].astype(np.float32))
     info = {"scene": "points", "points": points.tolist(), "albedo": albedo.tolist()}
-    return Capture(H, axis, axis, laser_xyz, delta_t, t_start, scene_info=info)
+    if devices is None:
+        return Capture(H, axis, axis, laser_xyz, delta_t, t_start, scene_info=info)
+    return Capture(H, axis, axis, laser_xyz, delta_t, t_start, True, devices[0], devices[1],
+                   scene_info=info)

@@ -1,0 +1,26 @@
+"""Shared test set-up: compiled OpenCL kernels are cached inside the checkout's ignored build area."""
+
+import os
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+os.environ.setdefault("POCL_CACHE_DIR", str(ROOT / "build" / "pocl-cache"))
+Path(os.environ["POCL_CACHE_DIR"]).mkdir(parents=True, exist_ok=True)
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def device():
+    """The default OpenCL device (PoCL's CPU device on the test machines)."""
+    from zpnlos_cl.device import get_device
+
+    return get_device()
+
+
+@pytest.fixture(scope="session")
+def point_32():
+    """One point reflector off-centre, 0.5 m in front of a 1 m, 32 x 32 wall."""
+    from zpnlos_cl import point_capture
+
+    return point_capture([(0.1, -0.05, 0.5)], wall_points=32)

@@ -1,0 +1,154 @@
+"""Specification of plane propagation: the FFT convolution is eq. 6 summed directly, and the
+OpenCL path equals the NumPy reference to float32 precision for every lens and storage."""
+
+import numpy as np
+import pytest
+
+from zpnlos_cl import LENS_NAMES, STORAGES, Lens, point_capture, reconstruct
+from zpnlos_cl.lenses import bank_bytes, plane_carrier
+from zpnlos_cl.phasor_field import phasor_field_numpy, single_frequency
+from zpnlos_cl.propagation import (NumpyPropagator, next_power_of_two, next_smooth,
+                                   plane_geometry)
+from zpnlos_cl.volumes import volume_grid
+
+TOLERANCE = 1e-4  # of the volume maximum
+
+LENSES = [Lens(name) for name in LENS_NAMES] + [
+    Lens("pzp", bits=1), Lens("pzp", bits=3), Lens("pzp", bits=8), Lens("bzp", packed=False),
+    Lens("fzp", packed=False), Lens("pzp", bits=3, packed=False), Lens("trimmed", window=11)]
+
+
+def lens_id(lens):
+    return f"{lens.name}-{lens.bits}b-{'packed' if lens.packed else 'byte'}-{lens.window}"
+
+
+def test_fft_convolution_equals_the_direct_sum_of_eq6():
+    capture = point_capture([(0.05, 0.1, 0.4), (-0.2, 0.0, 0.6)], wall_points=16)
+    freqs = single_frequency(capture, 4 * capture.delta)
+    fields = phasor_field_numpy(capture, freqs)
+    depths = np.array([0.3, 0.45])
+    grid = volume_grid(capture, depths)
+    geometry = plane_geometry(capture.shape, capture.spacing, "numpy")
+    fft = NumpyPropagator(Lens("rsd"), "fly", geometry, freqs, grid, capture.laser).fields(
+        fields, 0, 2)[0]
+    lam = freqs.wavelength
+    xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y)
+    for p, z in enumerate(depths):
+        direct = np.empty(capture.shape, np.complex128)
+        for iy, yv in enumerate(grid.y):
+            for ix, xv in enumerate(grid.x):
+                distance = np.sqrt((xv - xs) ** 2 + (yv - ys) ** 2 + z ** 2)
+                direct[iy, ix] = np.sum(fields[0] * np.exp(2j * np.pi * distance / lam) / distance)
+        with_carrier = fft[p] * plane_carrier(z, 1 / lam)
+        assert np.abs(with_carrier - direct).max() <= 1e-9 * np.abs(direct).max()
+
+
+def test_opencl_fft_convolution_equals_the_direct_sum_of_eq6(device):
+    capture = point_capture([(0.05, 0.1, 0.4)], wall_points=16)
+    depths = np.array([0.4])
+    recon = reconstruct(capture, "rsd", depths=depths, device=device)
+    fields = phasor_field_numpy(capture, single_frequency(capture, recon.wavelength))[0]
+    xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y)
+    direct = np.empty(capture.shape)
+    for iy, yv in enumerate(recon.y):
+        for ix, xv in enumerate(recon.x):
+            distance = np.sqrt((xv - xs) ** 2 + (yv - ys) ** 2 + 0.4 ** 2)
+            direct[iy, ix] = abs(np.sum(fields * np.exp(2j * np.pi * distance / recon.wavelength)
+                                        / distance))
+    assert np.abs(recon.volume[0] - direct).max() <= TOLERANCE * direct.max()
+
+
+@pytest.mark.parametrize("storage", STORAGES)
+@pytest.mark.parametrize("lens", LENSES, ids=lens_id)
+def test_opencl_volume_equals_numpy_volume(point_32, device, lens, storage):
+    reference = reconstruct(point_32, lens, storage=storage, backend="numpy")
+    result = reconstruct(point_32, lens, storage=storage, backend="opencl", device=device)
+    assert result.volume.dtype == np.float32 and result.volume.shape == reference.volume.shape
+    assert np.abs(result.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
+    assert result.bank_bytes == reference.bank_bytes
+
+
+@pytest.mark.parametrize("cycles", [0, 4])
+@pytest.mark.parametrize("lens", [Lens("rsd"), Lens("bzp"), Lens("pzp", bits=2)], ids=lens_id)
+def test_fly_spatial_and_spectral_give_the_same_volume(point_32, device, lens, cycles):
+    volumes = [reconstruct(point_32, lens, storage=s, cycles=cycles, device=device).volume
+               for s in STORAGES]
+    for other in volumes[1:]:
+        assert np.abs(other - volumes[0]).max() <= TOLERANCE * volumes[0].max()
+
+
+def test_pulse_volume_equals_numpy_pulse_volume(point_32, device):
+    reference = reconstruct(point_32, "bzp", cycles=4, backend="numpy")
+    result = reconstruct(point_32, "bzp", cycles=4, device=device)
+    assert len(result.frequencies) > 5
+    assert np.abs(result.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
+
+
+def test_trimmed_rsd_with_the_full_window_equals_rsd(point_32, device):
+    full = 2 * point_32.shape[0] - 1
+    rsd = reconstruct(point_32, "rsd", device=device).volume
+    trimmed = reconstruct(point_32, "trimmed", window=full, device=device).volume
+    np.testing.assert_array_equal(trimmed, rsd)
+
+
+def test_one_bit_phase_zone_plate_volume_equals_bzp_volume(point_32, device):
+    bzp = reconstruct(point_32, "bzp", device=device).volume
+    pzp = reconstruct(point_32, "pzp", bits=1, device=device).volume
+    assert np.abs(pzp - bzp).max() <= 1e-6 * bzp.max()
+
+
+def test_packed_banks_are_one_eighth_and_b_eighths_of_int8(point_32, device):
+    def spatial(**kwargs):
+        return reconstruct(point_32, storage="spatial", device=device, **kwargs)
+
+    int8 = spatial(lens="bzp", packed=False)
+    planes, values = len(int8.z), (2 * 32 - 1) ** 2
+    assert int8.bank_bytes == planes * values
+    assert spatial(lens="bzp").bank_bytes == -(-int8.bank_bytes // 8)
+    assert spatial(lens="fzp").bank_bytes == -(-int8.bank_bytes // 8)
+    for bits in (1, 2, 3, 4, 8):
+        assert spatial(lens="pzp", bits=bits).bank_bytes == -(-int8.bank_bytes * bits // 8)
+    assert spatial(lens="rsd").bank_bytes == 8 * int8.bank_bytes
+    assert spatial(lens="szp").bank_bytes == 4 * int8.bank_bytes
+
+
+def test_device_bank_bytes_equal_the_numpy_bank_bytes(point_32, device):
+    from zpnlos_cl.phasor_field import single_frequency
+    from zpnlos_cl.propagation import spatial_bank_numpy
+    from zpnlos_cl.propagation_opencl import OpenCLPropagator
+
+    freqs = single_frequency(point_32, 4 * point_32.delta)
+    grid = volume_grid(point_32, np.linspace(0.2, 0.8, 7))
+    geometry = plane_geometry(point_32.shape, point_32.spacing, "opencl")
+    for lens in (Lens("bzp"), Lens("pzp", bits=3), Lens("fzp", packed=False), Lens("szp"),
+                 Lens("trimmed")):
+        propagator = OpenCLPropagator(device, lens, "spatial", geometry, freqs, grid,
+                                      point_32.laser)
+        propagator.generate()
+        on_device = propagator.bank[0].get()
+        on_host = spatial_bank_numpy(lens, geometry, grid.z, freqs.wavelength).reshape(-1)
+        assert on_device.nbytes == on_host.nbytes == bank_bytes(lens, 7, geometry.kernel_shape)
+        if on_host.dtype.kind in "iu":
+            np.testing.assert_array_equal(on_device.view(np.uint8), on_host.view(np.uint8))
+        else:
+            np.testing.assert_allclose(on_device, on_host, rtol=0, atol=2e-5 * abs(on_host).max())
+
+
+def test_reconstruction_reports_memory_time_and_device(point_32, device):
+    recon = reconstruct(point_32, "bzp", storage="spectral", device=device)
+    planes = len(recon.z)
+    assert recon.fft_shape == (64, 64)
+    assert recon.bank_bytes == planes * 64 * 64 * 8
+    assert recon.allocated_bytes >= recon.bank_bytes
+    assert recon.device == device.name
+    assert set(recon.timings) >= {"phasor_field", "generation", "propagation", "total"}
+    assert all(value >= 0 for value in recon.timings.values())
+    fly = reconstruct(point_32, "bzp", storage="fly", device=device)
+    assert fly.bank_bytes == 0 and 0 < fly.allocated_bytes < recon.allocated_bytes
+
+
+def test_fft_sizes_are_the_smallest_fast_sizes():
+    assert [next_power_of_two(n) for n in (1, 2, 63, 64, 511)] == [1, 2, 64, 64, 512]
+    assert [next_smooth(n) for n in (63, 127, 511, 97)] == [64, 128, 512, 100]
+    assert plane_geometry((256, 256), (1, 1), "opencl").fft_shape == (512, 512)
+    assert plane_geometry((40, 24), (1, 1), "numpy").fft_shape == (80, 48)
