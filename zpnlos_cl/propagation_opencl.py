@@ -69,8 +69,7 @@ class OpenCLPropagator:
         self.frequencies, self.grid, self.laser = frequencies, grid, laser
         frame_bytes = geometry.fft_shape[0] * geometry.fft_shape[1] * 8
         if batch_bytes is None:
-            batch_bytes = int(min(256 * 2**20, device.global_memory // 16,
-                                  device.max_allocation // 2))
+            batch_bytes = default_batch_bytes(device)
         self.batch, self.batches = plane_batches(len(grid.z), batch_bytes // frame_bytes)
         self.report = PropagationReport(fft_shape=geometry.fft_shape, batch=self.batch)
         self.planes = len(grid.z)
@@ -303,9 +302,10 @@ class OpenCLPropagator:
                           f=np.int32(f_index), inverse=1)
 
 
-def _batch_slice(values: np.ndarray, p0: int, batch: int) -> np.ndarray:
-    """``values[p0:p0 + batch]``, padded with its last value to ``batch`` entries."""
-    part = values[p0:p0 + batch]
-    if len(part) < batch:
-        part = np.concatenate([part, np.repeat(part[-1:], batch - len(part))])
-    return np.ascontiguousarray(part)
+def default_batch_bytes(device: Device) -> int:
+    """Bytes of one batch of FFT frames: about 16 frames of 512² on a CPU (they stay in its
+    caches; measured best on PoCL), up to 256 MiB on a GPU (enough work to fill it)."""
+    import pyopencl as cl
+
+    target = 32 * 2**20 if device.device.type & cl.device_type.CPU else 256 * 2**20
+    return int(min(target, device.global_memory // 16, device.max_allocation // 2))

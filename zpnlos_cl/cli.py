@@ -1,0 +1,436 @@
+"""The ``zpnlos`` command: demo, devices, synth, reconstruct, compare, show, bench.
+
+A user mistake (bad file, bad option, missing folder, no device) prints one line on stderr that
+names the problem and the fix and exits with status 2, leaving no output file. Ctrl-C stops
+cleanly (status 130) without half-written files. Anything else is a bug: it shows its traceback
+and asks for a report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import runpy
+import sys
+import time
+import traceback
+from pathlib import Path
+
+from .errors import OptionError, ZpnlosError
+
+EXIT_USAGE = 2
+BUG_REPORT = "this is a bug in zpnlos-cl; please report it with the command line and the traceback above"
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit with status 2."""
+
+    def error(self, message: str):  # noqa: D102 - argparse hook
+        sys.stderr.write(f"{self.prog}: error: {message}; see '{self.prog} --help'\n")
+        sys.exit(EXIT_USAGE)
+
+
+# -- small helpers ---------------------------------------------------------------------------
+
+
+def output_path(text: str, suffixes: tuple[str, ...]) -> Path:
+    """Check an output path: its folder exists and its name ends in one of ``suffixes``."""
+    path = Path(text)
+    if not path.parent.exists() or not path.parent.is_dir():
+        raise OptionError(f"output folder '{path.parent}' does not exist; create it first")
+    if path.exists() and path.is_dir():
+        raise OptionError(f"output path '{path}' is a folder; give a file name")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise OptionError(f"output file '{path}' should end in {' or '.join(suffixes)}")
+    return path
+
+
+def input_path(text: str) -> Path:
+    """Check an input file exists."""
+    path = Path(text)
+    if not path.is_file():
+        raise OptionError(f"input file '{path}' does not exist; check the path")
+    return path
+
+
+def progress_bar(total: int, description: str, quiet: bool):
+    """A tqdm bar on stderr (None when quiet or stderr is not a terminal); call it with a count."""
+    if quiet or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=description, unit="plane", leave=False, file=sys.stderr)
+    return bar.update, bar.close
+
+
+def human_bytes(count: int) -> str:
+    """``0 B``, ``129 kB``, ``64.0 MB`` (powers of 1000, as the paper's MB)."""
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if count >= size:
+            return f"{count / size:.1f} {unit}"
+    return f"{count} B"
+
+
+def print_json(data) -> None:
+    print(json.dumps(data, indent=1, default=float))
+
+
+# -- commands --------------------------------------------------------------------------------
+
+
+def cmd_devices(args) -> int:
+    """List every OpenCL platform and device, and which is the default and why."""
+    from .device import choose_device, list_devices
+
+    found = list_devices()
+    try:
+        default = choose_device(args.device)
+    except ZpnlosError as error:
+        default = None
+        reason = str(error)
+    rows = []
+    for p, d, device in found:
+        chosen = default is not None and (p, d) == (default.platform_index, default.device_index)
+        rows.append({"id": f"{p}:{d}", "name": device.name.strip(),
+                     "platform": device.platform.name.strip(),
+                     "version": device.version.strip(),
+                     "memory_gib": round(device.global_mem_size / 2**30, 2),
+                     "default": chosen})
+    if args.json:
+        print_json({"devices": rows, "default": None if default is None else {
+            "id": f"{default.platform_index}:{default.device_index}", "reason": default.reason}})
+        return 0
+    for row in rows:
+        mark = "*" if row["default"] else " "
+        print(f"{mark} {row['id']}  {row['name']}  [{row['platform']}, {row['version']}, "
+              f"{row['memory_gib']} GiB]")
+    if default is None:
+        print(f"no default device: {reason}")
+        return EXIT_USAGE
+    print(f"default: {default.platform_index}:{default.device_index} ({default.reason}); "
+          "choose another with --device P:D or PYOPENCL_CTX")
+    return 0
+
+
+def add_render_options(parser) -> None:
+    parser.add_argument("--wall-size", type=float, default=2.0, help="wall side, metres")
+    parser.add_argument("--wall-points", type=int, default=256, help="sensor points per side")
+    parser.add_argument("--bin-width", type=float, default=None,
+                        help="time bin width, metres (default: λ/6 with λ = 4Δ)")
+    parser.add_argument("--bins", type=int, default=None,
+                        help="number of bins (default: just enough to hold the scene)")
+    parser.add_argument("--photons", type=float, default=None,
+                        help="add Poisson noise with this photon budget per capture")
+    parser.add_argument("--ambient", type=float, default=0.0,
+                        help="constant ambient photons per bin (with --photons)")
+    parser.add_argument("--seed", type=int, default=0, help="noise seed")
+
+
+def render_capture(args, scene: str):
+    from .rendering import render
+
+    if args.wall_points < 2:
+        raise OptionError(f"--wall-points must be at least 2, got {args.wall_points}")
+    if args.wall_size <= 0:
+        raise OptionError(f"--wall-size must be > 0 metres, got {args.wall_size}")
+    update, close = progress_bar(args.wall_points, f"rendering {scene}", args.quiet)
+    try:
+        return render(scene, wall_points=args.wall_points, wall_size=args.wall_size,
+                      bin_width=args.bin_width, bins=args.bins, photons=args.photons,
+                      ambient=args.ambient, seed=args.seed, backend=args.backend,
+                      device=args.device, progress=None if update is None else update)
+    finally:
+        close()
+
+
+def cmd_synth(args) -> int:
+    """Render a built-in scene (or a mesh) into a tal-format capture file."""
+    from .capture_files import write_capture
+
+    out = output_path(args.output, (".h5", ".hdf5"))
+    start = time.perf_counter()
+    capture = render_capture(args, args.scene)
+    write_capture(out, capture)
+    summary = {"scene": args.scene, "output": str(out), "wall_points": args.wall_points,
+               "bins": capture.n_bins, "delta_t_m": capture.delta_t,
+               "seconds": round(time.perf_counter() - start, 3)}
+    if args.json:
+        print_json(summary)
+    elif not args.quiet:
+        print(f"wrote {out}: {args.scene}, {args.wall_points}² wall, {capture.n_bins} bins of "
+              f"{capture.delta_t * 1000:.2f} mm, {summary['seconds']:.1f} s")
+    return 0
+
+
+def add_lens_options(parser) -> None:
+    from .lenses import LENS_NAMES
+    from .propagation import STORAGES
+    from .reconstruction import BACKENDS
+
+    parser.add_argument("--lens", default="bzp", type=str.lower, choices=LENS_NAMES)
+    parser.add_argument("--bits", type=int, default=2, help="bits of the phase zone plate (1-8)")
+    parser.add_argument("--window", type=int, default=None,
+                        help="trimmed RSD window side (odd samples; default memory-matched)")
+    parser.add_argument("--unpacked", action="store_true",
+                        help="store binary/phase zone plates one byte per value (int8)")
+    parser.add_argument("--storage", default="fly", choices=STORAGES)
+    parser.add_argument("--backend", default="opencl", choices=BACKENDS)
+    wave = parser.add_mutually_exclusive_group()
+    wave.add_argument("--wavelength", type=float, default=None,
+                      help="wavelength in units of the wall spacing Δ (default 4)")
+    wave.add_argument("--wavelength-m", type=float, default=None, help="wavelength in metres")
+    parser.add_argument("--cycles", type=float, default=0.0,
+                        help="virtual pulse length in periods (0: single frequency)")
+    parser.add_argument("--z-min", type=float, default=None, help="nearest plane, metres")
+    parser.add_argument("--z-max", type=float, default=None, help="farthest plane, metres")
+    parser.add_argument("--planes", type=int, default=None, help="number of depth planes")
+
+
+def run_reconstruction(capture, args, lens: str | None = None, storage: str | None = None,
+                       description: str = "propagating"):
+    """reconstruct() with the command line's options and a progress bar over planes."""
+    from .reconstruction import reconstruct
+    from .volumes import depth_planes
+
+    depths = depth_planes(capture, args.z_min, args.z_max, args.planes)
+    update, close = progress_bar(len(depths), description, args.quiet)
+    try:
+        return reconstruct(capture, lens or args.lens, bits=args.bits, window=args.window,
+                           packed=not args.unpacked, storage=storage or args.storage,
+                           backend=args.backend, device=args.device,
+                           wavelength=args.wavelength_m, wavelength_delta=args.wavelength,
+                           cycles=args.cycles, depths=depths, progress=update)
+    finally:
+        close()
+
+
+def cmd_reconstruct(args) -> int:
+    """Reconstruct a capture file into a reconstruction file (and optionally a PNG)."""
+    from .capture_files import read_capture, write_reconstruction
+    from .figures import show_volume
+
+    source = input_path(args.capture)
+    out = output_path(args.output, (".h5", ".hdf5"))
+    png = output_path(args.png, (".png",)) if args.png else None
+    capture = read_capture(source)
+    recon = run_reconstruction(capture, args)
+    write_reconstruction(out, recon, capture_path=source)
+    if png is not None:
+        show_volume(recon.volume, recon.x, recon.y, recon.z, png, title=f"{recon.lens.label}")
+    summary = recon.summary() | {"output": str(out), "png": None if png is None else str(png)}
+    if args.json:
+        print_json(summary)
+    elif not args.quiet:
+        t = recon.timings
+        print(f"wrote {out}: {recon.lens.label}, {args.storage}, {recon.volume.shape[0]} planes "
+              f"on {recon.device}; bank {human_bytes(recon.bank_bytes)}, device memory "
+              f"{human_bytes(recon.allocated_bytes)}; generation {t['generation']:.2f} s, "
+              f"propagation {t['propagation']:.2f} s, total {t['total']:.2f} s")
+    return 0
+
+
+def comparison(a, b) -> dict:
+    """The paper's metric and more for two reconstructions of the same grid."""
+    import numpy as np
+
+    from . import metrics
+
+    if a.volume.shape != b.volume.shape or not all(
+            np.allclose(getattr(a, axis), getattr(b, axis)) for axis in ("x", "y", "z")):
+        raise OptionError(
+            f"the reconstructions have different grids ({a.volume.shape} and {b.volume.shape}, or "
+            "other axes); reconstruct both with the same --z-min/--z-max/--planes")
+    return {"rmse": metrics.rmse(a.volume, b.volume), "psnr_db": metrics.psnr(a.volume, b.volume),
+            "correlation": metrics.correlation(a.volume, b.volume),
+            "plane_rmse": metrics.plane_rmse(a.volume, b.volume).tolist(),
+            "z": [float(v) for v in a.z]}
+
+
+def cmd_compare(args) -> int:
+    """Compare two reconstruction files of the same grid."""
+    from .capture_files import read_reconstruction
+
+    a = read_reconstruction(input_path(args.a))
+    b = read_reconstruction(input_path(args.b))
+    result = comparison(a, b)
+    if args.json:
+        print_json(result)
+        return 0
+    worst = int(max(range(len(result["plane_rmse"])), key=result["plane_rmse"].__getitem__))
+    print(f"RMSE (max-normalised) {result['rmse']:.5f}, PSNR {result['psnr_db']:.2f} dB, "
+          f"correlation {result['correlation']:.4f}; worst plane z = {result['z'][worst]:.3f} m "
+          f"(RMSE {result['plane_rmse'][worst]:.5f})")
+    return 0
+
+
+def cmd_show(args) -> int:
+    """Draw a reconstruction file: maximum projection, one plane, depth map."""
+    from .capture_files import read_reconstruction
+    from .figures import nearest_plane, show_volume
+
+    recon = read_reconstruction(input_path(args.reconstruction))
+    out = output_path(args.output, (".png",))
+    plane = None if args.z is None else nearest_plane(recon.z, args.z)
+    shown = show_volume(recon.volume, recon.x, recon.y, recon.z, out, plane=plane,
+                        title=Path(args.reconstruction).name)
+    if not args.quiet:
+        print(f"wrote {out} (plane z = {recon.z[shown]:.3f} m)")
+    return 0
+
+
+DEMO_LENSES = (("rsd", {}), ("bzp", {}), ("szp", {}), ("pzp", {"bits": 2}))
+
+
+def cmd_demo(args) -> int:
+    """Render the R scene, reconstruct it with four lenses, write files, figure and a table."""
+    import numpy as np
+
+    from . import metrics
+    from .capture_files import write_capture, write_reconstruction
+    from .figures import lens_grid, nearest_plane
+    from .lenses import Lens
+    from .reconstruction import reconstruct
+    from .volumes import depth_planes
+
+    folder = Path(args.output)
+    if not folder.parent.exists():
+        raise OptionError(f"folder '{folder.parent}' does not exist; create it first")
+    if folder.exists() and not folder.is_dir():
+        raise OptionError(f"'{folder}' exists and is not a folder; choose another -o")
+    folder.mkdir(exist_ok=True)
+    capture = render_capture(args, "R")
+    capture_path = folder / "capture-R.h5"
+    write_capture(capture_path, capture)
+    depths = depth_planes(capture, args.z_min, args.z_max, args.planes)
+    rows = []
+    for name, options in DEMO_LENSES:
+        lens = Lens(name, **options)
+        update, close = progress_bar(len(depths), f"{lens.label}", args.quiet)
+        try:
+            recon = reconstruct(capture, lens, storage="spatial", backend=args.backend,
+                                device=args.device, depths=depths, progress=update)
+        finally:
+            close()
+        path = folder / f"recon-{name}{options.get('bits', '')}.h5"
+        write_reconstruction(path, recon, capture_path=capture_path)
+        rows.append({"label": lens.label, "lens": name, "volume": recon.volume,
+                     "bank_bytes": recon.bank_bytes, "memory": human_bytes(recon.bank_bytes),
+                     "seconds": recon.timings["total"], "file": str(path),
+                     "device": recon.device})
+    for row in rows:
+        row["rmse"] = metrics.rmse(row["volume"], rows[0]["volume"])
+    depth = float(capture.scene_info.get("depth", 1.0)) if isinstance(
+        capture.scene_info, dict) else 1.0
+    plane = nearest_plane(recon.z, depth)
+    figure = folder / "demo.png"
+    lens_grid(rows, recon.x, recon.y, recon.z, figure, plane)
+    table = [{k: row[k] for k in ("label", "bank_bytes", "seconds", "rmse", "file")}
+             for row in rows]
+    if args.json:
+        print_json({"capture": str(capture_path), "figure": str(figure), "device": rows[0]["device"],
+                    "lenses": table})
+        return 0
+    print(f"R scene, {capture.shape[1]}² wall, {len(depths)} planes, on {rows[0]['device']}")
+    print(f"{'lens':<14}{'bank memory':>14}{'time (s)':>10}{'RMSE vs RSD':>14}")
+    for row in rows:
+        print(f"{row['label']:<14}{row['memory']:>14}{row['seconds']:>10.2f}{row['rmse']:>14.5f}")
+    print(f"wrote {capture_path}, {len(rows)} reconstructions and {figure}")
+    return 0 if np.isfinite([r["rmse"] for r in rows]).all() else 1
+
+
+def cmd_bench(args) -> int:
+    """Run the benchmark under bench/ (a checkout of zpnlos-cl is needed)."""
+    candidates = [Path(os.environ["ZPNLOS_BENCH_DIR"])] if os.environ.get("ZPNLOS_BENCH_DIR") else []
+    candidates += [Path.cwd() / "bench", Path(__file__).resolve().parent.parent / "bench"]
+    for folder in candidates:
+        script = folder / "run.py"
+        if script.is_file():
+            sys.argv = [str(script)] + args.rest
+            runpy.run_path(str(script), run_name="__main__")
+            return 0
+    raise OptionError("no bench/run.py found; run 'zpnlos bench' from a checkout of zpnlos-cl "
+                      "or set ZPNLOS_BENCH_DIR")
+
+
+# -- parser ----------------------------------------------------------------------------------
+
+
+def build_parser() -> Parser:
+    parser = Parser(prog="zpnlos", description="Non-line-of-sight imaging with Phasor Fields and "
+                    "zone-plate virtual lenses on OpenCL.")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--device", default=None,
+                        help="OpenCL device: P:D or a part of its name (default: PYOPENCL_CTX, "
+                             "else the first GPU, else PoCL's CPU)")
+    common.add_argument("--quiet", action="store_true", help="no progress bars or messages")
+    common.add_argument("--json", action="store_true", help="print the result as JSON")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    commands.required = True
+
+    demo = commands.add_parser("demo", parents=[common], help="render R, reconstruct it with "
+                               "four lenses, write files, a figure and a table")
+    demo.add_argument("-o", "--output", default="zpnlos-demo", help="output folder")
+    demo.add_argument("--backend", default="opencl", choices=("opencl", "numpy"))
+    add_render_options(demo)
+    demo.set_defaults(wall_points=64, z_min=None, z_max=None, planes=None)
+    demo.add_argument("--planes", type=int, default=None, help="number of depth planes")
+    demo.set_defaults(func=cmd_demo)
+
+    devices = commands.add_parser("devices", parents=[common], help="list OpenCL devices")
+    devices.set_defaults(func=cmd_devices)
+
+    synth = commands.add_parser("synth", parents=[common], help="render a scene to a capture")
+    synth.add_argument("scene", help="R, nlos, cube, chair, point or mesh:FILE.obj")
+    synth.add_argument("-o", "--output", required=True, help="capture file (.h5)")
+    synth.add_argument("--backend", default="opencl", choices=("opencl", "numpy"))
+    add_render_options(synth)
+    synth.set_defaults(func=cmd_synth)
+
+    recon = commands.add_parser("reconstruct", parents=[common], help="reconstruct a capture")
+    recon.add_argument("capture", help="capture file (tal or Z-NLOS HDF5)")
+    recon.add_argument("-o", "--output", required=True, help="reconstruction file (.h5)")
+    recon.add_argument("--png", default=None, help="also draw the result to this PNG")
+    add_lens_options(recon)
+    recon.set_defaults(func=cmd_reconstruct)
+
+    compare = commands.add_parser("compare", parents=[common],
+                                  help="RMSE, PSNR, correlation of two reconstructions")
+    compare.add_argument("a")
+    compare.add_argument("b")
+    compare.set_defaults(func=cmd_compare)
+
+    show = commands.add_parser("show", parents=[common], help="draw a reconstruction")
+    show.add_argument("reconstruction")
+    show.add_argument("-o", "--output", required=True, help="figure file (.png)")
+    show.add_argument("--z", type=float, default=None, help="plane depth, metres "
+                      "(default: the brightest)")
+    show.set_defaults(func=cmd_show)
+
+    bench = commands.add_parser("bench", help="run the benchmark (bench/run.py); "
+                                "arguments are passed on", add_help=False)
+    bench.add_argument("rest", nargs=argparse.REMAINDER)
+    bench.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``zpnlos`` console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ZpnlosError as error:
+        sys.stderr.write(f"zpnlos {args.command}: error: {error}\n")
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        sys.stderr.write(f"zpnlos {args.command}: interrupted; no partial output was kept\n")
+        return 130
+    except Exception:  # noqa: BLE001 - a bug: show it and ask for a report
+        traceback.print_exc()
+        sys.stderr.write(f"zpnlos {args.command}: {BUG_REPORT}\n")
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
