@@ -54,13 +54,14 @@ def input_path(text: str) -> Path:
     return path
 
 
-def progress_bar(total: int, description: str, quiet: bool):
-    """A tqdm bar on stderr (None when quiet or stderr is not a terminal); call it with a count."""
+def progress_bar(total: int | None, description: str, quiet: bool, unit: str = "plane"):
+    """``(update, close)`` of a tqdm bar on stderr; ``update`` is None when quiet or when stderr
+    is not a terminal (then nothing is drawn)."""
     if quiet or not sys.stderr.isatty():
         return None, lambda: None
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=description, unit="plane", leave=False, file=sys.stderr)
+    bar = tqdm(total=total, desc=description, unit=unit, leave=False, file=sys.stderr)
     return bar.update, bar.close
 
 
@@ -117,7 +118,7 @@ def add_render_options(parser) -> None:
     parser.add_argument("--wall-size", type=float, default=2.0, help="wall side, metres")
     parser.add_argument("--wall-points", type=int, default=256, help="sensor points per side")
     parser.add_argument("--bin-width", type=float, default=None,
-                        help="time bin width, metres (default: λ/6 with λ = 4Δ)")
+                        help="time bin width, metres (default: λ/8 with λ = 4Δ)")
     parser.add_argument("--bins", type=int, default=None,
                         help="number of bins (default: just enough to hold the scene)")
     parser.add_argument("--photons", type=float, default=None,
@@ -128,18 +129,15 @@ def add_render_options(parser) -> None:
 
 
 def render_capture(args, scene: str):
+    """render() with the command line's scene options and a progress bar over surface samples."""
     from .rendering import render
 
-    if args.wall_points < 2:
-        raise OptionError(f"--wall-points must be at least 2, got {args.wall_points}")
-    if args.wall_size <= 0:
-        raise OptionError(f"--wall-size must be > 0 metres, got {args.wall_size}")
-    update, close = progress_bar(args.wall_points, f"rendering {scene}", args.quiet)
+    update, close = progress_bar(None, f"rendering {scene}", args.quiet, unit="sample")
     try:
         return render(scene, wall_points=args.wall_points, wall_size=args.wall_size,
-                      bin_width=args.bin_width, bins=args.bins, photons=args.photons,
+                      delta_t=args.bin_width, n_bins=args.bins, photons=args.photons,
                       ambient=args.ambient, seed=args.seed, backend=args.backend,
-                      device=args.device, progress=None if update is None else update)
+                      device=args.device, progress=update)
     finally:
         close()
 
@@ -320,8 +318,7 @@ def cmd_demo(args) -> int:
                      "device": recon.device})
     for row in rows:
         row["rmse"] = metrics.rmse(row["volume"], rows[0]["volume"])
-    depth = float(capture.scene_info.get("depth", 1.0)) if isinstance(
-        capture.scene_info, dict) else 1.0
+    depth = float((capture.scene_info.get("geometry", {}).get("focus_depths_m") or [1.0])[0])
     plane = nearest_plane(recon.z, depth)
     figure = folder / "demo.png"
     lens_grid(rows, recon.x, recon.y, recon.z, figure, plane)

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import lenses
 from .device import BUILD_OPTIONS, Device, kernel_source
-from .errors import DeviceError
+from .errors import DeviceError, OptionError
 from .lenses import Lens
 from .phasor_field import Frequencies
 from .propagation import (PlaneGeometry, PropagationReport, bank_bytes, check_storage,
@@ -159,6 +159,10 @@ class OpenCLPropagator:
             kind = _storage_kind(lens)
             self._bank_count = wy * wx * self.planes
             self._bank_nbytes = lenses.bank_bytes(lens, self.planes, g.kernel_shape)
+            if self._bank_count * max(lens.code_bits, 8) >= 2**32:
+                raise OptionError(
+                    f"a spatial bank of {self.planes} planes of {wy}x{wx} values is too large to "
+                    "index (2^32 bits or more); use storage 'fly' or fewer planes")
             dtype = {"complex": np.complex64, "real": np.float32, "byte": np.int8,
                      "packed": np.uint8}[kind]
             length = self._bank_nbytes // np.dtype(dtype).itemsize
@@ -210,12 +214,12 @@ class OpenCLPropagator:
         kind = _storage_kind(lens)
         if kind == "packed":
             self.device.run(program.write_packed_bank, self._bank_nbytes, bank.data,
-                            np.uint64(self._bank_nbytes), np.uint64(self._bank_count),
+                            np.uint32(self._bank_nbytes), np.uint32(self._bank_count),
                             np.int32(lens.code_bits), *geometry_args)
         else:
             kernel = {"complex": program.write_complex_bank, "real": program.write_real_bank,
                       "byte": program.write_byte_bank}[kind]
-            self.device.run(kernel, self._bank_count, bank.data, np.uint64(self._bank_count),
+            self.device.run(kernel, self._bank_count, bank.data, np.uint32(self._bank_count),
                             *geometry_args)
         return bank
 
