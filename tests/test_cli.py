@@ -1,0 +1,175 @@
+"""The zpnlos command, run end to end as a subprocess on small walls."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import zpnlos_cl
+
+SMALL = ["--wall-points", "16", "--quiet"]
+# the subprocess imports the same zpnlos_cl as the tests (installed, or this checkout)
+ENV = dict(os.environ, PYTHONPATH=str(Path(zpnlos_cl.__file__).resolve().parent.parent))
+
+
+def zpnlos(*args, cwd=None, timeout=300):
+    """Run ``zpnlos ARGS`` and return the CompletedProcess (text mode)."""
+    return subprocess.run([sys.executable, "-m", "zpnlos_cl", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout, env=ENV)
+
+
+def assert_user_error(result, *words):
+    """Exit status 2, one line on stderr that contains ``words``, and no traceback."""
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+@pytest.fixture(scope="module")
+def capture_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "point.h5"
+    result = zpnlos("synth", "point", "-o", path, *SMALL)
+    assert result.returncode == 0, result.stderr
+    return path
+
+
+@pytest.fixture(scope="module")
+def recon_file(capture_file):
+    path = capture_file.parent / "bzp.h5"
+    result = zpnlos("reconstruct", capture_file, "-o", path, "--lens", "bzp", "--planes", "12",
+                    "--quiet")
+    assert result.returncode == 0, result.stderr
+    return path
+
+
+def test_devices_lists_every_device_and_the_default():
+    result = zpnlos("devices")
+    assert result.returncode == 0 and "default:" in result.stdout
+    listing = json.loads(zpnlos("devices", "--json").stdout)
+    assert listing["devices"] and listing["default"]["reason"]
+    assert sum(device["default"] for device in listing["devices"]) == 1
+
+
+def test_synth_writes_a_capture_that_reconstruct_reads(capture_file):
+    from zpnlos_cl.capture_files import read_capture
+
+    capture = read_capture(capture_file)
+    assert capture.shape == (16, 16) and capture.n_bins > 10
+    assert np.asarray(capture.H[:]).max() > 0
+
+
+def test_reconstruct_writes_the_volume_a_figure_and_json(capture_file, tmp_path):
+    out, png = tmp_path / "r.h5", tmp_path / "r.png"
+    result = zpnlos("reconstruct", capture_file, "-o", out, "--lens", "pzp", "--bits", "3",
+                    "--storage", "spatial", "--planes", "10", "--png", png, "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["lens"] == "pzp" and summary["bits"] == 3 and summary["storage"] == "spatial"
+    assert summary["bank_bytes"] == -(-10 * 31 * 31 * 3 // 8)
+    assert summary["device"] and summary["timings_s"]["total"] > 0
+    from zpnlos_cl.capture_files import read_reconstruction
+
+    recon = read_reconstruction(out)
+    assert recon.volume.shape == (10, 16, 16) and recon.volume.dtype == np.float32
+    assert png.stat().st_size > 1000
+
+
+def test_reconstruct_with_numpy_and_a_pulse(capture_file, tmp_path):
+    out = tmp_path / "pulse.h5"
+    result = zpnlos("reconstruct", capture_file, "-o", out, "--lens", "rsd", "--backend", "numpy",
+                    "--cycles", "4", "--z-min", "0.5", "--z-max", "1.5", "--planes", "9",
+                    "--wavelength", "4", "--quiet")
+    assert result.returncode == 0, result.stderr
+    from zpnlos_cl.capture_files import read_reconstruction
+
+    recon = read_reconstruction(out)
+    assert np.allclose(recon.z, np.linspace(0.5, 1.5, 9))
+    # the point scene sits 1 m from the wall: the pulse puts the peak on its plane
+    assert abs(recon.z[np.argmax(recon.volume.max(axis=(1, 2)))] - 1.0) <= 0.125
+
+
+def test_compare_reports_the_papers_metric(recon_file, capture_file, tmp_path):
+    same = json.loads(zpnlos("compare", recon_file, recon_file, "--json").stdout)
+    assert same["rmse"] == 0 and same["correlation"] == pytest.approx(1)
+    assert len(same["plane_rmse"]) == 12
+    other = tmp_path / "szp.h5"
+    assert zpnlos("reconstruct", capture_file, "-o", other, "--lens", "szp", "--planes", "12",
+                  "--quiet").returncode == 0
+    result = zpnlos("compare", recon_file, other)
+    assert result.returncode == 0 and "RMSE" in result.stdout and "PSNR" in result.stdout
+
+
+def test_compare_refuses_different_grids(recon_file, capture_file, tmp_path):
+    other = tmp_path / "coarse.h5"
+    assert zpnlos("reconstruct", capture_file, "-o", other, "--planes", "5",
+                  "--quiet").returncode == 0
+    assert_user_error(zpnlos("compare", recon_file, other), "different grids")
+
+
+def test_show_draws_a_reconstruction(recon_file, tmp_path):
+    png = tmp_path / "show.png"
+    result = zpnlos("show", recon_file, "-o", png, "--z", "1.0")
+    assert result.returncode == 0 and png.stat().st_size > 1000
+    assert "plane z =" in result.stdout
+
+
+def test_demo_writes_every_file_and_a_table_with_rsd_at_zero(tmp_path):
+    folder = tmp_path / "demo"
+    result = zpnlos("demo", "-o", folder, "--wall-points", "24", "--json", "--quiet")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    labels = [row["label"] for row in report["lenses"]]
+    assert labels == ["RSD", "bZP", "sZP", "2-bit PZP"]
+    assert report["lenses"][0]["rmse"] == 0
+    assert all(0 < row["rmse"] < 1 for row in report["lenses"][1:])
+    names = sorted(p.name for p in folder.iterdir())
+    assert names == ["capture-R.h5", "demo.png", "recon-bzp.h5", "recon-pzp2.h5", "recon-rsd.h5",
+                     "recon-szp.h5"]
+    text = zpnlos("demo", "-o", tmp_path / "demo2", "--wall-points", "16", "--quiet")
+    assert text.returncode == 0 and "RMSE vs RSD" in text.stdout
+
+
+@pytest.mark.parametrize("args, words", [
+    (["reconstruct", "missing.h5", "-o", "out.h5"], ["does not exist"]),
+    (["reconstruct", "{capture}", "-o", "out.h5", "--lens", "zp"], ["invalid choice", "--help"]),
+    (["reconstruct", "{capture}", "-o", "out.h5", "--lens", "pzp", "--bits", "9"],
+     ["bits must be 1 to 8"]),
+    (["reconstruct", "{capture}", "-o", "out.h5", "--wavelength", "1"], ["sampling limit"]),
+    (["reconstruct", "{capture}", "-o", "out.h5", "--planes", "0"], ["planes must be"]),
+    (["reconstruct", "{capture}", "-o", "no/such/folder/out.h5"], ["does not exist"]),
+    (["reconstruct", "{capture}", "-o", "out.h5", "--png", "no/such/folder/f.png"],
+     ["does not exist"]),
+    (["reconstruct", "not-hdf5.h5", "-o", "out.h5"], ["HDF5"]),
+    (["synth", "teapot", "-o", "out.h5"], ["unknown scene"]),
+    (["show", "{capture}", "-o", "out.png"], []),
+])
+def test_mistakes_exit_2_with_one_line_and_leave_no_file(capture_file, tmp_path, args, words):
+    (tmp_path / "not-hdf5.h5").write_text("this is not an HDF5 file\n")
+    before = set(os.listdir(tmp_path))
+    result = zpnlos(*[a.replace("{capture}", str(capture_file)) for a in args], cwd=tmp_path)
+    assert_user_error(result, *words)
+    assert set(os.listdir(tmp_path)) == before
+
+
+def test_ctrl_c_stops_cleanly_without_half_files(capture_file, tmp_path):
+    out = tmp_path / "big.h5"
+    command = [sys.executable, "-m", "zpnlos_cl", "reconstruct", capture_file, "-o", out,
+               "--backend", "numpy", "--planes", "100000", "--quiet"]
+    process = subprocess.Popen(list(map(str, command)), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, env=ENV)
+    time.sleep(4)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    assert os.listdir(tmp_path) == []
