@@ -370,7 +370,7 @@ def build_parser() -> Parser:
     demo.add_argument("-o", "--output", default="zpnlos-demo", help="output folder")
     demo.add_argument("--backend", default="opencl", choices=("opencl", "numpy"))
     add_render_options(demo)
-    demo.set_defaults(wall_points=64, z_min=None, z_max=None, planes=None)
+    demo.set_defaults(wall_points=128, z_min=None, z_max=None, planes=None)
     demo.add_argument("--planes", type=int, default=None, help="number of depth planes")
     demo.set_defaults(func=cmd_demo)
 

@@ -90,10 +90,11 @@ def lens_grid(rows: list[dict], x: np.ndarray, y: np.ndarray, z: np.ndarray,
     figure, axes = plt.subplots(len(rows), 2, figsize=(7.4, 3.3 * len(rows)),
                                 constrained_layout=True, squeeze=False)
     for (left, right), row in zip(axes, rows):
-        image = normalised(row["volume"])
+        volume = row["volume"]
         caption = f"{row['label']} — {row['memory']}, RMSE {row['rmse']:.4f}"
-        for ax, data, view in ((left, image[plane], f"plane z = {z[plane]:.2f} m"),
-                               (right, image.max(axis=0), "max projection")):
+        for ax, data, view in ((left, normalised(volume[plane]),
+                                f"plane z = {z[plane]:.2f} m (its own max)"),
+                               (right, normalised(volume.max(axis=0)), "max projection along z")):
             ax.imshow(data, origin="lower", extent=box, cmap="inferno", vmin=0, vmax=1)
             ax.set(title=f"{caption}\n{view}", xlabel="x (m)", ylabel="y (m)")
             ax.title.set_fontsize(9)
