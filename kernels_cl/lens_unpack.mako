@@ -1,22 +1,25 @@
 ## Reikna transformation (input of the forward FFT), "spatial" storage: the lens value of
-## FFT-frame sample (plane, iy, ix) read from the compact bank (layout of lens_bank.cl) and
-## unpacked to complex. Uses lens_values.cl.
+## FFT-frame sample (b, iy, ix) read from the compact bank (layout of lens_bank.cl) and unpacked.
+## With `paired` (real lenses) the frame carries K(p0 + b) + i K(p0 + b + half), as lens_fly.mako.
+## Uses lens_values.cl.
 // lens values: ${lens_values}
-int plane = min(${p0} + (int)${idxs[0]}, ${planes - 1});
 int oy = (int)${idxs[1]} - ${cy};
 int ox = (int)${idxs[2]} - ${cx};
-float2 value = (float2)(0.0f, 0.0f);
-if ((int)${idxs[1]} < ${ky} && (int)${idxs[2]} < ${kx} && in_window(oy, ox, ${wy}, ${wx})) {
+int inside = (int)${idxs[1]} < ${ky} && (int)${idxs[2]} < ${kx} && in_window(oy, ox, ${wy}, ${wx});
+%for part in range(2 if paired else 1):
+float2 value${part} = (float2)(0.0f, 0.0f);
+if (inside) {
+    int plane = min(${p0} + (int)${idxs[0]} + ${part * half}, ${planes - 1});
     ulong j = ((ulong)plane * ${wy} + (ulong)(oy + ${(wy - 1) // 2})) * ${wx}
               + (ulong)(ox + ${(wx - 1) // 2});
 %if storage_kind == "complex":
-    value = ${bank.load_idx}(j);
+    value${part} = ${bank.load_idx}(j);
 %elif storage_kind == "real":
-    value = (float2)(${bank.load_idx}(j), 0.0f);
+    value${part} = (float2)(${bank.load_idx}(j), 0.0f);
 %elif storage_kind == "byte":
     int stored = (int)${bank.load_idx}(j);
-    value = ${lens_id} == LENS_PZP ? code_value(${lens_id}, ${bits}, stored)
-                                   : (float2)((float)stored, 0.0f);
+    value${part} = ${lens_id} == LENS_PZP ? code_value(${lens_id}, ${bits}, stored)
+                                          : (float2)((float)stored, 0.0f);
 %else:
     ulong g = j * ${code_bits};
     ulong byte = g >> 3;
@@ -24,7 +27,12 @@ if ((int)${idxs[1]} < ${ky} && (int)${idxs[2]} < ${kx} && in_window(oy, ox, ${wy
     if (byte + 1 < ${n_bytes}UL)
         word |= (uint)${bank.load_idx}(byte + 1) << 8;
     int code = (int)((word >> (uint)(g & 7)) & ${(1 << code_bits) - 1}u);
-    value = code_value(${lens_id}, ${bits}, code);
+    value${part} = code_value(${lens_id}, ${bits}, code);
 %endif
 }
-${output.store_same}(value);
+%endfor
+%if paired:
+${output.store_same}((float2)(value0.x, value1.x));
+%else:
+${output.store_same}(value0);
+%endif

@@ -2,4 +2,4 @@
 ## the spectrum of the padded phasor field of frequency f (the convolution theorem).
 float2 a = ${input.load_same};
 float2 b = ${phat.load_idx}(${f}, ${idxs[1]}, ${idxs[2]});
-${output.store_same}((float2)(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x));
+${spectra.store_same}((float2)(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x));

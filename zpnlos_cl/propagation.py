@@ -89,10 +89,12 @@ def plane_geometry(wall_shape: tuple[int, int], spacing: tuple[float, float],
     return PlaneGeometry(tuple(wall_shape), tuple(spacing), (fast(need[0]), fast(need[1])))
 
 
-def plane_batches(planes: int, largest: int) -> tuple[int, list[tuple[int, int]]]:
-    """Split ``planes`` planes into even batches of at most ``largest``: (batch size, ranges)."""
+def plane_batches(planes: int, largest: int, multiple: int = 1) -> tuple[int, list[tuple[int, int]]]:
+    """Split ``planes`` planes into even batches of about ``largest`` at most, the batch size a
+    multiple of ``multiple``: (batch size, plane ranges)."""
     count = -(-planes // max(1, largest))
     size = -(-planes // count)
+    size = -(-size // multiple) * multiple
     return size, [(p0, min(planes, p0 + size)) for p0 in range(0, planes, size)]
 
 

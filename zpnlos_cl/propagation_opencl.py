@@ -70,7 +70,11 @@ class OpenCLPropagator:
         frame_bytes = geometry.fft_shape[0] * geometry.fft_shape[1] * 8
         if batch_bytes is None:
             batch_bytes = default_batch_bytes(device)
-        self.batch, self.batches = plane_batches(len(grid.z), batch_bytes // frame_bytes)
+        # real, even lenses put two planes in one forward FFT (see pair_split.mako)
+        self.paired = not lens.is_complex
+        self.batch, self.batches = plane_batches(len(grid.z), batch_bytes // frame_bytes,
+                                                 multiple=2 if self.paired else 1)
+        self.half = self.batch // 2 if self.paired else self.batch
         self.report = PropagationReport(fft_shape=geometry.fft_shape, batch=self.batch)
         self.planes = len(grid.z)
         self._allocated = 0
@@ -115,80 +119,95 @@ class OpenCLPropagator:
         fy, fx = g.fft_shape
         nf = len(self.frequencies)
         frame_t = Type(np.complex64, shape=(self.batch, fy, fx))
-        phat_t = Type(np.complex64, shape=(nf, fy, fx))
+        input_t = Type(np.complex64, shape=(self.half, fy, fx))
+        self._phat_t = Type(np.complex64, shape=(nf, fy, fx))
         wy, wx = lens.window_for(g.kernel_shape)
-        common = dict(planes=self.planes, cy=g.centre[0], cx=g.centre[1], ky=g.kernel_shape[0],
-                      kx=g.kernel_shape[1], wy=wy, wx=wx, lens_id=lens.id, bits=lens.bits,
-                      sy=_c_float(g.spacing[0]), sx=_c_float(g.spacing[1]),
-                      lens_values=_lens_values_module())
+        self._common = dict(
+            planes=self.planes, cy=g.centre[0], cx=g.centre[1], ky=g.kernel_shape[0],
+            kx=g.kernel_shape[1], wy=wy, wx=wx, lens_id=lens.id, bits=lens.bits,
+            sy=_c_float(g.spacing[0]), sx=_c_float(g.spacing[1]), fy=fy, fx=fx,
+            paired=self.paired, half=self.half, lens_values=_lens_values_module())
         thread = self.device.thread
-        p0 = Parameter("p0", Annotation(np.int32))
-        f = Parameter("f", Annotation(np.int32))
-        multiply = _transformation(
-            "spectrum_multiply",
-            [Parameter("output", Annotation(frame_t, "o")),
-             Parameter("input", Annotation(frame_t, "i")),
-             Parameter("phat", Annotation(phat_t, "i")), f])
 
         # spectra of the padded fields, all frequencies at once
         field_t = Type(np.complex64, shape=(nf,) + g.wall_shape)
         pad = _transformation(
-            "field_pad", [Parameter("output", Annotation(phat_t, "o")),
+            "field_pad", [Parameter("output", Annotation(self._phat_t, "o")),
                           Parameter("field", Annotation(field_t, "i"))],
             ny=g.wall_shape[0], nx=g.wall_shape[1])
-        field_fft = FFT(phat_t, axes=(1, 2))
+        field_fft = FFT(self._phat_t, axes=(1, 2))
         field_fft.parameter.input.connect(pad, pad.output, field=pad.field)
         self._field_fft = field_fft.compile(thread, compiler_options=BUILD_OPTIONS)
 
-        zs_t = Type(np.float32, shape=(self.planes,))
-        if self.storage in ("fly", "spectral"):
-            generate = _transformation(
-                "lens_fly", [Parameter("output", Annotation(frame_t, "o")),
-                             Parameter("zs", Annotation(zs_t, "i")), p0,
-                             Parameter("inv_lam", Annotation(np.float32))], **common)
-            forward = FFT(frame_t, axes=(1, 2))
-            forward.parameter.input.connect(generate, generate.output, zs=generate.zs,
-                                            p0=generate.p0, inv_lam=generate.inv_lam)
-            if self.storage == "spectral":
-                self._bank_fft = forward.compile(thread, compiler_options=BUILD_OPTIONS)
-            else:
-                forward.parameter.output.connect(multiply, multiply.input, frame=multiply.output,
-                                                 phat=multiply.phat, f=multiply.f)
-                self._forward = forward.compile(thread, compiler_options=BUILD_OPTIONS)
         if self.storage == "spatial":
-            kind = _storage_kind(lens)
-            self._bank_count = wy * wx * self.planes
-            self._bank_nbytes = lenses.bank_bytes(lens, self.planes, g.kernel_shape)
-            if self._bank_count * max(lens.code_bits, 8) >= 2**32:
-                raise OptionError(
-                    f"a spatial bank of {self.planes} planes of {wy}x{wx} values is too large to "
-                    "index (2^32 bits or more); use storage 'fly' or fewer planes")
-            dtype = {"complex": np.complex64, "real": np.float32, "byte": np.int8,
-                     "packed": np.uint8}[kind]
-            length = self._bank_nbytes // np.dtype(dtype).itemsize
-            bank_t = Type(dtype, shape=(length,))
-            unpack = _transformation(
-                "lens_unpack", [Parameter("output", Annotation(frame_t, "o")),
-                                Parameter("bank", Annotation(bank_t, "i")), p0],
-                storage_kind=kind, code_bits=lens.code_bits, n_bytes=self._bank_nbytes, **common)
-            forward = FFT(frame_t, axes=(1, 2))
-            forward.parameter.input.connect(unpack, unpack.output, bank=unpack.bank, p0=unpack.p0)
-            forward.parameter.output.connect(multiply, multiply.input, frame=multiply.output,
-                                             phat=multiply.phat, f=multiply.f)
-            self._forward = forward.compile(thread, compiler_options=BUILD_OPTIONS)
-            self._bank_dtype, self._bank_length = dtype, length
+            self._prepare_spatial_bank()
+        source = self._lens_source(input_t)
+        if self.storage == "spectral":
+            self._bank_fft = self._forward_fft(input_t, frame_t, source, with_field=False)
+        else:
+            self._forward = self._forward_fft(input_t, frame_t, source, with_field=True)
+
         inverse = FFT(frame_t, axes=(1, 2))
         if self.storage == "spectral":
             bank_t = Type(np.complex64, shape=(nf * self.planes, fy, fx))
             from_bank = _transformation(
                 "bank_multiply", [Parameter("output", Annotation(frame_t, "o")),
                                   Parameter("bank", Annotation(bank_t, "i")),
-                                  Parameter("phat", Annotation(phat_t, "i")), p0, f],
+                                  Parameter("phat", Annotation(self._phat_t, "i")),
+                                  Parameter("p0", Annotation(np.int32)),
+                                  Parameter("f", Annotation(np.int32))],
                 planes=self.planes)
             inverse.parameter.input.connect(from_bank, from_bank.output, bank=from_bank.bank,
                                             phat=from_bank.phat, p0=from_bank.p0, f=from_bank.f)
         self._inverse = inverse.compile(thread, compiler_options=BUILD_OPTIONS)
         self._program = self.device.program("accumulate")
+
+    def _lens_source(self, input_t):
+        """The forward FFT's input transformation: lens formula (fly, spectral) or bank (spatial)."""
+        from reikna.core import Annotation, Parameter, Type
+
+        p0 = Parameter("p0", Annotation(np.int32))
+        output = Parameter("output", Annotation(input_t, "o"))
+        if self.storage == "spatial":
+            bank_t = Type(self._bank_dtype, shape=(self._bank_length,))
+            return _transformation(
+                "lens_unpack", [output, Parameter("bank", Annotation(bank_t, "i")), p0],
+                storage_kind=_storage_kind(self.lens), code_bits=self.lens.code_bits,
+                n_bytes=self._bank_nbytes, **self._common)
+        zs_t = Type(np.float32, shape=(self.planes,))
+        return _transformation(
+            "lens_fly", [output, Parameter("zs", Annotation(zs_t, "i")), p0,
+                         Parameter("inv_lam", Annotation(np.float32))], **self._common)
+
+    def _forward_fft(self, input_t, frame_t, source, with_field: bool):
+        """Forward FFT of the kernels from ``source``, written as ``spectra`` (batch frames):
+        split into plane pairs (real lenses) and/or multiplied by the field spectrum."""
+        from reikna.core import Annotation, Parameter
+        from reikna.fft import FFT
+
+        forward = FFT(input_t, axes=(1, 2))
+        names = {p.name: getattr(source, p.name) for p in source.signature.parameters.values()
+                 if p.name != "output"}
+        forward.parameter.input.connect(source, source.output, **names)
+        field = [Parameter("phat", Annotation(self._phat_t, "i")),
+                 Parameter("f", Annotation(np.int32))] if with_field else []
+        if self.paired:
+            unused = {} if with_field else {"phat": None, "f": None}  # Mako names, not used
+            split = _transformation(
+                "pair_split", [Parameter("spectra", Annotation(frame_t, "o")),
+                               Parameter("input", Annotation(input_t, "i"))] + field,
+                with_field=with_field, **unused, **self._common)
+        elif with_field:
+            split = _transformation(
+                "spectrum_multiply", [Parameter("spectra", Annotation(frame_t, "o")),
+                                      Parameter("input", Annotation(frame_t, "i"))] + field)
+        else:
+            return _renamed_output(forward.compile(self.device.thread,
+                                                   compiler_options=BUILD_OPTIONS))
+        outputs = {p.name: getattr(split, p.name) for p in split.signature.parameters.values()
+                   if p.name != "input"}
+        forward.parameter.output.connect(split, split.input, **outputs)
+        return forward.compile(self.device.thread, compiler_options=BUILD_OPTIONS)
 
     # -- generation ---------------------------------------------------------------------------
     def generate(self) -> None:
@@ -202,6 +221,19 @@ class OpenCLPropagator:
         self.report.generation_s = time.perf_counter() - start
         self.report.bank_bytes = bank_bytes(self.lens, self.storage, self.frequencies,
                                             self.planes, self.geometry)
+
+    def _prepare_spatial_bank(self) -> None:
+        g, lens = self.geometry, self.lens
+        wy, wx = lens.window_for(g.kernel_shape)
+        self._bank_count = wy * wx * self.planes
+        self._bank_nbytes = lenses.bank_bytes(lens, self.planes, g.kernel_shape)
+        if self._bank_count * max(lens.code_bits, 8) >= 2**32:
+            raise OptionError(
+                f"a spatial bank of {self.planes} planes of {wy}x{wx} values is too large to "
+                "index (2^32 bits or more); use storage 'fly' or fewer planes")
+        self._bank_dtype = {"complex": np.complex64, "real": np.float32, "byte": np.int8,
+                            "packed": np.uint8}[_storage_kind(lens)]
+        self._bank_length = self._bank_nbytes // np.dtype(self._bank_dtype).itemsize
 
     def _spatial_bank(self, wavelength: float):
         g, lens = self.geometry, self.lens
@@ -232,8 +264,8 @@ class OpenCLPropagator:
         plane_bytes = fy * fx * 8
         for f_index, f in enumerate(self.frequencies.values):
             for p0, p1 in self.batches:
-                self._bank_fft(output=frame, zs=self.zs, p0=np.int32(p0), inv_lam=np.float32(f),
-                               inverse=0)
+                self._bank_fft(spectra=frame, zs=self.zs, p0=np.int32(p0),
+                               inv_lam=np.float32(f), inverse=0)
                 offset = (f_index * self.planes + p0) * plane_bytes
                 cl.enqueue_copy(self.device.queue, bank.data, frame.data,
                                 byte_count=(p1 - p0) * plane_bytes, dst_offset=offset)
@@ -294,16 +326,23 @@ class OpenCLPropagator:
     def _frame(self, frame, spectra, phat, p0: int, f_index: int, f: float) -> None:
         """Inverse-FFT frame of the batch starting at plane p0 for frequency f (into ``frame``)."""
         if self.storage == "fly":
-            self._forward(frame=spectra, zs=self.zs, p0=np.int32(p0), inv_lam=np.float32(f),
+            self._forward(spectra=spectra, zs=self.zs, p0=np.int32(p0), inv_lam=np.float32(f),
                           phat=phat, f=np.int32(f_index), inverse=0)
             self._inverse(output=frame, input=spectra, inverse=1)
         elif self.storage == "spatial":
-            self._forward(frame=spectra, bank=self.bank[f_index], p0=np.int32(p0), phat=phat,
+            self._forward(spectra=spectra, bank=self.bank[f_index], p0=np.int32(p0), phat=phat,
                           f=np.int32(f_index), inverse=0)
             self._inverse(output=frame, input=spectra, inverse=1)
         else:
             self._inverse(output=frame, bank=self.bank, phat=phat, p0=np.int32(p0),
                           f=np.int32(f_index), inverse=1)
+
+
+def _renamed_output(computation):
+    """Call ``computation`` with ``spectra=`` for its ``output`` argument."""
+    def call(spectra, **kwargs):
+        return computation(output=spectra, **kwargs)
+    return call
 
 
 def default_batch_bytes(device: Device) -> int:
