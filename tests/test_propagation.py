@@ -152,3 +152,24 @@ def test_fft_sizes_are_the_smallest_fast_sizes():
     assert [next_smooth(n) for n in (63, 127, 511, 97)] == [64, 128, 512, 100]
     assert plane_geometry((256, 256), (1, 1), "opencl").fft_shape == (512, 512)
     assert plane_geometry((40, 24), (1, 1), "numpy").fft_shape == (80, 48)
+
+
+@pytest.mark.parametrize("lens", [Lens("bzp"), Lens("szp", packed=False), Lens("rsd")],
+                         ids=lens_id)
+@pytest.mark.parametrize("storage", STORAGES)
+def test_odd_plane_counts_over_several_batches_match_numpy(point_32, device, lens, storage):
+    """Paired real lenses carry two planes per forward FFT; the last, odd plane has no partner."""
+    from zpnlos_cl.propagation_opencl import OpenCLPropagator
+
+    freqs = single_frequency(point_32, 4 * point_32.delta)
+    grid = volume_grid(point_32, np.linspace(0.3, 0.7, 7))
+    geometry = plane_geometry(point_32.shape, point_32.spacing, "opencl")
+    propagator = OpenCLPropagator(device, lens, storage, geometry, freqs, grid, point_32.laser,
+                                  batch_bytes=3 * 64 * 64 * 8)
+    assert len(propagator.batches) >= 2
+    propagator.generate()
+    from zpnlos_cl.phasor_field import phasor_field_opencl
+
+    volume = propagator.propagate(phasor_field_opencl(device, point_32, freqs))
+    reference = reconstruct(point_32, lens, storage=storage, backend="numpy", depths=grid.z).volume
+    assert np.abs(volume - reference).max() <= TOLERANCE * reference.max()
