@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from . import lenses
-from .device import BUILD_OPTIONS, Device, kernel_source
+from .device import BUILD_OPTIONS, Device, first_build_error, kernel_source
 from .errors import DeviceError, OptionError
 from .lenses import Lens
 from .phasor_field import Frequencies
@@ -81,7 +81,7 @@ class OpenCLPropagator:
         self.zs = self._alloc_from(grid.z.astype(np.float32))
         self.bank = None
         self._check_memory()
-        self._compile()
+        self._compile_on_device()
 
     # -- memory -------------------------------------------------------------------------------
     def _alloc(self, shape, dtype):
@@ -111,6 +111,17 @@ class OpenCLPropagator:
                 "use storage 'fly' or 'spatial', or fewer planes")
 
     # -- reikna computations ------------------------------------------------------------------
+    def _compile_on_device(self) -> None:
+        """Compile the computations; a build failure names the device and its first error."""
+        import pyopencl as cl
+
+        try:
+            self._compile()
+        except cl.Error as error:
+            raise DeviceError(f"OpenCL build of the {self.lens.label} {self.storage} pipeline "
+                              f"failed on {self.device.name}: {first_build_error(str(error))}"
+                              ) from error
+
     def _compile(self) -> None:
         from reikna.core import Annotation, Parameter, Type
         from reikna.fft import FFT
