@@ -25,3 +25,14 @@ __all__ = [
     "matched_window", "peak_position", "plane_rmse", "point_capture", "psnr", "reconstruct",
     "rmse", "wall_axis",
 ]
+
+# Capture files, scenes and the transient renderer (issue 3).
+from .capture_files import (ReconstructionFile, read_capture, read_reconstruction, write_capture,
+                            write_reconstruction)
+from .rendering import render
+from .scenes import SCENE_NAMES, Scene, depth_from_info, points_scene, scene
+
+__all__ += [
+    "ReconstructionFile", "SCENE_NAMES", "Scene", "depth_from_info", "points_scene", "read_capture",
+    "read_reconstruction", "render", "scene", "write_capture", "write_reconstruction",
+]

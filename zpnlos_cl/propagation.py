@@ -18,7 +18,7 @@ Kernel storage (``storage``):
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -136,7 +136,6 @@ class PropagationReport:
     allocated_bytes: int = 0
     fft_shape: tuple[int, int] = (0, 0)
     batch: int = 0
-    extra: dict = field(default_factory=dict)
 
 
 # ---------------------------------------------------------------------------------------------
