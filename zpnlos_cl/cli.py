@@ -211,7 +211,7 @@ def cmd_reconstruct(args) -> int:
     source = input_path(args.capture)
     out = output_path(args.output, (".h5", ".hdf5"))
     png = output_path(args.png, (".png",)) if args.png else None
-    capture = read_capture(source)
+    capture = read_capture(source, check_values=False)  # the phasor field checks each block
     recon = run_reconstruction(capture, args)
     write_reconstruction(out, recon, capture_path=source)
     if png is not None:
@@ -414,7 +414,11 @@ def build_parser() -> Parser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``zpnlos`` console script; returns the exit status."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if args.command == "bench":
+        args.rest = extra + args.rest  # the benchmark parses its own options
+    elif extra:
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return args.func(args)
     except ZpnlosError as error:
