@@ -20,11 +20,12 @@ inline float zone_number(float r2, float z, float inv_lam, float distance)
 }
 
 // Integer code of a quantised lens: ring parity (FZP, bZP) or phase level (b-bit PZP).
+// Zone numbers are never negative, so truncation is floor (and much faster than floor()).
 inline int lens_code(int lens, int bits, float zone)
 {
     if (lens == LENS_PZP)
-        return ((int)floor(zone * (float)(1 << (bits - 1)))) & ((1 << bits) - 1);
-    return ((int)floor(zone)) & 1;
+        return ((int)(zone * (float)(1 << (bits - 1)))) & ((1 << bits) - 1);
+    return ((int)zone) & 1;
 }
 
 // Value of a quantised code, as a complex number (x: real, y: imaginary).

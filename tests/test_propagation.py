@@ -173,3 +173,25 @@ def test_odd_plane_counts_over_several_batches_match_numpy(point_32, device, len
     volume = propagator.propagate(phasor_field_opencl(device, point_32, freqs))
     reference = reconstruct(point_32, lens, storage=storage, backend="numpy", depths=grid.z).volume
     assert np.abs(volume - reference).max() <= TOLERANCE * reference.max()
+
+
+@pytest.mark.parametrize("lens", [Lens("bzp"), Lens("pzp", bits=3), Lens("pzp", bits=8),
+                                  Lens("fzp", packed=False), Lens("szp"), Lens("rsd")],
+                         ids=lens_id)
+def test_device_banks_of_tiny_windows_equal_numpy_banks(device, lens):
+    """A 4 x 4 wall has 7 x 7 kernels: one work item's values span rows and planes."""
+    from zpnlos_cl.propagation import spatial_bank_numpy
+    from zpnlos_cl.propagation_opencl import OpenCLPropagator
+
+    capture = point_capture([(0.0, 0.1, 0.3)], wall_points=4)
+    freqs = single_frequency(capture, 4 * capture.delta)
+    grid = volume_grid(capture, np.linspace(0.1, 0.9, 5))
+    geometry = plane_geometry(capture.shape, capture.spacing, "opencl")
+    propagator = OpenCLPropagator(device, lens, "spatial", geometry, freqs, grid, capture.laser)
+    propagator.generate()
+    on_device = propagator.bank[0].get()
+    on_host = spatial_bank_numpy(lens, geometry, grid.z, freqs.wavelength).reshape(-1)
+    if on_host.dtype.kind in "iu":
+        np.testing.assert_array_equal(on_device.view(np.uint8), on_host.view(np.uint8))
+    else:
+        np.testing.assert_allclose(on_device, on_host, rtol=0, atol=2e-5 * abs(on_host).max())

@@ -251,19 +251,19 @@ class OpenCLPropagator:
         wy, wx = lens.window_for(g.kernel_shape)
         bank = self._alloc((self._bank_length,), self._bank_dtype)
         program = self.device.program("lens_values", "lens_bank")
-        geometry_args = (np.int32(lens.id), np.int32(lens.bits), np.int32(wy), np.int32(wx),
-                         np.float32(g.spacing[0]), np.float32(g.spacing[1]), self.zs.data,
-                         np.float32(1.0 / wavelength))
+        bank_args = (np.uint32(self._bank_count), np.int32(lens.id), np.int32(lens.bits),
+                     np.int32(wy), np.int32(wx), np.float32(g.spacing[0]),
+                     np.float32(g.spacing[1]), np.int32(self.planes), self.zs.data,
+                     np.float32(1.0 / wavelength))
+        groups = -(-self._bank_count // 32)  # each work item writes GROUP = 32 values
         kind = _storage_kind(lens)
         if kind == "packed":
-            self.device.run(program.write_packed_bank, self._bank_nbytes, bank.data,
-                            np.uint32(self._bank_nbytes), np.uint32(self._bank_count),
-                            np.int32(lens.code_bits), *geometry_args)
+            self.device.run(program.write_packed_bank, groups, bank.data,
+                            np.uint32(self._bank_nbytes), np.int32(lens.code_bits), *bank_args)
         else:
             kernel = {"complex": program.write_complex_bank, "real": program.write_real_bank,
                       "byte": program.write_byte_bank}[kind]
-            self.device.run(kernel, self._bank_count, bank.data, np.uint32(self._bank_count),
-                            *geometry_args)
+            self.device.run(kernel, groups, bank.data, *bank_args)
         return bank
 
     def _spectral_bank(self):
