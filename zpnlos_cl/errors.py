@@ -19,3 +19,8 @@ class OptionError(ZpnlosError, ValueError):
 
 class DeviceError(ZpnlosError, RuntimeError):
     """No usable OpenCL device, or an OpenCL program failed to build on the chosen device."""
+
+
+class ZpnlosWarning(UserWarning):
+    """A lens and geometry in a region where that lens is known to alias or fail
+    (see :mod:`zpnlos_cl.limits`); the reconstruction still runs."""

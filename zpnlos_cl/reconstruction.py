@@ -7,13 +7,15 @@ holds the volume, its axes, the timings, the memory figures and the device that 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from . import limits
 from . import phasor_field as pf
 from .captures import Capture
-from .errors import OptionError
+from .errors import OptionError, ZpnlosWarning
 from .lenses import Lens
 from .propagation import NumpyPropagator, check_storage, plane_geometry
 from .volumes import VolumeGrid, depth_planes, volume_grid
@@ -128,6 +130,8 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int = 2,
     if depths is None:
         depths = depth_planes(capture, z_min, z_max, planes)
     grid = volume_grid(capture, depths)
+    for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z):
+        warnings.warn(message, ZpnlosWarning, stacklevel=2)  # each distinct sentence once
     geometry = plane_geometry(capture.shape, capture.spacing, backend)
 
     timings = {}

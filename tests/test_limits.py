@@ -1,0 +1,208 @@
+"""Where a lens fails: each warning of zpnlos_cl.limits fires in its region and not outside it,
+reconstruct() emits each distinct one once, and the command line still works when they fire."""
+
+import os
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import zpnlos_cl
+from zpnlos_cl import Lens, point_capture, reconstruct
+from zpnlos_cl.errors import ZpnlosWarning
+from zpnlos_cl.limits import (HARMONIC_LIMITS, TRIMMED_APERTURE, alias_radius, aliased_fraction,
+                              first_harmonic, harmonic_depth, lens_warnings)
+
+N = 256
+DELTA = 2.0 / N  # the paper's wall: 2 m, 256² points
+PAPER_PLANES = np.linspace(0.5, 1.5, 256)
+NEAR_PLANES = np.linspace(0.1, 0.5, 16)
+ALL_LENSES = [Lens("rsd"), Lens("trimmed", window=2 * N - 1), Lens("fzp"), Lens("bzp"),
+              Lens("bzp", packed=False), Lens("szp")] + [Lens("pzp", bits=b) for b in range(1, 9)]
+
+
+def warn(lens, depths, lam_d=4.0, wall=N, size=2.0, photons=None):
+    return lens_warnings(lens, lam_d * size / wall, size / wall, (wall, wall), depths, photons)
+
+
+def test_paper_setting_warns_only_fzp_and_the_paper_trimmed_window():
+    # the paper's setting: λ = 4Δ, planes 0.5-1.5 m on a 2 m wall of 256² points
+    for lens in ALL_LENSES + [Lens("trimmed")]:  # default: complex64 match K = 179, ±0.70 m
+        messages = warn(lens, PAPER_PLANES)
+        if lens.name == "fzp":
+            assert len(messages) == 1 and messages[0].startswith("FZP")
+        else:
+            assert messages == [], (lens, messages)
+    # the paper's own match (K = 127, ±0.49 m) cannot focus the planes beyond 0.49 / 0.4 m
+    (message,) = warn(Lens("trimmed", window=127), PAPER_PLANES)
+    assert "127×127" in message and "1.23 m" in message
+    # RSD, sZP and the full trimmed window never warn, whatever the depth or wavelength
+    for lens in (Lens("rsd"), Lens("szp"), Lens("trimmed", window=2 * N - 1)):
+        for lam_d in (2.0, 2.5, 4.0, 8.0):
+            assert warn(lens, np.linspace(0.01, 3.0, 50), lam_d) == []
+
+
+def test_harmonic_aliasing_fires_for_near_planes_only():
+    for lens in (Lens("bzp"), Lens("fzp"), Lens("pzp", bits=1), Lens("pzp", bits=2)):
+        limit = harmonic_depth(lens, 4 * DELTA, DELTA, 1.0)
+        assert 0.15 < limit < 0.4  # measured: 0.34 m (bZP) and 0.22 m (2-bit) on a 2 m wall
+        near = [m for m in warn(lens, np.linspace(0.5 * limit, 1.5, 64)) if "harmonic" in m]
+        assert len(near) == 1 and "3rd harmonic" in near[0] and f"{limit:.3g} m" in near[0]
+        far = [m for m in warn(lens, np.linspace(1.01 * limit, 1.5, 64)) if "harmonic" in m]
+        assert far == []
+    # more phase bits push the failure nearer; beyond 4 bits none was measured
+    edges = [harmonic_depth(Lens("pzp", bits=b), 4 * DELTA, DELTA, 1.0) for b in (1, 2, 3, 4)]
+    assert edges == sorted(edges, reverse=True) and 0.05 < edges[3] < 0.1
+    assert warn(Lens("pzp", bits=4), [0.05, 0.5]) and not warn(Lens("pzp", bits=4), [0.08, 0.5])
+    for bits in range(5, 9):
+        assert warn(Lens("pzp", bits=bits), [0.01, 0.02]) == []
+
+
+def test_harmonic_aliasing_moves_out_as_the_wavelength_nears_two_samples():
+    bzp = Lens("bzp")
+    depths = [harmonic_depth(bzp, lam_d * DELTA, DELTA, 1.0) for lam_d in (2.0, 2.5, 3.0, 4.0, 6.0)]
+    assert depths == sorted(depths, reverse=True) and depths[-1] == 0.0  # 6Δ: 3·sinθ < 2 always
+    assert warn(bzp, PAPER_PLANES, lam_d=4.0) == []
+    (message,) = warn(bzp, PAPER_PLANES, lam_d=2.0)
+    assert "λ = 2Δ" in message and "0.5 m" in message
+
+
+def test_alias_geometry():
+    # 3·sinθ > λ/(2Δ) = 2 at λ = 4Δ: sinθ > 2/3, tanθ = 2/√5
+    assert alias_radius(3, 4 * DELTA, DELTA, 1.0) == pytest.approx(2 / np.sqrt(5))
+    assert alias_radius(3, 6 * DELTA, DELTA, 1.0) == np.inf
+    assert aliased_fraction(0.0, 1.0) == 1.0 and aliased_fraction(2.0, 1.0) == 0.0
+    assert aliased_fraction(0.5, 1.0) == pytest.approx(1 - np.pi / 16)
+    grid = np.linspace(-1, 1, 801)
+    r = np.hypot(*np.meshgrid(grid, grid))
+    assert aliased_fraction(1.2, 1.0) == pytest.approx(np.mean(r > 1.2), abs=3e-3)
+    assert [first_harmonic(Lens("pzp", bits=b)) for b in (1, 2, 3, 4)] == [3, 3, 7, 15]
+    assert first_harmonic(Lens("rsd")) is None and first_harmonic(Lens("szp")) is None
+    assert set(HARMONIC_LIMITS) == {"bzp", "fzp", 1, 2, 3, 4}
+
+
+def test_trimmed_window_too_small_to_focus():
+    small = Lens("trimmed", window=31)  # reaches ±0.12 m of a 2 m wall
+    (message,) = warn(small, PAPER_PLANES)
+    reach = 15 * DELTA
+    assert message.startswith("trimmed RSD: its 31×31 window")
+    assert f"{reach / TRIMMED_APERTURE:.3g} m" in message
+    # the same window is fine for planes nearer than reach / TRIMMED_APERTURE
+    assert warn(small, np.linspace(0.05, 0.99 * reach / TRIMMED_APERTURE, 8)) == []
+    # a window as large as the kernel is RSD: no warning at any depth
+    assert warn(Lens("trimmed", window=2 * N - 1), np.linspace(0.5, 5.0, 8)) == []
+    # the default (complex64 match, K = 179, ±0.70 m) holds to 1.39 m
+    assert warn(Lens("trimmed"), np.linspace(0.5, 1.35, 8)) == []
+
+
+def test_photon_budget():
+    # measured: below about N/20 photons per wall point (64²: 3.2, 256²: 12.8)
+    (message,) = warn(Lens("rsd"), PAPER_PLANES, wall=64, photons=1e4)  # 2.4 per point
+    assert message.startswith("photon noise") and "3.2" in message
+    assert warn(Lens("rsd"), PAPER_PLANES, wall=64, photons=3e4) == []  # 7.3 per point
+    assert warn(Lens("rsd"), PAPER_PLANES, wall=256, photons=3e5)  # 4.6 per point
+    assert warn(Lens("rsd"), PAPER_PLANES, wall=256, photons=1e7) == []
+    assert warn(Lens("rsd"), PAPER_PLANES, wall=64, photons=None) == []
+
+
+def test_warnings_are_distinct_sentences_in_plain_words():
+    messages = warn(Lens("fzp"), NEAR_PLANES, photons=10.0)
+    assert len(messages) == len(set(messages)) == 3
+    for message in messages:
+        assert isinstance(message, str) and message.endswith(".") and "\n" not in message
+
+
+# -- reconstruct() emits them ---------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def point_wall():
+    """A point 0.3 m in front of a 1 m, 32² wall (Δ = 1/32 m)."""
+    return point_capture([(0.05, 0.0, 0.3)], wall_size=1.0, wall_points=32)
+
+
+def recorded(capture, lens, **options):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        recon = reconstruct(capture, lens, **options)
+    return recon, [w for w in caught if issubclass(w.category, ZpnlosWarning)]
+
+
+def test_reconstruct_warns_once_per_distinct_message(device, point_wall):
+    near = np.linspace(0.02, 0.3, 24)  # many planes and batches, one warning each
+    _, caught = recorded(point_wall, "bzp", depths=near, device=device)
+    assert len(caught) == 1 and "harmonic" in str(caught[0].message)
+    assert caught[0].filename == __file__  # points at the caller, not the library
+    _, caught = recorded(point_wall, "fzp", depths=near, device=device)
+    texts = [str(w.message) for w in caught]
+    assert len(texts) == 2 == len(set(texts)) and texts[0].startswith("FZP")
+    # a virtual pulse (many frequencies) still warns once; NumPy and every storage alike
+    _, caught = recorded(point_wall, "bzp", depths=near, cycles=4, device=device)
+    assert len(caught) == 1
+    _, caught = recorded(point_wall, "bzp", depths=near, backend="numpy", storage="spatial")
+    assert len(caught) == 1
+
+
+def test_reconstruct_is_silent_outside_the_regions(device, point_wall):
+    paper_like = np.linspace(0.25, 0.75, 16)  # the paper's 0.5-1.5 m, on a 1 m wall
+    for lens in ("rsd", "bzp", "szp", "pzp"):
+        recon, caught = recorded(point_wall, lens, depths=paper_like, device=device)
+        assert caught == [], (lens, [str(w.message) for w in caught])
+        assert recon.volume.shape == (16, 32, 32)
+
+
+def test_warning_does_not_change_the_result(device, point_wall):
+    near = np.linspace(0.02, 0.3, 8)
+    warned, caught = recorded(point_wall, "bzp", depths=near, device=device)
+    assert caught
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ZpnlosWarning)
+        quiet = reconstruct(point_wall, "bzp", depths=near, device=device)
+    np.testing.assert_array_equal(warned.volume, quiet.volume)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ZpnlosWarning)  # users may make them errors
+        with pytest.raises(ZpnlosWarning):
+            reconstruct(point_wall, "bzp", depths=near, device=device)
+
+
+# -- the command line ----------------------------------------------------------------------------
+
+ENV = dict(os.environ, PYTHONPATH=str(Path(zpnlos_cl.__file__).resolve().parent.parent))
+
+
+def zpnlos(*args):
+    return subprocess.run([sys.executable, "-m", "zpnlos_cl", *map(str, args)],
+                          capture_output=True, text=True, timeout=300, env=ENV)
+
+
+def test_cli_unaffected_by_warnings(tmp_path):
+    capture = tmp_path / "point.h5"
+    assert zpnlos("synth", "point", "-o", capture, "--wall-points", "16", "--quiet").returncode == 0
+    out = tmp_path / "bzp.h5"
+    result = zpnlos("reconstruct", capture, "-o", out, "--lens", "bzp", "--z-min", "0.05",
+                    "--z-max", "0.5", "--planes", "6", "--json")
+    assert result.returncode == 0, result.stderr
+    assert out.is_file() and '"lens": "bzp"' in result.stdout  # stdout is the JSON, untouched
+    warned = [line for line in result.stderr.splitlines() if "harmonic" in line]
+    assert len(warned) == 1 and "bZP" in warned[0]  # once, on stderr only
+    # a quiet lens and geometry: nothing on stderr
+    result = zpnlos("reconstruct", capture, "-o", tmp_path / "rsd.h5", "--lens", "rsd",
+                    "--z-min", "0.5", "--z-max", "1.5", "--planes", "6", "--quiet")
+    assert result.returncode == 0 and result.stderr == "", result.stderr
+    # a user error is still one line on stderr, exit 2, even for a lens that would warn
+    result = zpnlos("reconstruct", capture, "-o", tmp_path / "x.h5", "--lens", "fzp",
+                    "--planes", "0", "--quiet")
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+def test_reconstruct_reads_the_photon_budget_of_rendered_captures(device):
+    from zpnlos_cl import render
+
+    noisy = render("point", wall_points=16, photons=20.0, device=device)  # 0.08 per point
+    _, caught = recorded(noisy, "rsd", z_min=0.5, z_max=1.5, planes=4, device=device)
+    assert [str(w.message).split(":")[0] for w in caught] == ["photon noise"]
+    clean = render("point", wall_points=16, device=device)
+    _, caught = recorded(clean, "rsd", z_min=0.5, z_max=1.5, planes=4, device=device)
+    assert caught == []
