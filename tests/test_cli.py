@@ -173,3 +173,14 @@ def test_ctrl_c_stops_cleanly_without_half_files(capture_file, tmp_path):
     assert process.returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
     assert os.listdir(tmp_path) == []
+
+
+def test_lens_warnings_are_plain_lines_and_quiet_silences_them(capture_file, tmp_path):
+    result = zpnlos("reconstruct", capture_file, "-o", tmp_path / "fzp.h5", "--lens", "fzp",
+                    "--planes", "6")
+    assert result.returncode == 0, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert lines and all(line.startswith("zpnlos reconstruct: warning: FZP") for line in lines)
+    quiet = zpnlos("reconstruct", capture_file, "-o", tmp_path / "fzp2.h5", "--lens", "fzp",
+                   "--planes", "6", "--quiet")
+    assert quiet.returncode == 0 and quiet.stderr == ""

@@ -411,10 +411,27 @@ def build_parser() -> Parser:
     return parser
 
 
+def show_warnings_plainly(prog: str, quiet: bool) -> None:
+    """Print library warnings (a lens used where it is known to fail) as ``PROG: warning: ...``
+    lines on stderr, without Python's source-line decoration; none with ``--quiet``."""
+    import warnings
+
+    from .errors import ZpnlosWarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ZpnlosWarning) and not quiet:
+            sys.stderr.write(f"{prog}: warning: {message}\n")
+        elif not issubclass(category, ZpnlosWarning):
+            sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+    warnings.showwarning = show
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``zpnlos`` console script; returns the exit status."""
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
+    show_warnings_plainly(f"zpnlos {args.command}", quiet=getattr(args, "quiet", False))
     if args.command == "bench":
         args.rest = extra + args.rest  # the benchmark parses its own options
     elif extra:
