@@ -184,3 +184,13 @@ def test_lens_warnings_are_plain_lines_and_quiet_silences_them(capture_file, tmp
     quiet = zpnlos("reconstruct", capture_file, "-o", tmp_path / "fzp2.h5", "--lens", "fzp",
                    "--planes", "6", "--quiet")
     assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+def test_bench_runs_the_benchmark_script_of_the_checkout(tmp_path):
+    root = Path(__file__).resolve().parent.parent
+    result = zpnlos("bench", "--help", cwd=root)
+    assert result.returncode == 0 and "--quick" in result.stdout
+    elsewhere = subprocess.run(
+        [sys.executable, "-m", "zpnlos_cl", "bench", "--quick"], capture_output=True, text=True,
+        env=dict(ENV, ZPNLOS_BENCH_DIR=str(tmp_path)), timeout=60)
+    assert_user_error(elsewhere, "no bench/run.py")

@@ -338,8 +338,10 @@ def cmd_demo(args) -> int:
 
 def cmd_bench(args) -> int:
     """Run the benchmark under bench/ (a checkout of zpnlos-cl is needed)."""
-    candidates = [Path(os.environ["ZPNLOS_BENCH_DIR"])] if os.environ.get("ZPNLOS_BENCH_DIR") else []
-    candidates += [Path.cwd() / "bench", Path(__file__).resolve().parent.parent / "bench"]
+    if os.environ.get("ZPNLOS_BENCH_DIR"):
+        candidates = [Path(os.environ["ZPNLOS_BENCH_DIR"])]
+    else:
+        candidates = [Path.cwd() / "bench", Path(__file__).resolve().parent.parent / "bench"]
     for folder in candidates:
         script = folder / "run.py"
         if script.is_file():
