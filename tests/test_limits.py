@@ -99,11 +99,13 @@ def test_trimmed_window_too_small_to_focus():
 
 
 def test_photon_budget():
-    # measured: below about N/20 photons per wall point (64²: 3.2, 256²: 12.8)
-    (message,) = warn(Lens("rsd"), PAPER_PLANES, wall=64, photons=1e4)  # 2.4 per point
-    assert message.startswith("photon noise") and "3.2" in message
-    assert warn(Lens("rsd"), PAPER_PLANES, wall=64, photons=3e4) == []  # 7.3 per point
-    assert warn(Lens("rsd"), PAPER_PLANES, wall=256, photons=3e5)  # 4.6 per point
+    # measured: below about N²/1400 photons per wall point (64²: 2.9, 128²: 11.7, 256²: 47)
+    (message,) = warn(Lens("rsd"), PAPER_PLANES, wall=64, photons=1e4)  # 2.4 per point: −12 %
+    assert message.startswith("photon noise") and "2.9" in message
+    assert warn(Lens("rsd"), PAPER_PLANES, wall=64, photons=3e4) == []  # 7.3 per point: −4 %
+    assert warn(Lens("rsd"), PAPER_PLANES, wall=128, photons=1e5)  # 6.1 per point: −17 %
+    assert warn(Lens("rsd"), PAPER_PLANES, wall=128, photons=3e5) == []  # 18 per point: −5 %
+    assert warn(Lens("rsd"), PAPER_PLANES, wall=256, photons=1e6)  # 15 per point: −22 %
     assert warn(Lens("rsd"), PAPER_PLANES, wall=256, photons=1e7) == []
     assert warn(Lens("rsd"), PAPER_PLANES, wall=64, photons=None) == []
 

@@ -33,11 +33,13 @@ over its peak, and the correlation of the letter's focus plane with its ground-t
   the wall, so a plane at depth z is imaged through a half-angle atan(a/z) only. Measured at
   z = 0.5, 1 and 1.5 m (the curves against a/z coincide): the letter's correlation falls below
   bZP's once a/z < 0.4 (``TRIMMED_APERTURE``) and to 0.84 of RSD's at a/z ≈ 0.35, 0.77 at 0.23.
-* **Photon noise.** Below about N/20 expected signal photons per wall point on an N × N wall
-  (``PHOTONS_PER_POINT_PER_SIDE``; 3 per point at 64², 6 at 128², 13 at 256²) every lens, RSD
-  included, lost more than a tenth of its letter correlation (64²: −12 % at 2.4 photons per
-  point; 128²: −16 % at 6.1). No lens's fault, but reconstruct() knows the budget of rendered
-  captures (``scene_info["noise"]``).
+* **Photon noise.** Below about N²/1400 expected signal photons per wall point on an N × N wall
+  (``PHOTONS_PER_POINT_PER_N2`` × N²: 3 per point at 64², 12 at 128², 46 at 256²) every lens,
+  RSD included, lost more than a tenth of the letter correlation it has without noise (RSD:
+  −4 % at 7.3 and −12 % at 2.4 photons per point on 64², −5 % at 18 and −17 % at 6.1 on 128²,
+  −22 % at 15 on 256²). The budget a fixed loss needs grows as N² per point (N⁴ in all), an
+  empirical fit over these three walls. No lens's fault, but reconstruct() knows the budget of
+  rendered captures (``scene_info["noise"]``).
 
 What the sweeps showed does *not* fail, so no warning is given: RSD, trimmed RSD and sZP at every
 λ down to the 2Δ limit (``reconstruct`` refuses shorter wavelengths); wide lateral offsets (every
@@ -62,8 +64,8 @@ HARMONIC_LIMITS = {"bzp": 0.3, "fzp": 0.3, 1: 0.3, 2: 0.15, 3: 0.04, 4: 0.01}
 # Trimmed RSD: warn for planes deeper than a / TRIMMED_APERTURE (a: the window's reach).
 TRIMMED_APERTURE = 0.4
 
-# Photon budget: warn below PHOTONS_PER_POINT_PER_SIDE × N expected photons per wall point.
-PHOTONS_PER_POINT_PER_SIDE = 0.05
+# Photon budget: warn below PHOTONS_PER_POINT_PER_N2 × N² expected photons per wall point.
+PHOTONS_PER_POINT_PER_N2 = 1.0 / 1400
 
 
 def first_harmonic(lens: Lens) -> int | None:
@@ -178,12 +180,12 @@ def lens_warnings(lens: Lens, wavelength: float, spacing, wall_shape, depths,
                 "window, a phase zone plate, or storage 'fly' (no bank at all).")
     if photons is not None and np.isfinite(photons) and photons > 0:
         per_point = float(photons) / (ny * nx)
-        needed = PHOTONS_PER_POINT_PER_SIDE * math.sqrt(ny * nx)
+        needed = PHOTONS_PER_POINT_PER_N2 * ny * nx
         if per_point < needed:
             out.append(
                 f"photon noise: the capture has about {per_point:.2g} expected signal photons per "
-                f"wall point, fewer than the {needed:.2g} (N/20 on an N × N wall) below which the "
-                "benchmark measured every lens, RSD included, losing more than a tenth of its "
+                f"wall point, fewer than the {needed:.2g} (N²/1400 on an N × N wall) below which "
+                "the benchmark measured every lens, RSD included, losing more than a tenth of its "
                 "correlation with the hidden scene. Collect more photons or use a coarser wall "
                 "grid.")
     return out
