@@ -161,18 +161,23 @@ def test_mistakes_exit_2_with_one_line_and_leave_no_file(capture_file, tmp_path,
     assert set(os.listdir(tmp_path)) == before
 
 
-def test_ctrl_c_stops_cleanly_without_half_files(capture_file, tmp_path):
-    out = tmp_path / "big.h5"
-    command = [sys.executable, "-m", "zpnlos_cl", "reconstruct", capture_file, "-o", out,
-               "--backend", "numpy", "--planes", "100000", "--quiet"]
+def test_ctrl_c_stops_cleanly_without_half_files(tmp_path):
+    capture = tmp_path / "wide.h5"
+    assert zpnlos("synth", "point", "-o", capture, "--wall-points", "48",
+                  "--quiet").returncode == 0
+    work = tmp_path / "work"
+    work.mkdir()
+    command = [sys.executable, "-m", "zpnlos_cl", "reconstruct", capture, "-o", work / "big.h5",
+               "--backend", "numpy", "--planes", "30000", "--quiet"]  # about half a minute
     process = subprocess.Popen(list(map(str, command)), stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, env=ENV)
-    time.sleep(4)
+    time.sleep(5)
+    assert process.poll() is None, "the reconstruction ended before it could be interrupted"
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
-    assert os.listdir(tmp_path) == []
+    assert os.listdir(work) == []
 
 
 def test_lens_warnings_are_plain_lines_and_quiet_silences_them(capture_file, tmp_path):
