@@ -372,8 +372,12 @@ def build_parser() -> Parser:
     demo.add_argument("-o", "--output", default="zpnlos-demo", help="output folder")
     demo.add_argument("--backend", default="opencl", choices=("opencl", "numpy"))
     add_render_options(demo)
-    demo.set_defaults(wall_points=128, z_min=None, z_max=None, planes=None)
-    demo.add_argument("--planes", type=int, default=None, help="number of depth planes")
+    demo.set_defaults(wall_points=128)
+    demo.add_argument("--z-min", type=float, default=0.5, help="nearest plane, metres "
+                      "(default 0.5, the paper's range around the R at 1 m)")
+    demo.add_argument("--z-max", type=float, default=1.5, help="farthest plane, metres")
+    demo.add_argument("--planes", type=int, default=None, help="number of depth planes "
+                      "(default: spaced by Δ)")
     demo.set_defaults(func=cmd_demo)
 
     devices = commands.add_parser("devices", parents=[common], help="list OpenCL devices")
