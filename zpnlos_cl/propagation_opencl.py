@@ -10,6 +10,9 @@ planes and per frequency:
 2. an inverse FFT;
 3. a crop to the voxels, then |Φ| (single frequency) or the pulse sum and its magnitude.
 
+Real lenses (FZP, bZP, sZP) have real, even kernels, so one forward FFT carries two planes
+(K1 + i K2) and ``pair_split.mako`` separates their spectra pointwise: half the forward FFTs.
+
 The transformations are the Mako snippets ``kernels_cl/*.mako``; the lens formulas are
 ``kernels_cl/lens_values.cl``, shared with the bank writer ``kernels_cl/lens_bank.cl``.
 """
