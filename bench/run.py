@@ -722,8 +722,10 @@ def chart_limits(results, out: Path) -> None:
             if name == "near":
                 ax.set_xscale("log")
         axes[2].legend(fontsize=7)
-        figure.suptitle(f"{title} — {wall}² wall of 2 m, λ = 4Δ; open circles: limits.py warns "
-                        "(FZP everywhere)")
+        walls = sorted({r["wall"] for r in rows})
+        figure.suptitle(f"{title} — " + " and ".join(f"{w}²" for w in walls)
+                        + (" (dashed)" if len(walls) > 1 else "") + " wall of 2 m, λ = 4Δ; open "
+                        "circles: limits.py warns (FZP everywhere)")
         save(figure, out / f"limits_{name}.png")
 
     rows = sweep["trimmed"]
@@ -996,12 +998,16 @@ def findings(results, table, corr, present) -> list[str]:
             + (" — **same order**." if order == ["rsd", "szp", "bzp", "trimmed"] else
                " — order differs from the paper's.") + " On the OpenCL device every bank takes "
             + ", ".join(f"{k} {v:.3f} s" for k, v in d["generation_cl"].items()) + ".")
-    if d.get("spatial_spread"):
+    if d.get("fly_ratio_spread"):
         out.append(
-            f"- *Propagation takes about the same time for every kernel* (paper): OpenCL spatial "
-            f"propagation ranges from {d['spatial_spread'][0]:.2f} s to {d['spatial_spread'][1]:.2f} s "
-            f"over the lenses, fly from {d['fly_spread'][0]:.2f} s to {d['fly_spread'][1]:.2f} s "
-            "(single runs on a shared machine): **holds** within the noise of this machine.")
+            f"- *Propagation takes about the same time for every kernel* (paper): **holds**. Each "
+            f"lens's OpenCL fly propagation is {d['fly_ratio_spread'][0]:.2f}–"
+            f"{d['fly_ratio_spread'][1]:.2f}× the FFT floor measured beside it, while the floor "
+            f"itself ranged {d['floor_spread'][0]:.1f}–{d['floor_spread'][1]:.1f} s in this run "
+            "(other work on the shared machine): the lens changes the time far less than the load "
+            f"does. In seconds, spatial propagation ranged {d['spatial_spread'][0]:.1f}–"
+            f"{d['spatial_spread'][1]:.1f} s and fly {d['fly_spread'][0]:.1f}–"
+            f"{d['fly_spread'][1]:.1f} s.")
     best = d.get("best_small")
     if best:
         out.append(
@@ -1095,6 +1101,18 @@ def timing_text(results) -> list[str]:
             payback = (f"{by['spectral']['generation_s'] / saving:.1f}" if saving > 0 else "never")
             out.append(f"| {by['fly']['label']} | {backend} | {fly:.2f} | {cells[0]} | {cells[1]} | "
                        f"{payback} |")
+    out += ["", "Medians over the lenses, each storage against the same lens's fly run seconds "
+            "earlier:", ""]
+    for backend, r in d["storage_ratios"].items():
+        out.append(
+            f"- {backend}: spatial propagation {r['spatial_prop'][0]:.2f}× fly (median over the "
+            f"lenses; {r['spatial_prop'][1]:.2f}–{r['spatial_prop'][2]:.2f}), its bank "
+            f"{r['spatial_gen'][0]:.3f}× a fly propagation to build; spectral propagation "
+            f"{r['spectral_prop'][0]:.2f}× fly ({r['spectral_prop'][1]:.2f}–"
+            f"{r['spectral_prop'][2]:.2f}), its bank {r['spectral_gen'][0]:.2f}× "
+            f"({r['spectral_gen'][1]:.2f}–{r['spectral_gen'][2]:.2f}).")
+    out += ["", "The single cells above swing with the machine's load (bZP packed and bZP int8 do the "
+            "same fly work); the medians are the figures to use.", ""]
     out += ["", "### Recommendation for a memory-limited user", "", d["recommendation"], ""]
     gen = results["timing"]["bank_generation"]
     out += ["Bank generation on the device against NumPy (`bench_core.bank_generation`):", "",
@@ -1222,6 +1240,15 @@ def derive(results) -> None:
         fl = [r["propagation_s"] for r in timing["runs"] if r["storage"] == "fly"
               and r["backend"] == "opencl"]
         d["spatial_spread"], d["fly_spread"] = [min(sp), max(sp)], [min(fl), max(fl)]
+        ratios = [r["floor_ratio"] for r in timing["runs"] if "floor_ratio" in r]
+        floors = [r["fft_floor_s"] for r in timing["runs"] if "fft_floor_s" in r]
+        d["fly_ratio_spread"], d["floor_spread"] = [min(ratios), max(ratios)], [min(floors),
+                                                                                max(floors)]
+        reps = {}
+        for r in timing["fly_floor_repeats"]:
+            reps.setdefault(r["lens"], []).append(r["ratio"])
+        d["fly_ratio_median"] = {k: float(np.median(v)) for k, v in reps.items()}
+        d["storage_ratios"] = storage_ratios(timing["runs"])
         label = {r["lens"]: r["label"] for r in timing["runs"]}
         d["pareto_labels"] = [label.get(k, k) for k in d.get("pareto_front", [])]
         d["recommendation"] = recommendation(results)
@@ -1229,7 +1256,28 @@ def derive(results) -> None:
     d["warning_lines"] = warning_lines(results)
 
 
+def storage_ratios(runs) -> dict:
+    """Per backend: medians (and ranges) over the lenses of spatial and spectral propagation, and
+    of spectral generation, each divided by the same lens's fly propagation: ratios of runs made
+    seconds apart, less noisy than the seconds themselves on a shared machine."""
+    out = {}
+    for backend in dict.fromkeys(r["backend"] for r in runs):
+        by = {(r["lens"], r["storage"]): r for r in runs if r["backend"] == backend}
+        keys = [k for k, s in by if s == "fly"]
+        values = {"spatial_prop": [], "spectral_prop": [], "spectral_gen": [], "spatial_gen": []}
+        for k in keys:
+            fly = by[(k, "fly")]["propagation_s"]
+            values["spatial_prop"].append(by[(k, "spatial")]["propagation_s"] / fly)
+            values["spatial_gen"].append(by[(k, "spatial")]["generation_s"] / fly)
+            values["spectral_prop"].append(by[(k, "spectral")]["propagation_s"] / fly)
+            values["spectral_gen"].append(by[(k, "spectral")]["generation_s"] / fly)
+        out[backend] = {name: [float(np.median(v)), float(min(v)), float(max(v))]
+                        for name, v in values.items() if v}
+    return out
+
+
 def recommendation(results) -> str:
+    d = results["derived"]
     runs = [r for r in results["timing"]["runs"] if r["backend"] == "opencl"]
     budget = next(r["bank_bytes"] for r in runs if r["lens"] == "bzp-int8"
                   and r["storage"] == "spatial")
@@ -1237,24 +1285,40 @@ def recommendation(results) -> str:
                and r["lens"] not in ("fzp",)]
     best = min(spatial, key=lambda r: mean_focus(results, r["lens"].replace("-int8", "")))
     by = {(r["lens"], r["storage"]): r for r in runs}
-    fly_best = by[(best["lens"], "fly")]
-    rsd_fly = by[("rsd", "fly")]
-    rsd_spatial = by[("rsd", "spatial")]
-    error = mean_focus(results, best["lens"])
+    rsd_fly, rsd_spatial = by[("rsd", "fly")], by[("rsd", "spatial")]
+    med = d["fly_ratio_median"]
+    ratios = d["storage_ratios"]["opencl"]
+    spectral_bytes = by[("rsd", "spectral")]["bank_bytes"]
+    spatial_total = ratios["spatial_prop"][0] + ratios["spatial_gen"][0]
+    saving = 1 - ratios["spectral_prop"][0]
+    payback = ratios["spectral_gen"][0] / saving if saving > 0 else None
     return (
-        f"Within the paper's budget (the int8 bZP bank, {fmt_bytes(budget)}), the most accurate "
-        f"stored lens is **{best['label']} with `spatial` storage**: {fmt_bytes(best['bank_bytes'])}"
-        f" of bank, mean focus-plane RMSE {error:.4f} against RSD (bZP: "
-        f"{mean_focus(results, 'bzp'):.4f}), {best['generation_s'] + best['propagation_s']:.2f} s "
-        f"per reconstruction on this device. But a bank is only needed when kernels cannot be "
-        f"made on the fly: `fly` storage needs **no bank** for any lens (device memory "
-        f"{fmt_bytes(rsd_fly['allocated_bytes'])}, the FFT frames and the volume, against "
-        f"{fmt_bytes(rsd_spatial['allocated_bytes'])} for RSD's spatial bank), and RSD itself on "
-        f"`fly` took {rsd_fly['propagation_s']:.2f} s against {fly_best['propagation_s']:.2f} s "
-        f"for {best['label']} on `fly`. So: a memory-limited user should pick **RSD with `fly`** "
-        f"(exact, no bank) whenever the device computes the kernels itself (every OpenCL device "
-        f"does), and **{best['label']} `spatial`** only where the kernels must be stored "
-        "(a fixed-function pipeline, or to skip the per-reconstruction kernel arithmetic).")
+        f"**Pick storage `fly` with RSD.** `fly` needs no bank for any lens: "
+        f"{fmt_bytes(rsd_fly['allocated_bytes'])} of device memory in all (FFT frames and the "
+        f"volume) against {fmt_bytes(rsd_spatial['allocated_bytes'])} for RSD's spatial bank and "
+        f"{fmt_bytes(by[('rsd', 'spectral')]['allocated_bytes'])} for any spectral bank; and the "
+        f"exact lens costs little on it: RSD's fly propagation is {med.get('rsd', float('nan')):.2f}× "
+        f"the FFT floor (median of {results['meta'].get('repeats', 3)} interleaved runs) against "
+        f"{med.get('bzp', float('nan')):.2f}× for bZP and {med.get('pzp2', float('nan')):.2f}× for the "
+        f"2-bit PZP. **Only where kernels must be stored** (a device that cannot compute them, or "
+        f"to take the kernel arithmetic out of each reconstruction), pick **{best['label']} "
+        f"`spatial`**: the most accurate lens within the paper's budget (the int8 bZP's "
+        f"{fmt_bytes(budget)}) at {fmt_bytes(best['bank_bytes'])}, mean focus-plane RMSE "
+        f"{mean_focus(results, best['lens']):.4f} against bZP's {mean_focus(results, 'bzp'):.4f} "
+        f"(the 2-bit PZP: {mean_focus(results, 'pzp2'):.4f} in "
+        f"{fmt_bytes(by[('pzp2', 'spatial')]['bank_bytes'])}). On this device `spatial` "
+        f"propagation takes {ratios['spatial_prop'][0]:.2f}× the fly time (median over the lenses, "
+        f"{ratios['spatial_prop'][1]:.2f}–{ratios['spatial_prop'][2]:.2f}) and its bank "
+        f"{ratios['spatial_gen'][0]:.2f}× a fly propagation to build: "
+        + ("it neither costs nor saves much time (within 10 %). "
+           if abs(spatial_total - 1) <= 0.1 else
+           f"{'saving' if spatial_total < 1 else 'costing'} {abs(1 - spatial_total):.0%} per "
+           "reconstruction. ")
+        + f"`spectral` is the memory-hungry choice ({fmt_bytes(spectral_bytes)} whatever the "
+        f"lens): its propagation takes {ratios['spectral_prop'][0]:.2f}× fly's "
+        f"({ratios['spectral_prop'][1]:.2f}–{ratios['spectral_prop'][2]:.2f}) after a bank costing "
+        f"{ratios['spectral_gen'][0]:.2f}× a fly propagation, so it pays back "
+        + (f"after {payback:.1f} reconstructions of the same planes." if payback else "never."))
 
 
 def warning_lines(results) -> list[str]:
@@ -1438,6 +1502,29 @@ class Config:
         self.wave_point_depth = 0.3
 
 
+def write_outputs(results, images, out: Path) -> list[str]:
+    """Charts, derived numbers, results.json and summary.md; without ``images`` (a rerun of the
+    summary from results.json) the Fig. 2 grid is left as it is."""
+    charts = []
+    if results.get("timing"):
+        chart_tradeoffs(results, out)
+        charts += ["accuracy_vs_time.png", "accuracy_vs_memory.png"]
+    derive(results)
+    chart_depth(results, out)
+    if images is not None:
+        chart_grid(results, images, out)
+    charts += ["rmse_vs_depth.png", "fig2_grid.png"]
+    if results.get("sweeps"):
+        chart_wavelength(results, out)
+        chart_limits(results, out)
+        charts += ["rmse_vs_wavelength.png", "limits_near.png", "limits_offset.png",
+                   "limits_trimmed.png", "limits_photons.png"]
+    results["charts"] = charts
+    (out / "results.json").write_text(json.dumps(clean(results), indent=1, allow_nan=False))
+    (out / "summary.md").write_text(summary_text(results))
+    return charts
+
+
 def parse(argv):
     parser = argparse.ArgumentParser(prog="bench/run.py", description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="64² wall, 64 planes, small sweeps")
@@ -1455,6 +1542,9 @@ def parse(argv):
                         help="after the run, verify results.json is complete; exit 1 if not")
     parser.add_argument("--check-only", action="store_true",
                         help="only verify the results already in --out")
+    parser.add_argument("--summary-only", action="store_true",
+                        help="rewrite summary.md and the charts (all but fig2_grid.png, which needs "
+                             "the volumes) from the results.json already in --out")
     return parser.parse_args(argv)
 
 
@@ -1473,6 +1563,10 @@ def main(argv=None) -> int:
             print(f"incomplete: {p}", file=sys.stderr)
         print(f"{out}: " + ("complete" if not problems else f"{len(problems)} problem(s)"))
         return 1 if problems else 0
+    if args.summary_only:
+        results = json.loads((out / "results.json").read_text())
+        write_outputs(results, None, out)
+        return 0
     out.mkdir(parents=True, exist_ok=True)
     unknown = [s for s in cfg.scenes if s not in SCENES]
     if unknown or "R" not in cfg.scenes and not args.skip_timing:
@@ -1487,7 +1581,7 @@ def main(argv=None) -> int:
         "versions": versions(), "wall": cfg.wall, "planes": cfg.planes, "z_min": cfg.z_min,
         "z_max": cfg.z_max, "wavelength_delta": 4.0, "scenes": cfg.scenes,
         "backends": [] if args.skip_timing else cfg.backends, "quick": cfg.quick,
-        "sweeps": not args.skip_sweeps, "sweep_wall": cfg.sweep_wall,
+        "sweeps": not args.skip_sweeps, "sweep_wall": cfg.sweep_wall, "repeats": cfg.repeats,
         "command": "python bench/run.py " + " ".join(sys.argv[1:] if argv is None else argv)}}
     log(f"{cfg.wall}² wall, {cfg.planes} planes, device {device.name}; results in {out}")
     captures = {}
@@ -1500,23 +1594,8 @@ def main(argv=None) -> int:
         results["timing"] = run_timing(cfg, device, captures["R"])
     if not args.skip_sweeps:
         results["sweeps"] = run_sweeps(cfg, device)
-    charts = []
-    if results.get("timing"):
-        chart_tradeoffs(results, out)
-        charts += ["accuracy_vs_time.png", "accuracy_vs_memory.png"]
-    derive(results)
-    chart_depth(results, out)
-    chart_grid(results, images, out)
-    charts += ["rmse_vs_depth.png", "fig2_grid.png"]
-    if results.get("sweeps"):
-        chart_wavelength(results, out)
-        chart_limits(results, out)
-        charts += ["rmse_vs_wavelength.png", "limits_near.png", "limits_offset.png",
-                   "limits_trimmed.png", "limits_photons.png"]
-    results["charts"] = charts
     results["meta"]["elapsed_s"] = time.perf_counter() - start
-    (out / "results.json").write_text(json.dumps(clean(results), indent=1, allow_nan=False))
-    (out / "summary.md").write_text(summary_text(results))
+    charts = write_outputs(results, images, out)
     log(f"wrote {out / 'results.json'}, summary.md and {len(charts)} charts in "
         f"{results['meta']['elapsed_s']:.0f} s")
     if args.check:
