@@ -169,8 +169,11 @@ def test_ctrl_c_stops_cleanly_without_half_files(tmp_path):
     work.mkdir()
     command = [sys.executable, "-m", "zpnlos_cl", "reconstruct", capture, "-o", work / "big.h5",
                "--backend", "numpy", "--planes", "30000", "--quiet"]  # about half a minute
+    # a background CI job may inherit SIGINT ignored; give the child the default disposition so
+    # that Python installs its KeyboardInterrupt handler, as in a terminal
     process = subprocess.Popen(list(map(str, command)), stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, env=ENV)
+                               stderr=subprocess.PIPE, text=True, env=ENV,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(5)
     assert process.poll() is None, "the reconstruction ended before it could be interrupted"
     process.send_signal(signal.SIGINT)

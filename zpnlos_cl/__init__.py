@@ -9,7 +9,7 @@ Data flows one way: capture -> phasor field -> propagation with a lens -> volume
 """
 
 from .captures import Capture, wall_axis
-from .errors import CaptureError, DeviceError, OptionError, ZpnlosError
+from .errors import CaptureError, DeviceError, OptionError, ZpnlosError, ZpnlosWarning
 from .lenses import LENS_NAMES, Lens, matched_window
 from .metrics import correlation, peak_position, plane_rmse, psnr, rmse
 from .propagation import STORAGES
@@ -21,7 +21,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BACKENDS", "LENS_NAMES", "STORAGES", "Capture", "CaptureError", "DeviceError", "Lens",
-    "OptionError", "Reconstruction", "VolumeGrid", "ZpnlosError", "correlation", "depth_planes",
+    "OptionError", "Reconstruction", "VolumeGrid", "ZpnlosError", "ZpnlosWarning", "correlation",
+    "depth_planes",
     "matched_window", "peak_position", "plane_rmse", "point_capture", "psnr", "reconstruct",
     "rmse", "wall_axis",
 ]
