@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .captures import Capture
+from .captures import Capture, bin_ranges
 from .errors import CaptureError, OptionError
 
 H_FORMATS = {"UNKNOWN": 0, "T_Sx_Sy": 1, "T_Lx_Ly_Sx_Sy": 2, "T_Si": 3, "T_Li_Si": 4}
@@ -89,9 +89,7 @@ class LazyH:
 
 def bin_blocks(n_bins: int, bytes_per_bin: int):
     """Ranges ``(k0, k1)`` of about BLOCK_BYTES each."""
-    step = max(1, BLOCK_BYTES // max(1, bytes_per_bin))
-    for k0 in range(0, n_bins, step):
-        yield k0, min(n_bins, k0 + step)
+    return bin_ranges(n_bins, bytes_per_bin, BLOCK_BYTES)
 
 
 def check_finite(H, source: str) -> None:

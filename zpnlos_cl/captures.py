@@ -104,6 +104,14 @@ class Capture:
         return d_laser + d_sensor
 
 
+def bin_ranges(n_bins: int, bytes_per_bin: int, budget: int):
+    """Ranges ``(k0, k1)`` of time bins holding about ``budget`` bytes each (at least one bin),
+    for reading, sending or writing H a block at a time."""
+    step = max(1, budget // max(1, bytes_per_bin))
+    for k0 in range(0, n_bins, step):
+        yield k0, min(n_bins, k0 + step)
+
+
 def _step(axis: np.ndarray) -> float:
     return float(axis[1] - axis[0]) if len(axis) > 1 else 1.0
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .captures import Capture
+from .captures import Capture, bin_ranges
 from .errors import CaptureError, OptionError
 
 CHUNK_BYTES = 64 * 2**20  # histogram bytes read (and sent to the device) per step
@@ -112,9 +112,7 @@ def sensor_phase(capture: Capture, frequencies: Frequencies) -> np.ndarray | Non
 def time_chunks(capture: Capture):
     """Bin ranges ``(k0, k1)`` holding about CHUNK_BYTES of float32 histograms each."""
     ny, nx = capture.shape
-    step = max(1, CHUNK_BYTES // (4 * ny * nx))
-    for k0 in range(0, capture.n_bins, step):
-        yield k0, min(capture.n_bins, k0 + step)
+    return bin_ranges(capture.n_bins, 4 * ny * nx, CHUNK_BYTES)
 
 
 def read_bins(capture: Capture, k0: int, k1: int) -> np.ndarray:

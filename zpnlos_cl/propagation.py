@@ -251,11 +251,16 @@ class NumpyPropagator:
             return self.bank[f_index][p0:p1]
         return np.fft.fft2(self._kernels(f_index, p0, p1), s=self.geometry.fft_shape)
 
-    def fields(self, fields: np.ndarray, p0: int, p1: int) -> np.ndarray:
-        """Complex fields Φ_f of planes p0..p1−1 for every frequency, (F, p1 − p0, Ny, Nx)."""
+    def fields(self, fields: np.ndarray, p0: int, p1: int,
+               spectra: np.ndarray | None = None) -> np.ndarray:
+        """Complex fields Φ_f of planes p0..p1−1 for every frequency, (F, p1 − p0, Ny, Nx).
+
+        ``spectra``: the padded fields' FFTs, if already computed (``propagate`` does it once).
+        """
         ny, nx = self.geometry.wall_shape
         cy, cx = self.geometry.centre
-        spectra = np.fft.fft2(fields, s=self.geometry.fft_shape)
+        if spectra is None:
+            spectra = np.fft.fft2(fields, s=self.geometry.fft_shape)
         out = np.empty((len(self.frequencies), p1 - p0, ny, nx), np.complex128)
         for f_index in range(len(self.frequencies)):
             frame = np.fft.ifft2(self._spectra(f_index, p0, p1) * spectra[f_index][None])
@@ -266,8 +271,9 @@ class NumpyPropagator:
         """The volume |Φ| (or the pulse's |Σ_f …|), float32 ``[z, y, x]``."""
         start = time.perf_counter()
         volume = np.empty(self.grid.shape, np.float32)
+        spectra = np.fft.fft2(fields, s=self.geometry.fft_shape)
         for p0, p1 in self.batches:
-            planes = self.fields(fields, p0, p1)
+            planes = self.fields(fields, p0, p1, spectra)
             if self.frequencies.is_pulse:
                 planes = (planes * self._pulse_phases(p0, p1)).sum(axis=0)
             else:
