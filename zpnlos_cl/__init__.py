@@ -8,7 +8,7 @@ Data flows one way: capture -> phasor field -> propagation with a lens -> volume
 >>> recon.volume.shape, recon.device, recon.timings["total"]
 """
 
-from .captures import Capture, wall_axis
+from .captures import Capture, MultiLaserCapture, wall_axis
 from .errors import CaptureError, DeviceError, OptionError, ZpnlosError, ZpnlosWarning
 from .lenses import LENS_NAMES, Lens, matched_window
 from .metrics import correlation, peak_position, plane_rmse, psnr, rmse
@@ -21,7 +21,7 @@ from .volumes import VolumeGrid, depth_planes
 __version__ = "0.1.0"
 
 __all__ = [
-    "BACKENDS", "LENS_NAMES", "STORAGES", "Capture", "CaptureError", "DeviceError", "Lens",
+    "BACKENDS", "LENS_NAMES", "STORAGES", "Capture", "CaptureError", "MultiLaserCapture", "DeviceError", "Lens",
     "OptionError", "Reconstruction", "VolumeGrid", "ZpnlosError", "ZpnlosWarning", "correlation",
     "depth_planes",
     "matched_window", "parse_size", "peak_position", "plane_rmse", "point_capture", "psnr",

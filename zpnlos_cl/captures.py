@@ -1,4 +1,13 @@
-"""The capture: a time-resolved measurement of the relay wall from one laser point.
+"""The capture: a time-resolved measurement of the relay wall.
+
+Three kinds of capture (``shared/PHYSICS.md``, "Confocal and multi-laser captures"):
+
+* :class:`Capture` with ``confocal=False``: one laser point x_l, every wall point x_s sensed;
+  hidden path t = |x_l − x_v| + |x_v − x_s|.
+* :class:`Capture` with ``confocal=True``: laser and sensor share each wall point x_s (``laser``
+  is None); hidden path t = 2 |x_v − x_s|.
+* :class:`MultiLaserCapture`: several non-confocal captures of the same wall, one per laser
+  point, reconstructed one at a time or combined coherently.
 
 Conventions (``shared/PHYSICS.md``): lengths and times are metres of optical path (c = 1); the wall
 is the plane z = 0 and the hidden scene lies at z > 0; the sensor grid is a regular lattice of
@@ -21,14 +30,15 @@ from .errors import CaptureError
 
 @dataclass(frozen=True)
 class Capture:
-    """A single-laser, non-confocal transient capture of a planar relay wall.
+    """A single-laser (or confocal) transient capture of a planar relay wall.
 
     Attributes:
         H: transient histograms, shape ``(T, Ny, Nx)``, any array-like that slices along the
             first axis (a NumPy array, a memory map or an ``h5py`` dataset).
         sensor_x: x coordinate of each wall column, metres, shape ``(Nx,)``, evenly spaced.
         sensor_y: y coordinate of each wall row, metres, shape ``(Ny,)``, evenly spaced.
-        laser: the illuminated wall point x_l, metres, shape ``(3,)`` with z = 0.
+        laser: the illuminated wall point x_l, metres, shape ``(3,)`` with z = 0; None for a
+            confocal capture (the laser follows the sensor).
         delta_t: bin width, metres of optical path.
         t_start: path length of bin 0, metres.
         t_accounts_first_and_last_bounces: when true, the paths device -> x_l and x_s -> device
@@ -36,6 +46,7 @@ class Capture:
         laser_device: position of the laser device, metres (needed when the flag above is set).
         sensor_device: position of the sensor device (SPAD), metres (likewise).
         scene_info: free-form description of the scene (ground truth for synthetic captures).
+        confocal: laser and sensor share each wall point (hidden path 2 |x_v − x_s|).
     """
 
     H: Any
@@ -48,11 +59,14 @@ class Capture:
     laser_device: np.ndarray | None = None
     sensor_device: np.ndarray | None = None
     scene_info: dict = field(default_factory=dict)
+    confocal: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensor_x", np.asarray(self.sensor_x, dtype=np.float64))
         object.__setattr__(self, "sensor_y", np.asarray(self.sensor_y, dtype=np.float64))
-        object.__setattr__(self, "laser", np.asarray(self.laser, dtype=np.float64).reshape(-1))
+        object.__setattr__(self, "confocal", bool(self.confocal))
+        if self.laser is not None:
+            object.__setattr__(self, "laser", np.asarray(self.laser, dtype=np.float64).reshape(-1))
         for name in ("laser_device", "sensor_device"):
             value = getattr(self, name)
             if value is not None:
@@ -92,17 +106,93 @@ class Capture:
         return self.t_start + self.delta_t * np.arange(self.n_bins, dtype=np.float64)
 
     def bounce_paths(self) -> np.ndarray:
-        """Per-sensor path (device -> x_l) + (x_s -> device) inside t, metres, shape (Ny, Nx).
+        """Per-sensor path (device -> x_l) + (x_s -> device) inside t, metres, shape (Ny, Nx);
+        for a confocal capture x_l = x_s.
 
         Zero when ``t_accounts_first_and_last_bounces`` is false.
         """
         if not self.t_accounts_first_and_last_bounces:
             return np.zeros(self.shape)
         xs, ys = np.meshgrid(self.sensor_x, self.sensor_y)
-        d_laser = float(np.linalg.norm(self.laser - self.laser_device))
-        sd = self.sensor_device
+        sd, ld = self.sensor_device, self.laser_device
         d_sensor = np.sqrt((xs - sd[0]) ** 2 + (ys - sd[1]) ** 2 + sd[2] ** 2)
+        if self.confocal:
+            d_laser = np.sqrt((xs - ld[0]) ** 2 + (ys - ld[1]) ** 2 + ld[2] ** 2)
+        else:
+            d_laser = float(np.linalg.norm(self.laser - ld))
         return d_laser + d_sensor
+
+
+@dataclass(frozen=True)
+class MultiLaserCapture:
+    """Several non-confocal captures of one wall, one per laser point (tal's ``T_Lx_Ly_Sx_Sy`` /
+    ``T_Li_Sx_Sy``, Z-NLOS exhaustive scans).
+
+    Attributes:
+        captures: one :class:`Capture` per laser, all on the same sensor grid, bins and device
+            positions (their H may be lazy views of one file's dataset).
+    """
+
+    captures: tuple
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "captures", tuple(self.captures))
+        validate_lasers(self.captures)
+
+    def __len__(self) -> int:
+        return len(self.captures)
+
+    def __getitem__(self, k: int) -> Capture:
+        return self.captures[k]
+
+    def __iter__(self):
+        return iter(self.captures)
+
+    @property
+    def lasers(self) -> np.ndarray:
+        """The laser points, metres, shape ``(L, 3)``."""
+        return np.stack([c.laser for c in self.captures])
+
+    @property
+    def first(self) -> Capture:
+        """The first laser's capture (its sensor grid, bins and flags are every laser's)."""
+        return self.captures[0]
+
+    def laser_capture(self, k: int) -> Capture:
+        """Laser ``k``'s capture (0-based); CaptureError naming the valid range otherwise."""
+        if int(k) != k or not 0 <= k < len(self.captures):
+            raise CaptureError(f"laser {k} does not exist; this capture has lasers 0 to "
+                               f"{len(self.captures) - 1}")
+        return self.captures[int(k)]
+
+    def __getattr__(self, name: str):
+        # The shared description (shape, spacing, delta, n_bins, delta_t, t_start, times, ...)
+        # is the first laser's.
+        if name.startswith("__") or name == "captures":
+            raise AttributeError(name)
+        if name in ("laser", "H"):
+            raise AttributeError(
+                f"a multi-laser capture has no single {name}; use .lasers / .captures or "
+                "laser_capture(k)")
+        return getattr(self.captures[0], name)
+
+
+def validate_lasers(captures) -> None:
+    """Check that a multi-laser capture's lasers share one wall, bins and flags."""
+    if len(captures) < 1:
+        raise CaptureError("a multi-laser capture needs at least one laser")
+    first = captures[0]
+    for k, c in enumerate(captures):
+        if not isinstance(c, Capture) or c.confocal:
+            raise CaptureError(f"laser {k} is not a non-confocal Capture; every laser of a "
+                               "multi-laser capture is one")
+        same = (c.shape == first.shape and np.allclose(c.sensor_x, first.sensor_x)
+                and np.allclose(c.sensor_y, first.sensor_y) and c.n_bins == first.n_bins
+                and c.delta_t == first.delta_t and c.t_start == first.t_start
+                and c.t_accounts_first_and_last_bounces == first.t_accounts_first_and_last_bounces)
+        if not same:
+            raise CaptureError(f"laser {k} has another sensor grid, bins or device-path flag "
+                               "than laser 0; a multi-laser capture shares them")
 
 
 def bin_ranges(n_bins: int, bytes_per_bin: int, budget: int):
@@ -148,9 +238,15 @@ def validate(capture: Capture) -> None:
             raise CaptureError(
                 f"{name} is not an evenly spaced increasing axis; the sensor grid must be a "
                 "regular planar lattice")
-    if capture.laser.shape != (3,) or not np.all(np.isfinite(capture.laser)):
+    if capture.confocal:
+        if capture.laser is not None:
+            raise CaptureError("a confocal capture has no separate laser point; give laser=None")
+    elif capture.laser is None:
+        raise CaptureError("a non-confocal capture needs its laser point; give laser=(x, y, 0) "
+                           "or set confocal=True")
+    elif capture.laser.shape != (3,) or not np.all(np.isfinite(capture.laser)):
         raise CaptureError(f"laser must be one finite point (x, y, z), got {capture.laser}")
-    if abs(capture.laser[2]) > 1e-6:
+    elif abs(capture.laser[2]) > 1e-6:
         raise CaptureError(
             f"the laser point has z = {capture.laser[2]:g} m; it must lie on the wall plane z = 0")
     if not (np.isfinite(capture.delta_t) and capture.delta_t > 0):

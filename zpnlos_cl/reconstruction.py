@@ -137,6 +137,8 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
           planes: int | None = None) -> Setup:
     """Check the options of :func:`reconstruct` (same arguments) and decide what it models;
     warns (:class:`ZpnlosWarning`) where the lens is known to fail."""
+    if not isinstance(capture, Capture) or capture.confocal:
+        raise OptionError("confocal and multi-laser captures are not reconstructed yet")
     if isinstance(lens, Lens):
         if (bits, window, packed) != (None, None, None):
             raise OptionError("give bits, window and packing in the Lens, not beside it")
