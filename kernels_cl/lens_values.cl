@@ -55,3 +55,29 @@ inline int in_window(int oy, int ox, int wy, int wx)
 {
     return abs(oy) <= (wy - 1) / 2 && abs(ox) <= (wx - 1) / 2;
 }
+
+// The "asm" storage's transfer function (zpnlos_cl/lenses.py, rsd_transfer): the band-limited
+// angular spectrum of the RSD lens, (i / s) exp(-2 pi i z f^2 / (s + 1/lambda)) / (sy sx) with
+// s = sqrt(1/lambda^2 - f^2), times exp(-2 pi i (my cy / fy + mx cx / fx)) (the kernel centre's
+// place in the frame), at sample (my, mx) of an (fy, fx) frame of samples (sy, sx) metres apart.
+// Zero outside the band |f_x| z <= reach_x s, |f_y| z <= reach_y s (reach: the kernel lattice's
+// negative- and positive-side offsets, metres, as (y-, y+, x-, x+)), formed as rsd_band forms it.
+inline float2 rsd_transfer(int my, int mx, int fy, int fx, int cy, int cx, float sy, float sx,
+                           float4 reach, float z, float inv_lam)
+{
+    float qy = (float)(2 * my < fy ? my : my - fy) / ((float)fy * sy);
+    float qx = (float)(2 * mx < fx ? mx : mx - fx) / ((float)fx * sx);
+    float f2 = qx * qx + qy * qy;
+    float s2 = inv_lam * inv_lam - f2;
+    float s = sqrt(fmax(s2, 0.0f));
+    float reach_y = qy < 0.0f ? reach.x : reach.y;
+    float reach_x = qx < 0.0f ? reach.z : reach.w;
+    if (!(s2 > 0.0f) || fabs(qx) * z > reach_x * s || fabs(qy) * z > reach_y * s)
+        return (float2)(0.0f, 0.0f);
+    float turns = z * f2 / (s + inv_lam);
+    turns -= floor(turns);
+    float shift = (float)((my * cy) % fy) / (float)fy + (float)((mx * cx) % fx) / (float)fx;
+    float half_turns = 0.5f - 2.0f * (turns + shift);  // i = exp(i pi / 2)
+    float amplitude = 1.0f / (s * sy * sx);
+    return (float2)(amplitude * cospi(half_turns), amplitude * sinpi(half_turns));
+}

@@ -13,7 +13,8 @@ frequency: the illumination phase then has modulus 1 and drops out of |·|).
 import numpy as np
 import pytest
 
-from zpnlos_cl import STORAGES, Capture, reconstruct
+from zpnlos_cl import Capture, reconstruct
+from zpnlos_cl.storage import KERNEL_STORAGES
 from zpnlos_cl.phasor_field import virtual_pulse
 
 TOLERANCE = 1e-4  # of the volume maximum
@@ -95,7 +96,7 @@ def non_square():
     return point_histograms([(0.12, -0.06, 0.4)], x, y, (-0.1, 0.05), 4 * 0.05 / 8, n_bins=70)
 
 
-@pytest.mark.parametrize("storage", STORAGES)
+@pytest.mark.parametrize("storage", KERNEL_STORAGES)
 @pytest.mark.parametrize("lens", ["rsd", "bzp"])
 def test_opencl_on_a_non_square_wall_equals_numpy(non_square, device, lens, storage):
     depths = np.array([0.3, 0.4, 0.5])

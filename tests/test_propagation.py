@@ -4,7 +4,8 @@ OpenCL path equals the NumPy reference to float32 precision for every lens and s
 import numpy as np
 import pytest
 
-from zpnlos_cl import LENS_NAMES, STORAGES, Lens, point_capture, reconstruct
+from zpnlos_cl import LENS_NAMES, Lens, point_capture, reconstruct
+from zpnlos_cl.storage import KERNEL_STORAGES
 from zpnlos_cl.backends import open_backend
 from zpnlos_cl.backends.numpy import spatial_bank
 from zpnlos_cl.geometry import next_power_of_two, next_smooth, plane_geometry
@@ -72,7 +73,7 @@ def test_opencl_fft_convolution_equals_the_direct_sum_of_eq6(device):
     assert np.abs(recon.volume[0] - direct).max() <= TOLERANCE * direct.max()
 
 
-@pytest.mark.parametrize("storage", STORAGES)
+@pytest.mark.parametrize("storage", KERNEL_STORAGES)
 @pytest.mark.parametrize("lens", LENSES, ids=lens_id)
 def test_opencl_volume_equals_numpy_volume(point_32, device, lens, storage):
     reference = reconstruct(point_32, lens, storage=storage, backend="numpy")
@@ -86,7 +87,7 @@ def test_opencl_volume_equals_numpy_volume(point_32, device, lens, storage):
 @pytest.mark.parametrize("lens", [Lens("rsd"), Lens("bzp"), Lens("pzp", bits=2)], ids=lens_id)
 def test_fly_spatial_and_spectral_give_the_same_volume(point_32, device, lens, cycles):
     volumes = [reconstruct(point_32, lens, storage=s, cycles=cycles, device=device).volume
-               for s in STORAGES]
+               for s in KERNEL_STORAGES]
     for other in volumes[1:]:
         assert np.abs(other - volumes[0]).max() <= TOLERANCE * volumes[0].max()
 
@@ -173,7 +174,7 @@ def test_fft_sizes_are_the_smallest_fast_sizes():
 
 
 @pytest.mark.parametrize("lens", [Lens("bzp"), Lens("szp"), Lens("rsd")], ids=lens_id)
-@pytest.mark.parametrize("storage", STORAGES)
+@pytest.mark.parametrize("storage", KERNEL_STORAGES)
 def test_odd_plane_counts_over_several_batches_match_numpy(point_32, device, lens, storage):
     """Paired real lenses carry two planes per forward FFT; the last, odd plane has no partner."""
     depths = np.linspace(0.3, 0.7, 7)

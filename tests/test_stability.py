@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from zpnlos_cl import STORAGES, Capture, OptionError, point_capture, reconstruct
+from zpnlos_cl import Capture, OptionError, point_capture, reconstruct
+from zpnlos_cl.storage import KERNEL_STORAGES
 
 
 @pytest.mark.parametrize("lens", ["rsd", "szp", "bzp", "pzp", "trimmed", "fzp"])
@@ -14,7 +15,7 @@ def test_planes_very_close_to_the_wall_stay_finite(point_32, device, lens):
         assert np.all(np.isfinite(recon.volume))
 
 
-@pytest.mark.parametrize("storage", STORAGES)
+@pytest.mark.parametrize("storage", KERNEL_STORAGES)
 def test_wavelength_at_the_sampling_limit_stays_finite(point_32, device, storage):
     recon = reconstruct(point_32, "bzp", wavelength_delta=2.0, storage=storage, device=device)
     assert np.all(np.isfinite(recon.volume))

@@ -12,7 +12,7 @@ from .captures import Capture, MultiLaserCapture, wall_axis
 from .errors import CaptureError, DeviceError, OptionError, ZpnlosError, ZpnlosWarning
 from .lenses import LENS_NAMES, Lens, matched_window
 from .metrics import correlation, peak_position, plane_rmse, psnr, rmse
-from .storage import STORAGES
+from .storage import KERNEL_STORAGES, STORAGES
 from .budget import parse_size
 from .reconstruction import BACKENDS, Reconstruction, reconstruct, setup
 from .scenes import point_capture
@@ -21,7 +21,7 @@ from .volumes import VolumeGrid, depth_planes
 __version__ = "0.1.0"
 
 __all__ = [
-    "BACKENDS", "LENS_NAMES", "STORAGES", "Capture", "CaptureError", "MultiLaserCapture", "DeviceError", "Lens",
+    "BACKENDS", "KERNEL_STORAGES", "LENS_NAMES", "STORAGES", "Capture", "CaptureError", "MultiLaserCapture", "DeviceError", "Lens",
     "OptionError", "Reconstruction", "VolumeGrid", "ZpnlosError", "ZpnlosWarning", "correlation",
     "depth_planes",
     "matched_window", "parse_size", "peak_position", "plane_rmse", "point_capture", "psnr",

@@ -274,7 +274,8 @@ def cmd_plan(args) -> int:
     chosen = setup(capture, args.lens, storage=args.storage, depths=command_depths(capture, args),
                    **options)
     lenses = [chosen.lens] + [Lens(name) for name in LENS_NAMES if name != chosen.lens.name]
-    rows = [plan_row(chosen, lens, mode, budget) for lens in lenses for mode in storages.STORAGES]
+    rows = [plan_row(chosen, lens, mode, budget) for lens in lenses
+            for mode in storages.storages_for(lens)]
     fitting = [r for r in rows if r["fits"]]
     fastest = min((r["passes"] for r in fitting), default=1.0)
     for row in fitting:

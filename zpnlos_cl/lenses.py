@@ -256,3 +256,93 @@ def window_mask(lens: Lens, offsets_y: np.ndarray, offsets_x: np.ndarray,
 def plane_carrier(z: np.ndarray, frequency: float) -> np.ndarray:
     """The plane carrier exp(2πi f z) factored out of every lens (f = 1/λ in cycles per metre)."""
     return np.exp(2j * np.pi * np.mod(np.asarray(z, dtype=np.float64) * frequency, 1.0))
+
+
+def frame_frequencies(frame: int, spacing: float) -> np.ndarray:
+    """Spatial frequencies (cycles per metre) of a ``frame``-point DFT of samples ``spacing``
+    metres apart, in DFT order — m / (frame · spacing) for 2m < frame, else (m − frame) /
+    (frame · spacing) — formed in float32 as ``kernels_cl/lens_values.cl`` forms them."""
+    m = np.arange(frame)
+    signed = np.where(2 * m < frame, m, m - frame).astype(np.float32)
+    return signed / (np.float32(frame) * np.float32(spacing))
+
+
+def rsd_band(fy: np.ndarray, fx: np.ndarray, z: float, wavelength: float,
+             reach_y: tuple[float, float], reach_x: tuple[float, float]) -> np.ndarray:
+    """The band limit of :func:`rsd_spectrum`: where |fx| z ≤ reach_x · s and |fy| z ≤
+    reach_y · s with s = sqrt(1/λ² − f²) > 0. Formed in float32, operation for operation as
+    ``kernels_cl/lens_values.cl``, so that both backends keep the same frequencies."""
+    f32 = np.float32
+    fy, fx, z, inv_lam = f32(fy), f32(fx), f32(z), f32(1.0 / wavelength)
+    s2 = inv_lam * inv_lam - (fx * fx + fy * fy)
+    s = np.sqrt(np.maximum(s2, f32(0)))
+    reach_fx = np.where(fx < 0, f32(reach_x[0]), f32(reach_x[1]))
+    reach_fy = np.where(fy < 0, f32(reach_y[0]), f32(reach_y[1]))
+    return (s2 > 0) & (np.abs(fx) * z <= reach_fx * s) & (np.abs(fy) * z <= reach_fy * s)
+
+
+def rsd_spectrum(fy: np.ndarray, fx: np.ndarray, z: float, wavelength: float,
+                 reach_y: tuple[float, float], reach_x: tuple[float, float]) -> np.ndarray:
+    """The angular spectrum of the RSD lens exp(iπM)/R (its 2-D Fourier transform over the
+    lateral offsets, m), band-limited to the kernel it stands for; complex128.
+
+    Weyl's expansion of the spherical wave gives, with s = sqrt(1/λ² − f²), f² = fx² + fy²
+    (cycles per metre):
+
+        ∫∫ exp(2πi R/λ)/R · exp(−2πi (fx dx + fy dy)) d(dx) d(dy) = (i/s) · exp(2πi z s),
+
+    and without the plane carrier exp(2πi z/λ) (factored out of every lens) the phase is
+    2π z (s − 1/λ) = −2π z f² / (s + 1/λ), formed without cancellation.
+
+    Band limit (Matsushima and Shimobaba 2009, here with the exact 2-D condition,
+    :func:`rsd_band`): the spectrum at f is the kernel's near the lateral offset where its phase
+    is stationary, (dx, dy) = z (fx, fy) / s. The result keeps the frequencies whose offset lies
+    within the kernel's reach — ``reach_x`` = (negative-side, positive-side) largest offset in
+    metres along x, ``reach_y`` along y — and drops the rest, every evanescent one (f ≥ 1/λ)
+    among them. Sampled on a frame whose kernel lattice spans that reach, this stands for the
+    truncated kernel that the ``spatial`` storages convolve with: the convolution stays linear
+    (no wrap-around) and the sampled phase never aliases.
+
+    Args:
+        fy, fx: spatial frequencies (cycles/m), broadcastable (a column and a row).
+        z: plane depth, m (> 0).
+        wavelength: λ, m (the wavelength the lens is given, a confocal kernel's λ/2 included).
+        reach_y, reach_x: (negative-side, positive-side) kernel reach in metres, each ≥ 0.
+    """
+    keep = rsd_band(fy, fx, z, wavelength, reach_y, reach_x)
+    fy, fx = np.asarray(fy, np.float64), np.asarray(fx, np.float64)
+    inv_lam = 1.0 / wavelength
+    f2 = fx * fx + fy * fy
+    s = np.where(keep, np.sqrt(np.maximum(inv_lam * inv_lam - f2, 0.0)), inv_lam)
+    phase = -2.0 * np.pi * np.mod(z * f2 / (s + inv_lam), 1.0)
+    return np.where(keep, 1j * np.exp(1j * phase) / s, 0.0)
+
+
+def kernel_reach(geometry) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The reach of a geometry's kernel lattice, metres: ((−y, +y), (−x, +x)), its largest
+    sample offsets on each side times the spacing."""
+    (sy, sx), oy, ox = geometry.spacing, geometry.offsets(0), geometry.offsets(1)
+    return ((-float(oy.min()) * sy, float(oy.max()) * sy),
+            (-float(ox.min()) * sx, float(ox.max()) * sx))
+
+
+def rsd_transfer(geometry, z: float, wavelength: float) -> np.ndarray:
+    """The ``asm`` storage's transfer function of one plane on the geometry's FFT frame,
+    (Fy, Fx) complex128: the DFT of the RSD kernel of plane z sampled on the kernel lattice,
+    taken from the kernel's angular spectrum (:func:`rsd_spectrum`) instead of an FFT.
+
+    The DFT of samples Δ apart is the spectrum over the sample area ΔyΔx, and the kernel's
+    offset 0 sits at frame sample ``geometry.centre`` (the linear phase
+    exp(−2πi (my cy / Fy + mx cx / Fx))), so the inverse FFT of this times the padded field's
+    spectrum puts voxel v where the ``spatial`` storages put it. The band limit's reach is the
+    kernel lattice's (:func:`kernel_reach`).
+    """
+    (fy_n, fx_n), (sy, sx) = geometry.fft_shape, geometry.spacing
+    reach_y, reach_x = kernel_reach(geometry)
+    fy = frame_frequencies(fy_n, sy)[:, None]
+    fx = frame_frequencies(fx_n, sx)[None, :]
+    spectrum = rsd_spectrum(fy, fx, z, wavelength, reach_y, reach_x) / (sy * sx)
+    cy, cx = geometry.centre
+    my, mx = np.arange(fy_n)[:, None], np.arange(fx_n)[None, :]
+    turns = np.mod(my * cy, fy_n) / fy_n + np.mod(mx * cx, fx_n) / fx_n
+    return spectrum * np.exp(-2j * np.pi * turns)

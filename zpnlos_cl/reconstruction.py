@@ -18,7 +18,7 @@ from .backends import BACKENDS, check_backend, open_backend
 from .budget import parse_size
 from .captures import Capture
 from .errors import OptionError, ZpnlosWarning
-from .geometry import plane_geometry
+from .geometry import next_power_of_two, plane_geometry
 from .lenses import Lens
 from .storage import check_storage
 from .volumes import VolumeGrid, depth_planes, volume_grid
@@ -34,7 +34,7 @@ class Reconstruction:
         volume: image intensity |Φ|, float32, shape ``(P, Ny, Nx)`` = ``[z, y, x]``.
         x, y, z: voxel centres along each axis, metres.
         lens: the lens used (name, bits, window, packing).
-        storage: ``fly``, ``spatial`` or ``spectral``.
+        storage: ``fly``, ``spatial``, ``spectral`` or ``asm``.
         backend: ``opencl`` or ``numpy``.
         device: the device that ran it (``numpy`` for the NumPy path).
         wavelength_m: (central) wavelength λ, metres.
@@ -144,7 +144,7 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
             raise OptionError("give bits, window and packing in the Lens, not beside it")
     else:
         lens = Lens(str(lens).lower(), bits=bits, window=window, packed=packed)
-    check_storage(storage)
+    check_storage(storage, lens)
     check_backend(backend)
     lam = resolve_wavelength(capture, wavelength_m, wavelength_delta)
     freqs = (pf.virtual_pulse(capture, lam, cycles) if cycles else
@@ -155,8 +155,15 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
     for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z):
         warnings.warn(message, ZpnlosWarning, stacklevel=3)  # each distinct sentence once
     engine = open_backend(backend, device)
-    geometry = plane_geometry(capture.shape, capture.spacing, engine.fast_fft_size)
+    geometry = plane_geometry(capture.shape, capture.spacing, frame_size(engine, storage))
     return Setup(capture, lens, storage, freqs, grid, engine, geometry)
+
+
+def frame_size(engine, storage: str):
+    """The FFT frame sizes of a reconstruction: the backend's fast sizes, except for ``asm``,
+    whose band-limited transfer function depends on the frame it is sampled on: there every
+    backend takes the same frame (the smallest power of two ≥ 2N − 1), so they agree."""
+    return next_power_of_two if storage == "asm" else engine.fast_fft_size
 
 
 def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None,
@@ -176,7 +183,8 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
             memory-matched to the int8 bZP bank).
         packed: store quantised lenses at their bit depth (True, default) or one byte per value
             (quantised lenses only).
-        storage: kernel storage, ``fly``, ``spatial`` or ``spectral``.
+        storage: kernel storage, ``fly``, ``spatial`` or ``spectral``; or ``asm`` (RSD only:
+            its band-limited angular spectrum, one FFT per plane instead of two).
         backend: ``opencl`` (default) or ``numpy`` (the float64 reference).
         device: OpenCL device spec (``"0:1"``, a name part) or a :class:`~zpnlos_cl.device.Device`.
         wavelength_m: λ in metres; or ``wavelength_delta``: λ in units of Δ (default 4Δ).

@@ -5,6 +5,9 @@
 * ``fly``: each plane's kernel is generated when the FFT reads it; no bank.
 * ``spatial``: a bank of every plane's kernel in the lens's compact format, unpacked when used.
 * ``spectral``: a bank of the kernels' FFTs (complex64), the least work per reconstruction.
+* ``asm`` (RSD only): no bank and no kernel FFT: each plane's transfer function is the RSD
+  kernel's angular spectrum, band-limited (:func:`zpnlos_cl.lenses.rsd_transfer`), generated
+  where the inverse FFT reads it — one FFT per plane and frequency instead of two.
 
 The ``spatial`` formats are defined once, in ``FORMATS``: the NumPy path encodes and decodes with
 :func:`encode` / :func:`decode`, the OpenCL sources receive a format's number as the generated
@@ -28,7 +31,9 @@ from . import lenses
 from .errors import OptionError
 from .lenses import Lens
 
-STORAGES = ("fly", "spatial", "spectral")
+KERNEL_STORAGES = ("fly", "spatial", "spectral")  # what every lens takes: its sampled kernel
+STORAGES = KERNEL_STORAGES + ("asm",)
+SPECTRUM_LENSES = ("rsd",)  # lenses with a closed-form angular spectrum (storage ``asm``)
 
 
 @dataclass(frozen=True)
@@ -71,10 +76,19 @@ FORMATS = {
 }
 
 
-def check_storage(storage: str) -> None:
-    """Raise OptionError unless ``storage`` is one of STORAGES."""
+def check_storage(storage: str, lens: Lens | None = None) -> None:
+    """Raise OptionError unless ``storage`` is one of STORAGES (and, given ``lens``, one that
+    lens takes: ``asm`` is for RSD only)."""
     if storage not in STORAGES:
         raise OptionError(f"unknown storage '{storage}'; choose one of {', '.join(STORAGES)}")
+    if lens is not None and storage not in storages_for(lens):
+        raise OptionError(f"storage 'asm' (the RSD kernel's angular spectrum) is for lens 'rsd' "
+                          f"only, not '{lens.name}'; use storage {', '.join(KERNEL_STORAGES)}")
+
+
+def storages_for(lens: Lens) -> tuple[str, ...]:
+    """The storages ``lens`` takes: the kernel storages, and ``asm`` for RSD."""
+    return STORAGES if lens.name in SPECTRUM_LENSES else KERNEL_STORAGES
 
 
 def bank_format(lens: Lens) -> BankFormat:
@@ -103,9 +117,9 @@ def spectral_bank_bytes(planes: int, fft_shape: tuple[int, int], frequencies: in
 
 def bank_bytes(lens: Lens, storage: str, planes: int, kernel_shape: tuple[int, int],
                fft_shape: tuple[int, int], frequencies: int = 1) -> int:
-    """Exact bank bytes of a storage mode for ``frequencies`` wavelengths (0 for ``fly``)."""
+    """Exact bank bytes of a storage mode for ``frequencies`` wavelengths (0 for ``fly``, ``asm``)."""
     check_storage(storage)
-    if storage == "fly":
+    if storage in ("fly", "asm"):
         return 0
     if storage == "spectral":
         return spectral_bank_bytes(planes, fft_shape, frequencies)

@@ -1,8 +1,8 @@
 """The NumPy backend: the plain reference that the OpenCL backend is tested against.
 
 Lens values in float64 (complex128), pocketfft, on the host. The same pipeline as the device, in
-the plain way: per batch of planes and per frequency, the kernels' FFTs times the padded field's
-FFT, an inverse FFT, the crop to the voxels; then |Φ| for a single frequency, or for a pulse the
+the plain way: per batch of planes and per frequency, the kernels' FFTs (``asm``: the RSD
+transfer function, :func:`zpnlos_cl.lenses.rsd_transfer`) times the padded field's FFT, an inverse FFT, the crop to the voxels; then |Φ| for a single frequency, or for a pulse the
 sum over frequencies of W(f) · exp(2πi f (z + |x_l − x_v|)) · Φ_f (the lens's factored-out plane
 carrier and the illumination path) before the magnitude.
 
@@ -63,7 +63,7 @@ class NumpyBackend:
              batch_bytes: int = BATCH_BYTES) -> Plan:
         """The fastest plan whose host work memory fits ``budget`` (bytes; None: a batch of
         about ``batch_bytes``)."""
-        storage.check_storage(storage_mode)
+        storage.check_storage(storage_mode, lens)
         nf = len(frequencies)
         per_plane = plane_bytes(geometry)
         largest = max(1, (batch_bytes if budget is None else budget) // per_plane)
@@ -76,7 +76,8 @@ class NumpyBackend:
                 buffers = {"kernel bank": bank, "batch work": batch * per_plane,
                            "field spectra": COMPLEX128 * group * geometry.frame_size}
                 batches = -(-len(grid.z) // batch)
-                passes = batches * nf * (2 * batch + 2) + (nf if group == nf else batches * nf)
+                ffts = batch + 1 if storage_mode in ("asm", "spectral") else 2 * batch + 2
+                passes = batches * nf * ffts + (nf if group == nf else batches * nf)
                 candidates.append(Plan(batch=batch, group=group, fields_on_host=True,
                                        block_bins=0, buffers=buffers, passes=float(passes)))
         what = f"the {lens.label} {storage_mode} reconstruction (NumPy)"
@@ -183,8 +184,14 @@ class NumpyPropagator:
                          for z in self.grid.z[p0:p1]])
 
     def kernel_spectra(self, f_index: int, p0: int, p1: int) -> np.ndarray:
+        """The kernels' DFTs of planes p0 … p1 − 1 on the FFT frame: stored (``spectral``), the
+        RSD transfer function (``asm``), or the FFT of the sampled kernels."""
         if self.storage == "spectral":
             return self.bank[f_index][p0:p1]
+        if self.storage == "asm":
+            wavelength = 1.0 / self.frequencies.values[f_index]
+            return np.stack([lenses.rsd_transfer(self.geometry, z, wavelength)
+                             for z in self.grid.z[p0:p1]])
         return np.fft.fft2(self.kernels(f_index, p0, p1), s=self.geometry.fft_shape)
 
     def plane_fields(self, field_spectrum: np.ndarray, f_index: int, p0: int,

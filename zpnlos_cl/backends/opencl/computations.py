@@ -11,7 +11,8 @@
 * ``bank_fft``: the same FFT without the field product, writing a ``spectral`` bank's frames.
 * ``inverse``: the inverse FFT of a batch, reading the stored kernel spectra times the field's
   (``bank_multiply.mako``) for ``spectral`` storage: ``f`` the frequency in the bank, ``fg`` its
-  place in ``phat``.
+  place in ``phat``; for ``asm`` storage the RSD transfer function generated where it is read
+  times the field's (``asm_multiply.mako``): ``zs``, ``p0``, ``inv_lam``, ``fg``, ``phat``.
 
 Every transformation is fused by reikna into the FFT kernels that read or write it: lens
 generation, unpacking, pairing and products cost no pass of their own.
@@ -25,7 +26,7 @@ import numpy as np
 
 from ...device import BUILD_OPTIONS
 from ...geometry import PlaneGeometry
-from ...lenses import Lens
+from ...lenses import Lens, kernel_reach
 from ... import storage
 from .sources import c_float, lens_values_module, transformation
 
@@ -73,11 +74,11 @@ def compile_computations(thread, lens: Lens, storage_mode: str, geometry: PlaneG
     spectral = storage_mode == "spectral"
     return Computations(
         field_fft=_compile(thread, field_fft(geometry, layout, types["phat"])),
-        forward=None if spectral else _compile(
+        forward=None if storage_mode in ("spectral", "asm") else _compile(
             thread, forward_fft(source, types, layout, common, with_field=True)),
         bank_fft=_compile(thread, forward_fft(source, types, layout, common,
                                               with_field=False)) if spectral else None,
-        inverse=_compile(thread, inverse_fft(types, layout, spectral)))
+        inverse=_compile(thread, inverse_fft(types, layout, storage_mode, common)))
 
 
 def _compile(thread, computation):
@@ -88,7 +89,8 @@ def template_values(lens: Lens, geometry: PlaneGeometry, layout: Layout) -> dict
     """The values the lens snippets are rendered with."""
     wy, wx = lens.window_for(geometry.kernel_shape)
     fy, fx = geometry.fft_shape
-    return dict(planes=layout.planes, cy=geometry.centre[0], cx=geometry.centre[1],
+    reach = ", ".join(c_float(r) for side in kernel_reach(geometry) for r in side)
+    return dict(reach=reach, planes=layout.planes, cy=geometry.centre[0], cx=geometry.centre[1],
                 ky=geometry.kernel_shape[0], kx=geometry.kernel_shape[1], wy=wy, wx=wx,
                 lens_id=lens.id, bits=lens.device_bits, sy=c_float(geometry.spacing[0]),
                 sx=c_float(geometry.spacing[1]), fy=fy, fx=fx, paired=layout.paired,
@@ -161,14 +163,19 @@ def forward_fft(source, types: dict, layout: Layout, common: dict, with_field: b
     return fft
 
 
-def inverse_fft(types: dict, layout: Layout, spectral: bool):
-    """Inverse FFT of a batch; for ``spectral`` storage its input is bank spectrum × field's."""
+def inverse_fft(types: dict, layout: Layout, storage_mode: str, common: dict):
+    """Inverse FFT of a batch; its input is the bank spectrum × field's (``spectral``), the RSD
+    transfer function × field's (``asm``), or the product the forward FFT wrote."""
     from reikna.core import Annotation, Parameter, Type
     from reikna.fft import FFT
 
     frame_t = types["frame"]
     fft = FFT(frame_t, axes=(1, 2))
-    if spectral:
+    if storage_mode == "asm":
+        from_spectrum = asm_source(types, layout, common)
+        fft.parameter.input.connect(from_spectrum, from_spectrum.output,
+                                    **_inputs_of(from_spectrum, "output"))
+    if storage_mode == "spectral":
         bank_t = Type(np.complex64, shape=(layout.frequencies * layout.planes,) + frame_t.shape[1:])
         from_bank = transformation(
             "bank_multiply", [Parameter("output", Annotation(frame_t, "o")),
@@ -181,6 +188,20 @@ def inverse_fft(types: dict, layout: Layout, spectral: bool):
         fft.parameter.input.connect(from_bank, from_bank.output,
                                     **_inputs_of(from_bank, "output"))
     return fft
+
+
+def asm_source(types: dict, layout: Layout, common: dict):
+    """The ``asm`` inverse FFT's input: RSD transfer function of each plane × field spectrum."""
+    from reikna.core import Annotation, Parameter, Type
+
+    zs_t = Type(np.float32, shape=(layout.planes,))
+    return transformation(
+        "asm_multiply", [Parameter("output", Annotation(types["frame"], "o")),
+                         Parameter("zs", Annotation(zs_t, "i")),
+                         Parameter("phat", Annotation(types["phat"], "i")),
+                         Parameter("p0", Annotation(np.int32)),
+                         Parameter("fg", Annotation(np.int32)),
+                         Parameter("inv_lam", Annotation(np.float32))], **common)
 
 
 def _inputs_of(tr, connected: str) -> dict:

@@ -94,10 +94,10 @@ def frame_passes(storage_mode: str, planes: int, frequencies: int, batch: int, h
                  group: int) -> float:
     """Relative time of a plan: FFT passes over one frame, plus one per FFT launch (small
     batches cost launches). Kernels: forward (``half`` frames) and inverse per plane batch and
-    frequency (``spectral`` storage: inverse only, its bank made once); fields: once for all
+    frequency (``spectral`` storage: inverse only, its bank made once; ``asm``: inverse only); fields: once for all
     frequencies, or per plane batch when held a group at a time."""
     batches = -(-planes // batch)
-    forward = 0 if storage_mode == "spectral" else half
+    forward = 0 if storage_mode in ("spectral", "asm") else half
     kernel = batches * frequencies * (forward + batch + (1 if forward else 0) + 1)
     groups = -(-frequencies // group)
     field = frequencies + 1 if group >= frequencies else batches * (frequencies + groups)

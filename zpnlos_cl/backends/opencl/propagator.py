@@ -41,7 +41,7 @@ class OpenCLPropagator:
         self.lens, self.storage = settings["lens"], settings["storage"]
         self.geometry, self.frequencies = settings["geometry"], settings["frequencies"]
         self.grid, self.laser = settings["grid"], settings["laser"]
-        storage.check_storage(self.storage)
+        storage.check_storage(self.storage, self.lens)
         paired = not self.lens.is_complex
         self.batch, self.batches = plane_batches(len(self.grid.z), plan.batch,
                                                  multiple=2 if paired else 1)
@@ -163,6 +163,10 @@ class OpenCLPropagator:
         p0, f, fg = np.int32(p0), np.int32(f_index), np.int32(in_group)
         if self.storage == "spectral":
             c.inverse(output=frame, bank=self.bank[0], phat=phat, p0=p0, f=f, fg=fg, inverse=1)
+            return frame
+        if self.storage == "asm":
+            c.inverse(output=frame, zs=self.zs, phat=phat, p0=p0, fg=fg, inverse=1,
+                      inv_lam=np.float32(self.frequencies.values[f_index]))
             return frame
         if self.storage == "fly":
             c.forward(spectra=spectra, zs=self.zs, p0=p0, phat=phat, f=fg, inverse=0,
