@@ -273,3 +273,24 @@ def test_a_budgeted_reconstruction_file_equals_the_unbudgeted_one(capture_file, 
     a, b = read_reconstruction(free), read_reconstruction(tight)
     assert b.attrs["allocated_bytes"] <= 500_000 < a.attrs["allocated_bytes"]
     assert np.abs(a.volume - b.volume).max() <= 1e-6 * a.volume.max()
+
+
+def test_reconstruct_takes_the_pulse_frequencies_and_writes_them(capture_file, tmp_path):
+    from zpnlos_cl import read_reconstruction
+
+    counts = {}
+    for mode in ("volume", "window"):
+        path = tmp_path / f"{mode}.h5"
+        result = zpnlos("reconstruct", capture_file, "-o", path, "--cycles", "4", "--planes", "6",
+                        "--frequencies", mode, "--json")
+        assert result.returncode == 0, result.stderr
+        summary = json.loads(result.stdout)
+        attrs = read_reconstruction(path).attrs
+        assert summary["frequency_mode"] == attrs["frequency_mode"] == mode
+        assert attrs["frequencies"] == summary["frequencies"]
+        assert list(attrs["summed_bins"]) == summary["summed_bins"]
+        counts[mode] = summary["frequencies"]
+    assert counts["volume"] != counts["window"]
+    assert_user_error(zpnlos("reconstruct", capture_file, "-o", tmp_path / "x.h5",
+                             "--frequencies", "dft"), "--frequencies", "volume")
+    assert not (tmp_path / "x.h5").exists()

@@ -6,16 +6,18 @@ The direct sum of PHYSICS.md, for every voxel x_v:
     I(x_v) = | Σ_f W(f) e^{+2πi f |x_l − x_v|} Σ_s P_f(x_s) e^{+2πi f |x_v − x_s|} / |x_v − x_s| |,
     P_f(x_s) = Σ_k H[k, x_s] e^{−2πi f t_k},
 
-with the frequencies and weights of ``virtual_pulse`` (one frequency 1/λ, weight 1, for a single
-frequency: the illumination phase then has modulus 1 and drops out of |·|).
+with the frequencies, weights and summed bins k of ``virtual_pulse`` (every bin) or
+``volume_pulse`` (the bins the volume's paths can receive) (one frequency 1/λ, weight 1, every
+bin, for a single frequency: the illumination phase then has modulus 1 and drops out of |·|).
 """
 
 import numpy as np
 import pytest
 
 from zpnlos_cl import Capture, reconstruct
+from zpnlos_cl.phasor_field import pulse_frequencies
 from zpnlos_cl.storage import KERNEL_STORAGES
-from zpnlos_cl.phasor_field import virtual_pulse
+from zpnlos_cl.volumes import volume_grid
 
 TOLERANCE = 1e-4  # of the volume maximum
 
@@ -37,10 +39,12 @@ def point_histograms(points, sensor_x, sensor_y, laser, delta_t, n_bins):
     return Capture(H, sensor_x, sensor_y, laser, delta_t)
 
 
-def direct_volume(capture, depths, frequencies, weights):
-    """The direct sum above for every voxel of the wall lattice at ``depths``, float64 [z, y, x]."""
-    H = np.asarray(capture.H, dtype=np.float64).reshape(capture.n_bins, -1)
-    t = capture.t_start + capture.delta_t * np.arange(capture.n_bins)
+def direct_volume(capture, depths, frequencies, weights, bins=None):
+    """The direct sum above for every voxel of the wall lattice at ``depths``, float64 [z, y, x],
+    over the time bins ``bins`` = (k0, k1) (default: all)."""
+    k0, k1 = (0, capture.n_bins) if bins is None else bins
+    H = np.asarray(capture.H, dtype=np.float64).reshape(capture.n_bins, -1)[k0:k1]
+    t = capture.t_start + capture.delta_t * np.arange(k0, k1)
     P = np.exp(-2j * np.pi * np.outer(frequencies, t)) @ H  # (F, S)
     sx, sy = (a.reshape(-1) for a in np.meshgrid(capture.sensor_x, capture.sensor_y))
     f = np.asarray(frequencies)[:, None, None]
@@ -71,15 +75,17 @@ def off_centre():
                             delta_t, n_bins=80)
 
 
+@pytest.mark.parametrize("mode", ["volume", "window"])
 @pytest.mark.parametrize("backend", ["numpy", "opencl"])
-def test_pulse_with_an_off_centre_laser_equals_the_direct_sum(off_centre, device, backend):
+def test_pulse_with_an_off_centre_laser_equals_the_direct_sum(off_centre, device, backend, mode):
     wavelength = 4 * off_centre.delta
-    pulse = virtual_pulse(off_centre, wavelength, 4)
-    assert len(pulse.values) >= 8
     depths = np.array([0.35, 0.45])
+    pulse = pulse_frequencies(off_centre, wavelength, 4, volume_grid(off_centre, depths), mode)
+    assert len(pulse.values) >= 8
     recon = reconstruct(off_centre, "rsd", backend=backend, device=device, cycles=4,
-                        wavelength_delta=4, depths=depths)
-    direct = direct_volume(off_centre, depths, pulse.values, pulse.weights)
+                        wavelength_delta=4, depths=depths, frequencies=mode)
+    np.testing.assert_allclose(recon.frequencies, pulse.values)
+    direct = direct_volume(off_centre, depths, pulse.values, pulse.weights, pulse.bins)
     assert max_error(recon.volume, direct) <= TOLERANCE
     # the illumination phase matters here: the sum without it is a different volume
     blind = direct_volume(Capture(off_centre.H, off_centre.sensor_x, off_centre.sensor_y,

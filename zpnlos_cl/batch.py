@@ -79,8 +79,8 @@ POCL_THREAD_ENVS = ("POCL_MAX_PTHREAD_COUNT", "POCL_CPU_MAX_CU_NUM")
 OUTPUT_SUFFIX = ".recon.h5"
 SUMMARY_NAMES = ("summary.csv", "summary.json")
 RECONSTRUCT_OPTIONS = ("lens", "bits", "window", "packed", "storage", "backend", "wavelength_m",
-                       "wavelength_delta", "cycles", "depths", "z_min", "z_max", "planes",
-                       "memory_budget")
+                       "wavelength_delta", "cycles", "frequencies", "depths", "z_min", "z_max",
+                       "planes", "memory_budget")
 STATUSES = ("done", "skipped", "failed")
 WORKER_START_TIMEOUT_S = 120
 
@@ -244,6 +244,7 @@ def batch_options(**options) -> dict:
     from .backends import check_backend
     from .budget import parse_size
     from .lenses import Lens
+    from .phasor_field import check_frequency_mode
     from .storage import check_storage
 
     unknown = sorted(set(options) - set(RECONSTRUCT_OPTIONS))
@@ -259,8 +260,10 @@ def batch_options(**options) -> dict:
                     packed=options.get("packed"))
     storage = options.get("storage", "fly")
     backend = options.get("backend", "opencl")
+    frequencies = options.get("frequencies", "volume")
     check_storage(storage)
     check_backend(backend)
+    check_frequency_mode(frequencies)
     if options.get("wavelength_m") is not None and options.get("wavelength_delta") is not None:
         raise OptionError("give the wavelength in metres or in units of Δ, not both")
 
@@ -282,7 +285,7 @@ def batch_options(**options) -> dict:
     return {"lens": lens.name, "bits": lens.bits, "window": lens.window, "packed": lens.packed,
             "storage": storage, "backend": backend, "wavelength_m": number("wavelength_m"),
             "wavelength_delta": number("wavelength_delta"), "cycles": number("cycles") or 0.0,
-            "depths": depths, "z_min": number("z_min"), "z_max": number("z_max"),
+            "frequencies": frequencies, "depths": depths, "z_min": number("z_min"), "z_max": number("z_max"),
             "planes": planes, "memory_budget": None if options.get("memory_budget") is None
             else parse_size(options["memory_budget"])}
 
@@ -386,7 +389,8 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
                 lens = Lens(options["lens"], bits=options["bits"], window=options["window"],
                             packed=options["packed"])
                 kwargs = {k: options[k] for k in ("storage", "backend", "wavelength_m",
-                                                  "wavelength_delta", "cycles", "depths",
+                                                  "wavelength_delta", "cycles", "frequencies",
+                                                  "depths",
                                                   "z_min", "z_max", "planes", "memory_budget")}
                 with _DEVICE_LOCK:
                     engine = None

@@ -188,6 +188,10 @@ def add_lens_options(parser) -> None:
     wave.add_argument("--wavelength-m", type=float, default=None, help="wavelength in metres")
     parser.add_argument("--cycles", type=float, default=0.0,
                         help="virtual pulse length in periods (0: single frequency)")
+    parser.add_argument("--frequencies", default="volume", choices=("volume", "window"),
+                        help="a pulse's frequencies: 'volume' (default) steps them by the paths "
+                             "the requested depths can receive and sums only those bins of H; "
+                             "'window' uses the DFT bins of the capture's whole time window")
     parser.add_argument("--z-min", type=float, default=None, help="nearest plane, metres")
     parser.add_argument("--z-max", type=float, default=None, help="farthest plane, metres")
     parser.add_argument("--planes", type=int, default=None, help="number of depth planes")
@@ -217,7 +221,7 @@ def reconstruct_options(args) -> dict:
     return dict(bits=args.bits, window=args.window, packed=args.packed, backend=args.backend,
                 device=args.device, wavelength_m=args.wavelength_m,
                 wavelength_delta=args.wavelength_delta, cycles=args.cycles,
-                memory_budget=args.memory_budget)
+                frequencies=args.frequencies, memory_budget=args.memory_budget)
 
 
 def command_depths(capture, args):

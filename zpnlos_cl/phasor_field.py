@@ -6,10 +6,15 @@ Single frequency (the paper's setting): P(x_s) = Σ_k H[k, x_s] · exp(−2πi t
 
 Virtual pulse (``cycles`` > 0): a Gaussian-windowed carrier of central wavelength λ_c and
 ``cycles`` periods, σ = cycles · λ_c / 6 (metres). Its spectrum weight is
-W(f) = exp(−σ² (2π (f − 1/λ_c))² / 2); the frequencies used are those of the capture's time DFT,
-f_j = j / (T · delta_t), within ±3 standard deviations 1/(2πσ) of 1/λ_c, and no higher than the
-wall's sampling limit 1/(2Δ) (Δ the coarser spacing) nor the bins' Nyquist frequency: a band that
-reaches past either is trimmed there, with a warning that says how much of its weight was lost.
+W(f) = exp(−σ² (2π (f − 1/λ_c))² / 2); the frequencies lie within ±3 standard deviations
+1/(2πσ) of 1/λ_c, on a grid of step Δf, and no higher than the wall's sampling limit 1/(2Δ) (Δ the
+coarser spacing) nor the bins' Nyquist frequency: a band that reaches past either is trimmed
+there, with a warning that says how much of its weight was lost. Two choices of the step:
+
+* ``window`` (:func:`virtual_pulse`): the capture's time-DFT bins, f_j = j / (T · delta_t), every
+  bin of H summed.
+* ``volume`` (:func:`volume_pulse`, the default): the step sized to the paths the requested
+  voxels can receive, the bins of H outside those paths left out of the sum (see there).
 
 When the capture's ``t`` includes the device paths, the per-sensor phase exp(+2πi f d_s) removes
 them. Frequencies are in cycles per metre of optical path.
@@ -38,12 +43,24 @@ class Frequencies:
         weights: virtual-pulse weights W(f) (all 1 for a single frequency), shape (F,).
         wavelength_m: the (central) wavelength λ, metres.
         cycles: pulse length in periods; 0 for a single frequency.
+        bins: the time bins ``(k0, k1)`` of H that the phasor field sums (k0 … k1 − 1); None:
+            every bin.
+        mode: how the frequencies were chosen: ``single``, ``window`` (the capture's time-DFT
+            bins) or ``volume`` (the step sized to the volume's paths).
     """
 
     values: np.ndarray
     weights: np.ndarray
     wavelength_m: float
     cycles: float = 0.0
+    bins: tuple[int, int] | None = None
+    mode: str = "single"
+
+    @property
+    def step(self) -> float:
+        """The frequency step Δf, cycles per metre (0 for a single frequency); the virtual
+        pulse repeats every 1/Δf metres of path."""
+        return float(np.min(np.diff(self.values))) if len(self.values) > 1 else 0.0
 
     @property
     def is_pulse(self) -> bool:
@@ -104,7 +121,98 @@ def virtual_pulse(capture: Capture, wavelength: float, cycles: float) -> Frequen
     if not keep.all():
         warnings.warn(trimmed_band_message(band, weights, keep, wavelength, cycles, capture),
                       ZpnlosWarning, stacklevel=3)
-    return Frequencies(band[keep], weights[keep], float(wavelength), float(cycles))
+    return Frequencies(band[keep], weights[keep], float(wavelength), float(cycles),
+                       mode="window")
+
+
+FREQUENCY_MODES = ("volume", "window")
+
+
+def check_frequency_mode(mode: str) -> None:
+    """Raise OptionError unless ``mode`` is one of FREQUENCY_MODES."""
+    if mode not in FREQUENCY_MODES:
+        raise OptionError(f"unknown frequencies '{mode}'; choose 'volume' (sized to the "
+                          "requested depths, default) or 'window' (the capture's DFT bins)")
+
+
+def pulse_frequencies(capture: Capture, wavelength: float, cycles: float, grid=None,
+                      mode: str = "volume") -> Frequencies:
+    """The frequencies of a reconstruction: 1/λ when ``cycles`` is 0, else a virtual pulse
+    whose step follows ``mode`` (``volume``: :func:`volume_pulse` over ``grid``; ``window``:
+    :func:`virtual_pulse`)."""
+    check_frequency_mode(mode)
+    if not cycles:
+        return single_frequency(capture, wavelength)
+    if mode == "window":
+        return virtual_pulse(capture, wavelength, cycles)
+    return volume_pulse(capture, wavelength, cycles, grid)
+
+
+def volume_pulse(capture: Capture, wavelength: float, cycles: float, grid) -> Frequencies:
+    """A virtual pulse of central λ (m) and ``cycles`` periods sized to the paths that the
+    voxels of ``grid`` (a :class:`~zpnlos_cl.volumes.VolumeGrid`) can receive.
+
+    Why a window and a step (all in metres of path, PHYSICS.md conventions). Summed over its
+    frequencies, the pulse's image of voxel v is Σ_s Σ_k H[k, s] g(τ_vs − t_k) / R_vs with the
+    hidden path τ_vs = |x_l − x_v| + |x_v − x_s| and the pulse g(τ) = Σ_f W(f) e^{2πi f τ}: a
+    Gaussian envelope of half-length 3σ around τ = 0, repeated every 1/Δf on a grid of step
+    Δf. A bin at t_k feeds the pair (v, s) through the copy n of the envelope when
+    |τ_vs − t_k − n/Δf| < 3σ; only n = 0 is light, n ≠ 0 is light wrapped in from another path.
+
+    * The voxels receive hidden paths τ in [τ_min, τ_max] (:func:`~zpnlos_cl.volumes.path_span`:
+      laser point → voxel → wall point, over every voxel and wall point). Only bins within 3σ of
+      that span can feed them through n = 0, so the sum keeps just those (``bins``; widened by
+      the spread of the device paths when t includes them), within the capture's window.
+    * A step alone would not do: every bin outside the span would still enter through some
+      n ≠ 0 (the first bounce at the wall among them). The window alone would not do either:
+      the step must stop the kept bins wrapping onto the kept pairs. With kept hidden paths
+      [a, b] and pairs [τ_min, τ_b], τ_b = min(τ_max, b), the differences τ − t lie in
+      [τ_min − b, τ_b − a], which clears the copies n = ±1 when
+      1/Δf > max(b − τ_min, τ_b − a) + 3σ. That is the period chosen.
+    * Pairs whose path passes the window's end (τ > b: a voxel at one edge of the volume seen from
+      the far edge of the wall) record nothing in H; like the window's own DFT bins (whose
+      period is the window), the periodic sum gives them light from one period earlier. Such
+      pairs differ from voxel to voxel and carry the smallest 1/R, so this light does not focus;
+      the tests check that a reflector outside the requested depths does not appear in them.
+
+    The frequencies are 1/λ + jΔf, |j| Δf ≤ 3/(2πσ), trimmed at the sampling limits as in
+    :func:`virtual_pulse`; the phasor field sums H at them exactly (no FFT: they need not be
+    DFT bins).
+    """
+    from .volumes import path_span
+
+    if not (np.isfinite(cycles) and cycles > 0):
+        raise OptionError(f"cycles must be a positive number of periods, got {cycles}")
+    check_wavelength(capture, wavelength)
+    sigma = cycles * wavelength / 6.0
+    centre, spread, reach = 1.0 / wavelength, 1.0 / (2.0 * np.pi * sigma), 3.0 * sigma
+    shortest, longest = path_span(capture, grid)
+    devices = capture.bounce_paths()
+    d_lo, d_hi = float(devices.min()), float(devices.max())
+    first = int(np.floor((shortest - reach + d_lo - capture.t_start) / capture.delta_t))
+    last = int(np.ceil((longest + reach + d_hi - capture.t_start) / capture.delta_t))
+    k0, k1 = max(0, first), min(capture.n_bins, last + 1)
+    if k1 <= k0:
+        raise CaptureError(
+            f"the requested depths {grid.z.min():.4g}-{grid.z.max():.4g} m receive paths of "
+            f"{shortest:.4g}-{longest:.4g} m, outside the capture's time window "
+            f"({capture.t_start:.4g}-{capture.t_end:.4g} m); request depths that the window "
+            "reaches")
+    a = capture.t_start + k0 * capture.delta_t - d_hi
+    b = capture.t_start + (k1 - 1) * capture.delta_t - d_lo
+    period = max(b - shortest, min(longest, b) - a) + reach
+    step = 1.0 / period
+    count = int(np.floor(3 * spread / step))
+    band = centre + np.arange(-count, count + 1) * step
+    band = band[band > 0]
+    weights = np.exp(-(sigma * 2 * np.pi * (band - centre)) ** 2 / 2)
+    wall_limit, bin_limit = 0.5 / capture.delta, 0.5 / capture.delta_t
+    keep = (band <= wall_limit * (1 + 1e-9)) & (band < bin_limit)
+    if not keep.all():
+        warnings.warn(trimmed_band_message(band, weights, keep, wavelength, cycles, capture),
+                      ZpnlosWarning, stacklevel=3)
+    return Frequencies(band[keep], weights[keep], float(wavelength), float(cycles),
+                       bins=(k0, k1), mode="volume")
 
 
 def trimmed_band_message(band: np.ndarray, weights: np.ndarray, keep: np.ndarray,
@@ -135,13 +243,16 @@ def sensor_phase(capture: Capture, frequencies: Frequencies) -> np.ndarray | Non
     return np.exp(2j * np.pi * np.mod(frequencies.values[:, None, None] * paths[None], 1.0))
 
 
-def time_chunks(capture: Capture, bins: int | None = None):
+def time_chunks(capture: Capture, bins: int | None = None,
+                span: tuple[int, int] | None = None):
     """Bin ranges ``(k0, k1)`` of ``bins`` bins each (default: about CHUNK_BYTES of float32
-    histograms)."""
+    histograms) covering the bins ``span`` = (first, end) (default: every bin); a
+    :class:`Frequencies`' ``bins`` is the span its phasor field sums."""
     ny, nx = capture.shape
-    if bins is None:
-        return bin_ranges(capture.n_bins, 4 * ny * nx, CHUNK_BYTES)
-    return bin_ranges(capture.n_bins, 1, max(1, int(bins)))
+    first, end = (0, capture.n_bins) if span is None else span
+    ranges = (bin_ranges(end - first, 4 * ny * nx, CHUNK_BYTES) if bins is None else
+              bin_ranges(end - first, 1, max(1, int(bins))))
+    return [(first + k0, first + k1) for k0, k1 in ranges]
 
 
 def read_bins(capture: Capture, k0: int, k1: int) -> np.ndarray:

@@ -21,7 +21,7 @@ from .errors import OptionError, ZpnlosWarning
 from .geometry import next_power_of_two, plane_geometry
 from .lenses import Lens
 from .storage import check_storage
-from .volumes import VolumeGrid, depth_planes, volume_grid
+from .volumes import VolumeGrid, depth_planes, depth_source, volume_grid
 
 __all__ = ["BACKENDS", "Reconstruction", "Setup", "reconstruct", "resolve_wavelength", "setup"]
 
@@ -40,6 +40,13 @@ class Reconstruction:
         wavelength_m: (central) wavelength λ, metres.
         cycles: virtual-pulse length in periods (0: single frequency).
         frequencies: the frequencies used, cycles per metre.
+        frequency_mode: how they were chosen: ``single``, ``volume`` (a pulse's step sized to
+            the paths the voxels receive) or ``window`` (the capture's time-DFT bins).
+        frequency_step: the pulse's frequency step Δf, cycles per metre (0: single frequency);
+            the pulse repeats every 1/Δf metres of path.
+        summed_bins: the time bins ``(k0, k1)`` of H that the phasor field summed (k0 … k1 − 1).
+        depth_source: where the depth planes came from: ``given`` (depths, or both ends) or
+            ``signal`` (the window's reach, the near end from the first signal).
         timings: seconds of ``compile``, ``phasor_field``, ``generation`` (bank),
             ``propagation`` and ``total``.
         bank_bytes: bytes of the kernel bank, measured from its arrays (0 for ``fly``).
@@ -63,6 +70,10 @@ class Reconstruction:
     wavelength_m: float
     cycles: float
     frequencies: np.ndarray
+    frequency_mode: str = "single"
+    frequency_step: float = 0.0
+    summed_bins: tuple[int, int] = (0, 0)
+    depth_source: str = "given"
     timings: dict = field(default_factory=dict)
     bank_bytes: int = 0
     planned_bytes: int = 0
@@ -85,6 +96,12 @@ class Reconstruction:
             "packed": self.lens.packed, "storage": self.storage, "backend": self.backend,
             "device": self.device, "wavelength_m": float(self.wavelength_m),
             "cycles": float(self.cycles), "frequencies": len(self.frequencies),
+            "frequency_mode": self.frequency_mode,
+            "frequency_step_per_m": float(self.frequency_step),
+            "pulse_period_m": float(1.0 / self.frequency_step) if self.frequency_step else None,
+            "summed_bins": [int(k) for k in self.summed_bins],
+            "depth_source": self.depth_source,
+            "z_range_m": [float(np.min(self.z)), float(np.max(self.z))],
             "shape": list(self.volume.shape), "timings_s": dict(self.timings),
             "bank_bytes": int(self.bank_bytes), "planned_bytes": int(self.planned_bytes),
             "allocated_bytes": int(self.allocated_bytes),
@@ -132,8 +149,8 @@ class Setup:
 def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None,
           window: int | None = None, packed: bool | None = None, storage: str = "fly",
           backend: str = "opencl", device=None, wavelength_m: float | None = None,
-          wavelength_delta: float | None = None, cycles: float = 0.0, depths=None,
-          z_min: float | None = None, z_max: float | None = None,
+          wavelength_delta: float | None = None, cycles: float = 0.0, frequencies: str = "volume",
+          depths=None, z_min: float | None = None, z_max: float | None = None,
           planes: int | None = None) -> Setup:
     """Check the options of :func:`reconstruct` (same arguments) and decide what it models;
     warns (:class:`ZpnlosWarning`) where the lens is known to fail."""
@@ -146,12 +163,13 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
         lens = Lens(str(lens).lower(), bits=bits, window=window, packed=packed)
     check_storage(storage, lens)
     check_backend(backend)
+    pf.check_frequency_mode(frequencies)
     lam = resolve_wavelength(capture, wavelength_m, wavelength_delta)
-    freqs = (pf.virtual_pulse(capture, lam, cycles) if cycles else
-             pf.single_frequency(capture, lam))
+    pf.check_wavelength(capture, lam)
     if depths is None:
         depths = depth_planes(capture, z_min, z_max, planes)
     grid = volume_grid(capture, depths)
+    freqs = pf.pulse_frequencies(capture, lam, cycles, grid, frequencies)
     for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z):
         warnings.warn(message, ZpnlosWarning, stacklevel=3)  # each distinct sentence once
     engine = open_backend(backend, device)
@@ -170,8 +188,9 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                 window: int | None = None, packed: bool | None = None, storage: str = "fly",
                 backend: str = "opencl", device=None, wavelength_m: float | None = None,
                 wavelength_delta: float | None = None, cycles: float = 0.0,
-                depths=None, z_min: float | None = None, z_max: float | None = None,
-                planes: int | None = None, memory_budget: int | str | None = None, out=None,
+                frequencies: str = "volume", depths=None, z_min: float | None = None,
+                z_max: float | None = None, planes: int | None = None,
+                memory_budget: int | str | None = None, out=None,
                 progress=None) -> Reconstruction:
     """Reconstruct a hidden scene from a capture.
 
@@ -189,6 +208,10 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         device: OpenCL device spec (``"0:1"``, a name part) or a :class:`~zpnlos_cl.device.Device`.
         wavelength_m: λ in metres; or ``wavelength_delta``: λ in units of Δ (default 4Δ).
         cycles: 0 for a single frequency, else the virtual pulse's length in periods.
+        frequencies: a pulse's frequencies: ``volume`` (default: the step sized to the paths the
+            requested voxels can receive, only the bins of H on those paths summed; see
+            :func:`~zpnlos_cl.phasor_field.volume_pulse`) or ``window`` (the DFT bins of the
+            capture's whole time window). No effect on a single frequency.
         depths: explicit plane depths (m); else ``z_min``, ``z_max``, ``planes`` (defaults: the
             depths the capture holds signal for, spaced by Δ).
         memory_budget: device memory the reconstruction may hold at once (bytes, or text such as
@@ -202,8 +225,8 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
     start = time.perf_counter()
     chosen = setup(capture, lens, bits=bits, window=window, packed=packed, storage=storage,
                    backend=backend, device=device, wavelength_m=wavelength_m,
-                   wavelength_delta=wavelength_delta, cycles=cycles, depths=depths, z_min=z_min,
-                   z_max=z_max, planes=planes)
+                   wavelength_delta=wavelength_delta, cycles=cycles, frequencies=frequencies,
+                   depths=depths, z_min=z_min, z_max=z_max, planes=planes)
     grid, freqs, engine = chosen.grid, chosen.frequencies, chosen.engine
     plan = chosen.plan(memory_budget)
     if out is not None and tuple(getattr(out, "shape", ())) != grid.shape:
@@ -222,7 +245,10 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
     return Reconstruction(
         volume=volume, x=grid.x, y=grid.y, z=grid.z, lens=chosen.lens, storage=storage,
         backend=backend, device=engine.device_name, wavelength_m=freqs.wavelength_m,
-        cycles=float(cycles), frequencies=freqs.values, timings=timings,
+        cycles=float(cycles), frequencies=freqs.values, frequency_mode=freqs.mode,
+        frequency_step=freqs.step,
+        summed_bins=freqs.bins if freqs.bins is not None else (0, capture.n_bins),
+        depth_source=depth_source(depths, z_min, z_max), timings=timings,
         bank_bytes=report.bank_bytes, planned_bytes=report.planned_bytes,
         allocated_bytes=report.allocated_bytes, fft_shape=report.fft_shape, batch=report.batch,
         group=plan.group)

@@ -55,6 +55,33 @@ def hidden_path_range(capture: Capture) -> tuple[float, float]:
     return capture.t_start - float(paths.max()), capture.t_end - float(paths.min())
 
 
+def path_span(capture: Capture, grid: VolumeGrid) -> tuple[float, float]:
+    """Shortest and longest hidden path (laser point -> voxel -> wall point), metres, over every
+    voxel of ``grid`` and every wall point.
+
+    Both legs grow with the depth, so the shortest is at the nearest plane (each voxel to its
+    nearest wall point) and the longest at the farthest plane (each voxel to its farthest wall
+    corner); laterally every voxel column is evaluated.
+    """
+    laser = capture.laser
+    sx, sy = capture.sensor_x, capture.sensor_y
+    x, y = np.asarray(grid.x, dtype=np.float64), np.asarray(grid.y, dtype=np.float64)
+    to_laser = (y[:, None] - laser[1]) ** 2 + (x[None, :] - laser[0]) ** 2
+
+    def nearest(axis, wall):
+        return np.abs(axis[:, None] - wall[None, :]).min(axis=1) ** 2
+
+    def farthest(axis, wall):
+        return np.maximum(np.abs(axis - wall.min()), np.abs(axis - wall.max())) ** 2
+
+    near, far = float(np.min(grid.z)), float(np.max(grid.z))
+    shortest = (np.sqrt(to_laser + near * near)
+                + np.sqrt(nearest(y, sy)[:, None] + nearest(x, sx)[None, :] + near * near))
+    longest = (np.sqrt(to_laser + far * far)
+               + np.sqrt(farthest(y, sy)[:, None] + farthest(x, sx)[None, :] + far * far))
+    return float(shortest.min()), float(longest.max())
+
+
 def laser_reach(capture: Capture) -> float:
     """The largest lateral distance D_l from the laser point to a voxel (a wall corner), m."""
     xs, ys = capture.sensor_x, capture.sensor_y
@@ -156,6 +183,14 @@ def depth_planes(capture: Capture, z_min: float | None = None, z_max: float | No
     if planes == 1:
         return np.array([0.5 * (z_min + z_max)]) if z_max > z_min else np.array([z_min])
     return np.linspace(z_min, z_max, int(planes))
+
+
+def depth_source(depths=None, z_min: float | None = None, z_max: float | None = None) -> str:
+    """Where a reconstruction's depth planes come from: ``given`` (explicit depths or both
+    ends) or ``signal`` (the defaults of :func:`depth_range`)."""
+    if depths is not None or (z_min is not None and z_max is not None):
+        return "given"
+    return "signal"
 
 
 def volume_grid(capture: Capture, depths: np.ndarray) -> VolumeGrid:

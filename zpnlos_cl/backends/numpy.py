@@ -52,7 +52,7 @@ class NumpyBackend:
         host holds every frequency's field)."""
         table = dft_table(capture, frequencies)
         field = np.zeros((len(frequencies), capture.shape[0] * capture.shape[1]), np.complex128)
-        for k0, k1 in time_chunks(capture):
+        for k0, k1 in time_chunks(capture, span=frequencies.bins):
             field += table[:, k0:k1] @ read_bins(capture, k0, k1).astype(np.float64)
         field = field.reshape((len(frequencies),) + capture.shape)
         shift = sensor_phase(capture, frequencies)

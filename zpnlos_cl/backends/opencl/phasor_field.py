@@ -1,6 +1,7 @@
 """The phasor field on the device: the DFT of the histograms at the reconstruction's frequencies.
 
-The histograms go to the device one block of ``plan.block_bins`` bins at a time into one reused
+The histograms go to the device one block of ``plan.block_bins`` bins at a time (only the bins
+that the frequencies' ``bins`` span, every bin for the window's DFT) into one reused
 buffer, so H is never held whole on the device; the DFT table exp(−2πi f t_k) and the
 device-path phase are computed on the host in double precision. When the plan holds the fields of
 a group of frequencies at a time, each group is one pass over H and waits on the host
@@ -37,7 +38,7 @@ def field_group(device, allocator: Allocator, capture, frequencies: Frequencies,
     n_freqs, n_sensors = g1 - g0, capture.shape[0] * capture.shape[1]
     table = allocator.to_device(dft_table(capture, frequencies)[g0:g1].astype(np.complex64))
     field = allocator.to_device(np.zeros((n_freqs,) + capture.shape, np.complex64))
-    chunks = list(time_chunks(capture, plan.block_bins))
+    chunks = time_chunks(capture, plan.block_bins, frequencies.bins)
     block = allocator.empty((max(k1 - k0 for k0, k1 in chunks), n_sensors), np.float32)
     for k0, k1 in chunks:
         cl.enqueue_copy(device.queue, block.data, read_bins(capture, k0, k1))
