@@ -59,7 +59,7 @@ def test_kernel_arguments_are_named_and_checked(device):
 def pulse_setup(device, wall=24, planes=6, cycles=4):
     capture = point_capture([(0.05, 0.0, 0.4)], wall_points=wall)
     backend = open_backend("opencl", device)
-    freqs = virtual_pulse(capture, 4 * capture.delta, cycles)
+    freqs = virtual_pulse(capture, 4 * capture.delta, cycles)  # reconstructed with "window"
     grid = volume_grid(capture, np.linspace(0.3, 0.5, planes))
     geometry = plane_geometry(capture.shape, capture.spacing, backend.fast_fft_size)
     return capture, backend, freqs, grid, geometry
@@ -79,7 +79,8 @@ def test_pulse_banks_are_separate_buffers_and_a_run_that_fits_is_not_refused(dev
     largest = max(size for name, size in plan.buffers.items())
     assert sum(banks) > largest
     monkeypatch.setattr(Device, "max_allocation", property(lambda self: largest))
-    recon = reconstruct(capture, "szp", storage="spatial", cycles=4, depths=grid.z, device=device)
+    recon = reconstruct(capture, "szp", storage="spatial", cycles=4, frequencies="window",
+                        depths=grid.z, device=device)
     assert recon.bank_bytes == sum(banks)
     assert 0 < recon.allocated_bytes <= recon.planned_bytes
 
@@ -94,7 +95,8 @@ def test_a_run_that_does_not_fit_is_refused_before_any_allocation(device, monkey
     with pytest.raises(DeviceError, match="needs at least .* of device memory"):
         backend.plan(capture, Lens("szp"), "spatial", geometry, freqs, grid)
     with pytest.raises(DeviceError):
-        reconstruct(capture, "szp", storage="spatial", cycles=4, depths=grid.z, device=device)
+        reconstruct(capture, "szp", storage="spatial", cycles=4, frequencies="window",
+                    depths=grid.z, device=device)
     assert allocations == [] and backend.allocator.temporaries == 0
 
 

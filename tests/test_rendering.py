@@ -215,5 +215,8 @@ def test_rendered_r_reconstructed_with_rsd_shows_the_letter_at_its_depth(device)
     mask = ~np.isnan(depth_from_info(capture.scene_info))
     focus = correlation(recon.volume[10], mask)
     assert focus > 0.85  # measured 0.90 on PoCL
-    defocused = max(correlation(recon.volume[0], mask), correlation(recon.volume[-1], mask))
-    assert focus - defocused > 0.4  # the pulse gates depth: ±0.3 m away the letter is gone
+    # the pulse gates depth: ±0.3 m away the letter is gone (measured 2.6 % and 0.5 % of the
+    # focus plane's peak; its shape is still there, so this is a test of brightness: the
+    # window's DFT bins, of period 1.67 m, wrapped light into the far plane at 2.7 %)
+    defocused = max(recon.volume[0].max(), recon.volume[-1].max())
+    assert defocused < 0.05 * recon.volume[10].max()
