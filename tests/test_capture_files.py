@@ -1,4 +1,5 @@
-"""Capture and reconstruction files: tal / Z-NLOS in, tal out, validation, atomic writes."""
+"""Capture and reconstruction files: tal in and out, validation, atomic writes (every other
+format: test_formats.py)."""
 
 import hashlib
 import json
@@ -150,53 +151,6 @@ def test_reconstruction_from_a_file_equals_the_one_from_memory(tmp_path, point_3
     np.testing.assert_allclose(b.volume, a.volume, rtol=1e-6, atol=1e-6 * a.volume.max())
 
 
-def write_znlos(path, H_tyx, x, y, *, reverse=False, bounces=3, confocal=False):
-    """A Z-NLOS file: data (colours, t, bounces, sx, sy, lx, ly) or reversed, grid (3, sx, sy)."""
-    t = H_tyx.shape[0]
-    share = np.linspace(1, 2, bounces) / np.linspace(1, 2, bounces).sum()
-    data = H_tyx.transpose(0, 2, 1)[None, :, None] * share[None, None, :, None, None]
-    data = data[..., None, None]  # (1, t, b, sx, sy, 1, 1)
-    xs, ys = np.meshgrid(x, y, indexing="ij")
-    grid = np.stack([xs, ys, np.zeros_like(xs)])  # (3, sx, sy)
-    if reverse:
-        data, grid = data.transpose(6, 5, 4, 3, 2, 1, 0), grid.transpose(2, 1, 0)
-    if confocal:
-        data = data[..., 0, 0]
-    with h5py.File(path, "w") as f:
-        f["data"] = data.astype(np.float32)
-        f["cameraGridPositions"] = grid
-        f["cameraGridNormals"] = np.zeros_like(grid)
-        f["laserGridPositions"] = np.zeros((3, 1, 1))
-        f["cameraPosition"] = np.array([[0.0], [-0.5], [-1.0]])
-        f["laserPosition"] = np.array([0.2, -0.5, -1.0])
-        f["deltaT"], f["t0"], f["t"] = 0.002, 1.5, t
-        f["hiddenVolumePosition"], f["hiddenVolumeSize"] = np.array([0, 0, 0.8]), 0.6
-    return path
-
-
-@pytest.mark.parametrize("reverse", [False, True])
-def test_reads_znlos_captures_summing_colours_and_bounces(tmp_path, reverse):
-    x, y = np.linspace(-1, 1, 6), np.linspace(-1, 1, 5)
-    H_tyx = np.random.default_rng(1).random((7, 5, 6)).astype(np.float32)
-    capture = read_capture(write_znlos(tmp_path / "z.hdf5", H_tyx, x, y, reverse=reverse))
-    np.testing.assert_allclose(np.asarray(capture.H), H_tyx, rtol=1e-6)
-    np.testing.assert_allclose(capture.sensor_x, x, atol=1e-9)
-    np.testing.assert_allclose(capture.sensor_y, y, atol=1e-9)
-    assert capture.t_accounts_first_and_last_bounces is True
-    assert np.array_equal(capture.laser_device, (0.2, -0.5, -1.0))
-    assert np.array_equal(capture.sensor_device, (0.0, -0.5, -1.0))
-    assert (capture.delta_t, capture.t_start) == (0.002, 1.5)
-    assert capture.scene_info["original_format"] == "HDF5_ZNLOS"
-    assert capture.scene_info["volume"]["center"] == [0, 0, 0.8]
-
-
-def test_znlos_confocal_capture_is_refused(tmp_path):
-    x = np.linspace(-1, 1, 4)
-    path = write_znlos(tmp_path / "c.hdf5", np.ones((5, 4, 4), np.float32), x, x, confocal=True)
-    with pytest.raises(CaptureError, match="confocal captures are not supported yet"):
-        read_capture(path)
-
-
 def bad_files():
     """(name, how to make it, expected message) for each kind of bad capture file."""
     x, y = np.linspace(-0.5, 0.5, 4), np.linspace(-0.5, 0.5, 4)
@@ -222,14 +176,13 @@ def bad_files():
         ("wrong shape", tal(grid=grid[:3]), "shape"),
         ("wrong dtype", tal(H=H.astype(np.complex64)), "dtype complex64"),
         ("irregular grid", tal(grid=irregular), "regular planar"),
-        ("wall off z = 0", tal(grid=raised), "the relay wall must be the plane z = 0"),
-        ("confocal", tal(laser_grid=grid), "confocal captures are not supported yet"),
+        ("laser off a raised wall", tal(grid=raised), "laser point lies 0.1 m off the relay wall"),
         ("two lasers", tal(laser_grid=np.zeros((2, 1, 3), np.float32)),
-         "multi-laser captures are not supported yet"),
-        ("exhaustive H_format", tal(h_format=2), "multi-laser captures are not supported yet"),
+         "a multi-laser capture is T_Lx_Ly_Sx_Sy or T_Li_Si"),
+        ("exhaustive H_format", tal(h_format=2), "needs 5 dimensions"),
         ("one time bin", tal(H=H[:1]), "at least 2"),
-        ("not HDF5", text(b"time,x,y,value\n0,0,0,1\n"), "not an HDF5 file"),
-        ("empty file", text(b""), "not an HDF5 file"),
+        ("not HDF5", text(b"time,x,y,value\n0,0,0,1\n"), "neither an HDF5 file nor a MATLAB"),
+        ("empty file", text(b""), "neither an HDF5 file nor a MATLAB file"),
         ("truncated", truncated, "truncated"),
     ]
 

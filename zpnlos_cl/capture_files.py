@@ -1,22 +1,21 @@
-"""Capture and reconstruction files: tal / Z-NLOS HDF5 captures in, tal captures and volumes out.
+"""Capture and reconstruction files: the lazy histogram view, HDF5 field helpers, tal captures
+and reconstructions out.
 
-tal (``tal`` / ``mitransient``, HDF5_TAL) keeps one dataset per field: ``H`` float32 with
-``H_format`` T_Sx_Sy (time, then the sensor grid's two axes), ``sensor_grid_xyz`` /
-``laser_grid_xyz`` of ``*_grid_format`` X_Y_3 (X, Y, 3) or N_3 (N, 3), their normals, the device
-positions ``sensor_xyz`` / ``laser_xyz``, ``delta_t`` and ``t_start`` in metres,
-``t_accounts_first_and_last_bounces`` and ``scene_info`` (a YAML string). Enums are HDF5 enum
-types of shape (1,) (HFormat T_Sx_Sy = 1, GridFormat N_3 = 1, X_Y_3 = 2), None is an empty dataset
-and a single laser point is a (1, 1, 3) grid. We write ``scene_info`` as JSON, which is YAML; on
-reading, a scene_info that is not JSON is kept as its text under the key ``yaml``.
+The readers (tal, Z-NLOS, Liu et al., Stanford f-k; every format detected by content) are in
+:mod:`zpnlos_cl.formats`; :func:`read_capture` here is theirs. tal (``tal`` / ``mitransient``,
+HDF5_TAL) keeps one dataset per field: ``H`` float32 with ``H_format`` T_Sx_Sy (time, then the
+sensor grid's two axes), ``sensor_grid_xyz`` / ``laser_grid_xyz`` of ``*_grid_format`` X_Y_3
+(X, Y, 3) or N_3 (N, 3), their normals, the device positions ``sensor_xyz`` / ``laser_xyz``,
+``delta_t`` and ``t_start`` in metres, ``t_accounts_first_and_last_bounces`` and ``scene_info``
+(a YAML string). Enums are HDF5 enum types of shape (1,) (HFormat T_Sx_Sy = 1, GridFormat N_3 =
+1, X_Y_3 = 2), None is an empty dataset and a single laser point is a (1, 1, 3) grid. We write
+``scene_info`` as JSON, which is YAML; on reading, a scene_info that is not JSON is kept as its
+text under the key ``yaml``.
 
-Z-NLOS (HDF5_ZNLOS): ``data`` (colours, t, bounces, s1, s2, 1, 1) or the reverse order, summed over
-colours and bounces, with ``cameraGridPositions`` (3, s1, s2), ``laserGridPositions``,
-``cameraPosition``, ``laserPosition``, ``deltaT``, ``t0`` (metres, device paths included).
-
-Only single-laser, non-confocal captures of a regular planar sensor grid on the wall z = 0 are
-supported. ``H`` is read lazily, a block of time bins at a time (``capture.H[k0:k1]``), and never
-held twice; reading a file does not scan H's values (the reconstruction's block reads refuse
-NaN/inf), and writing one refuses NaN/inf as each block is written. Every file is written to a temporary name in its folder and renamed when complete.
+``H`` is read lazily, a block of time bins at a time (``capture.H[k0:k1]``), and never held
+twice; reading a file does not scan H's values (the reconstruction's block reads refuse NaN/inf),
+and writing one refuses NaN/inf as each block is written. Every file is written to a temporary
+name in its folder and renamed when complete.
 """
 
 from __future__ import annotations
@@ -37,7 +36,6 @@ from .errors import CaptureError, OptionError
 H_FORMATS = {"UNKNOWN": 0, "T_Sx_Sy": 1, "T_Lx_Ly_Sx_Sy": 2, "T_Si": 3, "T_Li_Si": 4}
 GRID_FORMATS = {"UNKNOWN": 0, "N_3": 1, "X_Y_3": 2}
 BLOCK_BYTES = 64 * 2**20  # bytes of H read or written per step
-GRID_TOLERANCE = 1e-5  # metres: how far a sensor point may sit off its regular lattice
 
 
 # --- the lazy histogram view --------------------------------------------------------------------
@@ -198,237 +196,21 @@ def parse_scene_info(text: str | None) -> dict:
     return value if isinstance(value, dict) else {"value": value}
 
 
-# --- the sensor grid ----------------------------------------------------------------------------
-
-def _axis(values: np.ndarray, name: str, source: str) -> tuple[np.ndarray, bool]:
-    """A regular float64 axis fitted to grid coordinates, and whether they decrease."""
-    flip = len(values) > 1 and values[-1] < values[0]
-    values = values[::-1] if flip else values
-    if len(values) < 2:
-        raise CaptureError(f"{source}: the sensor grid has a single {name} value; it needs at "
-                           "least 2 points per axis")
-    step = (values[-1] - values[0]) / (len(values) - 1)
-    middle = 0.5 * (values[0] + values[-1])
-    lattice = middle + step * (np.arange(len(values)) - (len(values) - 1) / 2)
-    if step <= 0 or np.max(abs(values - lattice)) > GRID_TOLERANCE + 1e-4 * step:
-        raise CaptureError(f"{source}: the sensor grid's {name} coordinates are not evenly "
-                           "spaced; zpnlos-cl needs a regular planar sensor grid")
-    return lattice, flip
-
-
-def grid_layout(grid: np.ndarray, source: str):
-    """Regular axes of an (A, B, 3) sensor grid and the map from H's (k, A, B) to (k, ny, nx).
-
-    Returns ``(x, y, arrange)``; raises CaptureError for a wall off z = 0 or a grid that is not a
-    regular lattice aligned with x and y.
-    """
-    extent = float(np.ptp(grid[..., :2])) if grid.size else 0.0
-    if np.max(abs(grid[..., 2])) > 1e-6 * max(1.0, extent):
-        raise CaptureError(f"{source}: the sensor grid lies at z = {grid[..., 2].min():.4g} .. "
-                           f"{grid[..., 2].max():.4g} m; the relay wall must be the plane z = 0")
-    gx, gy = grid[..., 0], grid[..., 1]
-    tol = GRID_TOLERANCE + 1e-4 * max(extent, 1e-9) / max(grid.shape[:2])
-    if np.allclose(gx, gx[:, :1], atol=tol) and np.allclose(gy, gy[:1, :], atol=tol):
-        x_first = True  # x changes along the grid's first axis (tal's X_Y_3)
-        x, flip_x = _axis(gx[:, 0], "x", source)
-        y, flip_y = _axis(gy[0, :], "y", source)
-    elif np.allclose(gx, gx[:1, :], atol=tol) and np.allclose(gy, gy[:, :1], atol=tol):
-        x_first = False
-        x, flip_x = _axis(gx[0, :], "x", source)
-        y, flip_y = _axis(gy[:, 0], "y", source)
-    else:
-        raise CaptureError(f"{source}: the sensor grid is not a regular planar grid (its rows and "
-                           "columns do not follow x and y); zpnlos-cl needs a regular lattice")
-
-    def arrange(block: np.ndarray) -> np.ndarray:
-        if x_first:
-            block = block.transpose(0, 2, 1)
-        if flip_y:
-            block = block[:, ::-1]
-        if flip_x:
-            block = block[:, :, ::-1]
-        return block
-
-    return x, y, arrange
-
-
-def list_grid(points: np.ndarray, source: str) -> tuple[np.ndarray, tuple[int, int]]:
-    """An (N, 3) sensor list (tal's N_3) as an (A, B, 3) grid, with the shape to reshape H to."""
-    n = len(points)
-    nx = len(np.unique(np.round(points[:, 0] / GRID_TOLERANCE)))
-    ny = len(np.unique(np.round(points[:, 1] / GRID_TOLERANCE)))
-    if nx * ny != n or n < 4:
-        raise CaptureError(f"{source}: the {n} sensor points are not a regular planar grid "
-                           f"({nx} x values, {ny} y values); zpnlos-cl needs a regular lattice")
-    shape = (ny, nx) if abs(points[1, 0] - points[0, 0]) > abs(points[1, 1] - points[0, 1]) \
-        else (nx, ny)
-    return points.reshape(shape + (3,)), shape
-
-
-def _laser_point(grid: np.ndarray, sensor_grid: np.ndarray, source: str) -> np.ndarray:
-    """The single laser point of a laser grid; CaptureError for confocal or multi-laser grids."""
-    if grid.size != 3:
-        if grid.shape == sensor_grid.shape and np.allclose(grid, sensor_grid, atol=1e-6):
-            raise CaptureError(f"{source}: confocal captures are not supported yet; zpnlos-cl "
-                               "reconstructs single-laser, non-confocal captures")
-        raise CaptureError(f"{source}: the capture has {grid.size // 3} laser points; multi-laser "
-                           "captures are not supported yet (give a single-laser capture)")
-    point = grid.reshape(3)
-    if abs(point[2]) > 1e-6:
-        raise CaptureError(f"{source}: the laser point has z = {point[2]:.4g} m; it must lie on "
-                           "the relay wall z = 0")
-    return point
-
-
 # --- reading ------------------------------------------------------------------------------------
 
-def read_capture(path) -> Capture:
-    """Read a tal (``H``) or Z-NLOS (``data``) HDF5 capture; H stays in the file, read lazily.
+def read_capture(path, **geometry):
+    """Read any capture file zpnlos-cl knows (tal / Z-NLOS HDF5, Liu et al. and Stanford f-k
+    MATLAB files), told apart by content: see :mod:`zpnlos_cl.formats`. ``geometry``:
+    ``wall_size``, ``bin_width`` (metres), ``tof`` for formats that do not store it.
 
     Only the small fields are read and checked here; H's values are not scanned: a
     reconstruction reads every bin once, a block at a time, and refuses NaN/inf as it reads
     them (``phasor_field.read_bins``), so H is read once, not twice. The file stays open as long
     as the returned capture (its H) is alive.
     """
-    f = open_hdf5(path)
-    source = str(path)
-    try:
-        if "H" in f:
-            capture = _read_tal(f, source)
-        elif "data" in f:
-            capture = _read_znlos(f, source)
-        else:
-            raise CaptureError(f"{source} is neither a tal capture (no 'H' dataset) nor a Z-NLOS "
-                               "capture (no 'data' dataset)")
-    except BaseException:
-        f.close()
-        raise
-    return capture
+    from .formats import read_capture as read
 
-
-def _histogram_dataset(f, name: str, source: str):
-    ds = _dataset(f, name, source)
-    if ds.dtype.kind not in "fiu":
-        raise CaptureError(f"{source}: '{name}' has dtype {ds.dtype}; it must hold real numbers "
-                           "(float32 as tal writes it)")
-    return ds
-
-
-def _read_tal(f, source: str) -> Capture:
-    H = _histogram_dataset(f, "H", source)
-    h_format = _enum(f, "H_format", H_FORMATS, source)
-    if h_format is None:
-        raise CaptureError(f"{source}: field 'H_format' is missing; the file is not a complete "
-                           "tal capture")
-    if h_format in ("T_Lx_Ly_Sx_Sy", "T_Li_Si"):
-        raise CaptureError(f"{source}: H_format {h_format} holds several laser points; multi-laser "
-                           "captures are not supported yet (give a single-laser capture)")
-    if h_format not in ("T_Sx_Sy", "T_Si"):
-        raise CaptureError(f"{source}: H_format {h_format} is not supported; tal's T_Sx_Sy (1) "
-                           "or T_Si (3) is needed")
-    sensor = _array(f, "sensor_grid_xyz", source)
-    laser_grid = _array(f, "laser_grid_xyz", source)
-    spatial = 2 if h_format == "T_Sx_Sy" else 1
-    grid_format = _enum(f, "sensor_grid_format", GRID_FORMATS, source)
-    if grid_format not in (None, "UNKNOWN", ("X_Y_3" if spatial == 2 else "N_3")):
-        raise CaptureError(f"{source}: sensor_grid_format {grid_format} does not match H_format "
-                           f"{h_format}; T_Sx_Sy goes with X_Y_3 and T_Si with N_3")
-    if H.ndim != 1 + spatial:
-        raise CaptureError(f"{source}: H has shape {H.shape}; H_format {h_format} needs "
-                           f"{1 + spatial} dimensions")
-    if sensor.shape != H.shape[1:] + (3,):
-        raise CaptureError(f"{source}: sensor_grid_xyz has shape {sensor.shape} but H has "
-                           f"{H.shape}; the grid needs one (x, y, z) per histogram")
-    for name in ("sensor_grid_normals", "laser_grid_normals"):
-        normals = _array(f, name, source, required=False)
-        expected = sensor.shape if name.startswith("sensor") else laser_grid.shape
-        if normals is not None and normals.shape != expected:
-            raise CaptureError(f"{source}: {name} has shape {normals.shape}, expected {expected}")
-    laser = _laser_point(laser_grid, sensor, source)
-    if H.shape[0] < 2:
-        raise CaptureError(f"{source}: H has {H.shape[0]} time bin(s); a capture needs at least 2")
-    if spatial == 1:
-        sensor, shape = list_grid(sensor, source)
-        x, y, arrange = grid_layout(sensor, source)
-
-        def read(k0, k1):
-            return arrange(np.asarray(H[k0:k1]).reshape((k1 - k0,) + shape))
-    else:
-        x, y, arrange = grid_layout(sensor, source)
-
-        def read(k0, k1):
-            return arrange(np.asarray(H[k0:k1]))
-    view = LazyH((H.shape[0], len(y), len(x)), read, source, f)
-    delta_t = _scalar(f, "delta_t", source)
-    t_start = _scalar(f, "t_start", source, required=False)
-    flag = _scalar(f, "t_accounts_first_and_last_bounces", source, required=False)
-    devices = [_array(f, n, source, required=bool(flag)) for n in ("laser_xyz", "sensor_xyz")]
-    for name, value in zip(("laser_xyz", "sensor_xyz"), devices):
-        if value is not None and value.size != 3:
-            raise CaptureError(f"{source}: {name} must be one point (x, y, z), got shape "
-                               f"{value.shape}")
-    if not delta_t > 0:
-        raise CaptureError(f"{source}: delta_t is {delta_t}; it must be a positive bin width in "
-                           "metres")
-    return _capture(view, x, y, laser, delta_t, t_start or 0.0, bool(flag), devices,
-                    parse_scene_info(_text(f, "scene_info")), source)
-
-
-def _capture(H, x, y, laser, delta_t, t_start, flag, devices, info, source) -> Capture:
-    laser_device, sensor_device = (None if d is None else d.reshape(3) for d in devices)
-    try:
-        return Capture(H, x, y, laser, delta_t, t_start, flag, laser_device, sensor_device, info)
-    except CaptureError as error:
-        raise CaptureError(f"{source}: {error}") from None
-
-
-def _read_znlos(f, source: str) -> Capture:
-    data = _histogram_dataset(f, "data", source)
-    confocal = _scalar(f, "isConfocal", source, required=False)
-    if confocal or data.ndim == 5:
-        raise CaptureError(f"{source}: confocal captures are not supported yet; zpnlos-cl "
-                           "reconstructs single-laser, non-confocal captures")
-    if data.ndim != 7:
-        raise CaptureError(f"{source}: Z-NLOS 'data' has shape {data.shape}; a single-laser "
-                           "capture has 7 axes (colours, t, bounces, sensor 2, laser 2)")
-    if data.shape[5] * data.shape[6] == 1:
-        reverse, n_bins, spatial = False, data.shape[1], data.shape[3:5]
-    elif data.shape[0] * data.shape[1] == 1:
-        reverse, n_bins, spatial = True, data.shape[5], data.shape[2:4]
-    else:
-        raise CaptureError(f"{source}: Z-NLOS 'data' has shape {data.shape} with several laser "
-                           "points; multi-laser captures are not supported yet")
-    grid = _array(f, "cameraGridPositions", source)
-    grid = np.moveaxis(grid, 0, -1) if grid.shape[0] == 3 and grid.shape[-1] != 3 else grid
-    if grid.shape[:2] != spatial and grid.shape[:2] == spatial[::-1]:
-        grid = grid.transpose(1, 0, 2)
-    if grid.shape != tuple(spatial) + (3,):
-        raise CaptureError(f"{source}: cameraGridPositions has shape {grid.shape} but 'data' has "
-                           f"{spatial[0]}x{spatial[1]} sensor points")
-    laser = _laser_point(_array(f, "laserGridPositions", source), grid, source)
-    x, y, arrange = grid_layout(grid, source)
-
-    def read(k0, k1):
-        if reverse:  # (1, 1, s1, s2, bounces, t, colours)
-            block = np.asarray(data[0, 0, :, :, :, k0:k1, :], dtype=np.float32).sum(axis=(2, 4))
-            return arrange(np.moveaxis(block, -1, 0))
-        block = np.asarray(data[:, k0:k1, :, :, :, 0, 0], dtype=np.float32)
-        return arrange(block.sum(axis=(0, 2)))
-
-    view = LazyH((n_bins, len(y), len(x)), read, source, f)
-    devices = [_array(f, n, source) for n in ("laserPosition", "cameraPosition")]
-    info = {"original_format": "HDF5_ZNLOS"}
-    volume = {k: _array(f, n, source, required=False) for k, n in (
-        ("center", "hiddenVolumePosition"), ("rotation", "hiddenVolumeRotation"),
-        ("size", "hiddenVolumeSize"))}
-    info["volume"] = {k: v.reshape(-1).tolist() for k, v in volume.items() if v is not None}
-    if n_bins < 2:
-        raise CaptureError(f"{source}: 'data' has {n_bins} time bin(s); a capture needs at least 2")
-    delta_t = _scalar(f, "deltaT", source)
-    if not delta_t > 0:
-        raise CaptureError(f"{source}: deltaT is {delta_t}; it must be a positive bin width")
-    return _capture(view, x, y, laser, delta_t, _scalar(f, "t0", source), True, devices, info,
-                    source)
+    return read(path, **geometry)
 
 
 # --- writing ------------------------------------------------------------------------------------
