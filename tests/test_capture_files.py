@@ -181,8 +181,8 @@ def bad_files():
          "a multi-laser capture is T_Lx_Ly_Sx_Sy or T_Li_Si"),
         ("exhaustive H_format", tal(h_format=2), "needs 5 dimensions"),
         ("one time bin", tal(H=H[:1]), "at least 2"),
-        ("not HDF5", text(b"time,x,y,value\n0,0,0,1\n"), "neither an HDF5 file nor a MATLAB"),
-        ("empty file", text(b""), "neither an HDF5 file nor a MATLAB file"),
+        ("not HDF5", text(b"time,x,y,value\n0,0,0,1\n"), "not an HDF5 file"),
+        ("empty file", text(b""), "not an HDF5 file"),
         ("truncated", truncated, "truncated"),
     ]
 

@@ -92,7 +92,7 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
                 handle.close()
             raise
     if not h5py.is_hdf5(path):
-        raise CaptureError(f"{path} is neither an HDF5 file nor a MATLAB file; give a tal or "
+        raise CaptureError(f"{path} is not an HDF5 file (nor a MATLAB file); give a tal or "
                            "Z-NLOS .hdf5 capture or a MATLAB .mat capture")
     f = open_hdf5(path)
     try:
