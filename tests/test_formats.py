@@ -500,3 +500,35 @@ def test_a_capture_is_the_same_object_whatever_the_format(tmp_path):
     for capture in (tal, pf):
         assert isinstance(capture, Capture) and capture.shape == (len(y), len(x))
         assert np.array_equal(np.asarray(capture.H), H)
+
+
+# --- zpnlos info --------------------------------------------------------------------------------
+
+def test_info_says_what_a_file_holds(tmp_path, capsys):
+    import json
+
+    from zpnlos_cl.cli import main
+
+    x, y = axes()
+    lasers = np.array(LASERS).reshape(2, 2, 3)
+    Hs = [analytic_H(x, y, laser, DEVICES, n_bins=200) for laser in lasers.reshape(-1, 3)]
+    path = write_znlos(tmp_path / "e.hdf5", Hs, x, y, lasers, devices=DEVICES,
+                       world=(rotation(0.3, 0.2, 0.1), np.array([1.0, 2.0, 3.0])))
+    assert main(["info", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["format"] == "HDF5_ZNLOS" and info["lasers"] == 4 and not info["confocal"]
+    assert info["wall_points"] == {"x": N, "y": N - 4} and info["bins"] == 200
+    assert info["spacing_m"]["x"] == pytest.approx(DELTA)
+    assert info["bin_width_m"] == pytest.approx(DT) and info["t_start_m"] == 0.0
+    assert info["device_paths_included"] is True and info["wall_frame"] is not None
+    assert main(["info", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "HDF5_ZNLOS" in text and "4 lasers (multi-laser)" in text and "20 x 16 points" in text
+
+    fk = save(tmp_path / "fk.mat", {"meas": np.ones((4, 4, 8))}, "v5")
+    assert main(["info", str(fk)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1  # one line, naming the flag
+    assert main(["info", str(fk), "--wall-size", "2", "--bin-width", "32ps", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["confocal"] and info["lasers"] == 0
+    assert info["bin_width_ps"] == pytest.approx(32) and info["spacing_m"]["x"] == 0.5

@@ -31,11 +31,13 @@ __all__ = [
 # Capture files, scenes and the transient renderer (issue 3).
 from .capture_files import (ReconstructionFile, read_capture, read_reconstruction, write_capture,
                             write_reconstruction)
+from .cleanup import clean
+from .formats import CaptureFile, open_capture
 from .rendering import render
 from .scenes import SCENE_NAMES, Scene, depth_from_info, points_scene, scene
 
 __all__ += [
-    "ReconstructionFile", "SCENE_NAMES", "Scene", "depth_from_info", "points_scene", "read_capture",
+    "CaptureFile", "clean", "open_capture", "ReconstructionFile", "SCENE_NAMES", "Scene", "depth_from_info", "points_scene", "read_capture",
     "read_reconstruction", "render", "scene", "write_capture", "write_reconstruction",
 ]
 

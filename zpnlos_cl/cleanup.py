@@ -6,17 +6,21 @@ when the first return is needed) and the view applies the result to each block i
 
 * ``t_range = (A, B)``, metres of path: only the bins with A ≤ t_k < B are kept (t_start moves
   to the first kept bin).
-* The *first return* of a wall point is where its histogram first reaches ``level`` (one half)
-  of its peak, within the window: in a real capture the direct / first-bounce light, far
-  brighter than the hidden scene's. It ends at the first later bin that falls back below
-  background + ``fall`` (5 %) of the peak above the background.
+* The *first return* of a wall point is where its histogram first rises half way from its mean
+  to its peak (``LEVEL``), within the window: in a real capture the direct / first-bounce light,
+  far brighter than the hidden scene's. It ends at the first later bin that falls back below
+  background + ``FALL`` (10⁻³) of the peak above the background, so a bright return's tail goes
+  with it; a hidden return that follows it without a gap goes too.
 * ``remove_first_bounce``: every bin up to the end of that first return is set to 0, per wall
   point.
 * ``subtract_background``: each wall point's mean over the bins before its first return (less a
   guard of ``GUARD_BINS`` bins on the rising edge) is subtracted from all its bins: the ambient
-  level of that point. A point with no such bins takes the median level of the others.
+  level of that point. A point with fewer than ``MIN_BINS`` such bins (its "first return" can
+  be a noise spike where the hidden light is weaker than the ambient noise, or the window can
+  start inside it) takes the mean of all its bins outside the first return instead; a capture
+  where no point has them is refused.
 
-A wall point whose histogram is all zeros has no first return and is left as it is.
+A wall point whose histogram is flat (all zeros, say) has no first return and is left as it is.
 """
 
 from __future__ import annotations
@@ -29,9 +33,10 @@ from .captures import Capture, MultiLaserCapture
 from .capture_files import LazyH, bin_blocks
 from .errors import CaptureError, OptionError
 
-LEVEL = 0.5  # of the peak: where the first return starts
-FALL = 0.05  # of the peak above the background: where it has ended
+LEVEL = 0.5  # of the way from the mean to the peak: where the first return starts
+FALL = 1e-3  # of the peak above the background: where it has ended
 GUARD_BINS = 2  # bins before the first return's start left out of the background
+MIN_BINS = 8  # fewer bins than this before the first return: the background is the mean
 
 
 def clean(capture, *, t_range=None, remove_first_bounce: bool = False,
@@ -112,16 +117,20 @@ def first_returns(H, k0: int, k1: int, shape) -> dict:
     from three block-wise passes over bins k0..k1−1 of H."""
     n = k1 - k0
     peak = np.full(shape, -np.inf, np.float32)
+    mean = np.zeros(shape)
     for _, _, block in _blocks(H, k0, k1, shape):
         np.maximum(peak, block.max(axis=0), out=peak)
-    lit = peak > 0
+        mean += block.sum(axis=0, dtype=np.float64) / n
+    lit = peak > mean
+    rise = mean + LEVEL * (peak - mean)
     start = np.full(shape, n, np.int64)
     for a, b, block in _blocks(H, k0, k1, shape):
-        crossed = (block >= LEVEL * peak[None]) & lit[None] & (start[None] == n)
+        crossed = (block >= rise[None]) & lit[None] & (start[None] == n)
         first = np.argmax(crossed, axis=0)
         found = crossed.any(axis=0)
         start[found] = a + first[found]
-    sums, counts = np.zeros(shape), np.zeros(shape, np.int64)
+    sums, counts = np.zeros(shape), np.zeros(shape, np.int64)  # bins before the return
+    after, after_counts = np.zeros(shape), np.zeros(shape, np.int64)  # bins after it
     end = np.where(lit, n, 0).astype(np.int64)
     open_ = lit.copy()
     for a, b, block in _blocks(H, k0, k1, shape):
@@ -135,9 +144,13 @@ def first_returns(H, k0: int, k1: int, shape) -> dict:
         found = fallen.any(axis=0)
         end[found] = a + np.argmax(fallen, axis=0)[found]
         open_ &= ~found
-    known = counts > 0
+        later = (k >= end[None]) & ~open_[None] & lit[None]
+        after += np.where(later, block, 0.0).sum(axis=0)
+        after_counts += later.sum(axis=0)
+    known = counts >= MIN_BINS
     background = None  # no point has bins before its first return: nothing to measure
     if known.any():
-        means = sums / np.maximum(counts, 1)
-        background = np.where(known, means, np.median(means[known])).astype(np.float32)
+        outside = np.where(after_counts + counts > 0, (sums + after) /
+                           np.maximum(after_counts + counts, 1), mean)
+        background = np.where(known, sums / np.maximum(counts, 1), outside).astype(np.float32)
     return {"start": start, "end": end, "background": background}

@@ -1,4 +1,5 @@
-"""The ``zpnlos`` command: demo, devices, synth, reconstruct, plan, batch, compare, show, bench.
+"""The ``zpnlos`` command: demo, devices, synth, reconstruct, plan, info, batch, compare, show,
+bench.
 
 A user mistake (bad file, bad option, missing folder, no device) prints one line on stderr that
 names the problem and the fix and exits with status 2, leaving no output file. Ctrl-C stops
@@ -224,6 +225,47 @@ def reconstruct_options(args) -> dict:
                 frequencies=args.frequencies, memory_budget=args.memory_budget)
 
 
+def add_read_options(parser) -> None:
+    """The flags of formats that do not store their geometry (Stanford f-k / LCT)."""
+    group = parser.add_argument_group("geometry the file does not hold (Stanford f-k / LCT)")
+    group.add_argument("--wall-size", type=float, default=None, metavar="METRES",
+                       help="side of the square wall, metres (the f-k data: 2)")
+    group.add_argument("--bin-width", default=None, metavar="WIDTH",
+                       help="bin width: a time (32ps) or metres of path (0.0096)")
+    group.add_argument("--tof", default=None, metavar="FILE",
+                       help="tof.mat with the per-point tofgrid calibration (picoseconds)")
+
+
+def add_cleanup_options(parser) -> None:
+    """Raw-data clean-up flags (zpnlos_cl.cleanup), all off by default."""
+    group = parser.add_argument_group("raw-data clean-up (off by default)")
+    group.add_argument("--t-range", nargs=2, default=None, metavar=("A", "B"),
+                       help="keep the bins with A <= t < B (metres of path, or times: 3ns)")
+    group.add_argument("--remove-first-bounce", action="store_true",
+                       help="gate out each wall point's first return (the direct light)")
+    group.add_argument("--subtract-background", action="store_true",
+                       help="subtract each wall point's level before its first return")
+
+
+def load_capture(args, path, cleanup: bool = True):
+    """The capture file ``path`` read with the command line's geometry flags (and clean-up
+    flags, when the command has them); returns ``(CaptureFile, capture)``."""
+    from .cleanup import clean
+    from .formats import open_capture
+    from .units import path_length
+
+    bin_width = None if args.bin_width is None else path_length(args.bin_width, "--bin-width")
+    tof = None if args.tof is None else input_path(args.tof)
+    read = open_capture(path, wall_size=args.wall_size, bin_width=bin_width, tof=tof)
+    capture = read.capture
+    if cleanup:
+        t_range = None if args.t_range is None else [path_length(v, "--t-range")
+                                                     for v in args.t_range]
+        capture = clean(capture, t_range=t_range, remove_first_bounce=args.remove_first_bounce,
+                        subtract_background=args.subtract_background)
+    return read, capture
+
+
 def command_depths(capture, args):
     """The depth planes the command line asks for (m)."""
     from .volumes import depth_planes
@@ -236,13 +278,13 @@ def cmd_reconstruct(args) -> int:
     written to the file as its batch finishes (the volume is never held whole on the device)."""
     import numpy as np
 
-    from .capture_files import read_capture, reconstruction_writer
+    from .capture_files import reconstruction_writer
     from .figures import show_volume
 
     source = input_path(args.capture)
     out = output_path(args.out, (".h5", ".hdf5"))
     png = output_path(args.png, (".png",)) if args.png else None
-    capture = read_capture(source)  # lazy: the reconstruction's block reads refuse NaN/inf
+    _, capture = load_capture(args, source)  # lazy: the block reads refuse NaN/inf
     depths = command_depths(capture, args)
     with reconstruction_writer(out, (len(depths),) + capture.shape, source) as writer:
         recon = run_reconstruction(capture, args, depths=depths, out=writer.volume)
@@ -268,11 +310,10 @@ def cmd_plan(args) -> int:
     bytes, bank bytes and relative time (FFT passes), and the plan it would pick."""
     from . import storage as storages
     from .budget import parse_size
-    from .capture_files import read_capture
     from .lenses import LENS_NAMES, Lens
     from .reconstruction import setup
 
-    capture = read_capture(input_path(args.capture))
+    _, capture = load_capture(args, input_path(args.capture))
     options = reconstruct_options(args)
     budget = options.pop("memory_budget")
     chosen = setup(capture, args.lens, storage=args.storage, depths=command_depths(capture, args),
@@ -312,6 +353,21 @@ def cmd_plan(args) -> int:
                           + next(r["reason"] for r in rows if r["lens"] == chosen.lens.label))
     print(f"would pick: {pick['lens']} {pick['storage']}, batch {pick['batch']}, "
           f"{pick['group']} frequencies at a time, {human_bytes(pick['device_bytes'])}")
+    return 0
+
+
+def cmd_info(args) -> int:
+    """What a capture file holds: format, confocal or not, lasers, wall, bins, device paths."""
+    from .formats.info import describe, lines
+
+    read, _ = load_capture(args, input_path(args.capture), cleanup=False)
+    info = describe(read) | {"file": str(args.capture)}
+    if args.json:
+        print_json(info)
+    else:
+        print(f"{args.capture}")
+        for line in lines(info):
+            print("  " + line)
     return 0
 
 
@@ -541,17 +597,28 @@ def build_parser() -> Parser:
     synth.set_defaults(func=cmd_synth)
 
     recon = commands.add_parser("reconstruct", parents=[common], help="reconstruct a capture")
-    recon.add_argument("capture", help="capture file (tal or Z-NLOS HDF5)")
+    recon.add_argument("capture", help="capture file (any format zpnlos info reads)")
     recon.add_argument("-o", "--out", required=True, help="reconstruction file (.h5)")
     recon.add_argument("--png", default=None, help="also draw the result to this PNG")
     add_lens_options(recon)
+    add_read_options(recon)
+    add_cleanup_options(recon)
     recon.set_defaults(func=cmd_reconstruct)
 
     plan = commands.add_parser("plan", parents=[common], help="what fits a memory budget: "
                                "every lens x storage, its device bytes and relative time")
-    plan.add_argument("capture", help="capture file (tal or Z-NLOS HDF5)")
+    plan.add_argument("capture", help="capture file (any format zpnlos info reads)")
     add_lens_options(plan)
+    add_read_options(plan)
+    add_cleanup_options(plan)
     plan.set_defaults(func=cmd_plan)
+
+    info = commands.add_parser("info", parents=[common], help="what a capture file holds: "
+                               "format, confocal, lasers, wall, bins, device paths")
+    info.add_argument("capture", help="capture file: tal or Z-NLOS HDF5, Liu et al. or Stanford "
+                      "f-k MATLAB (detected by content)")
+    add_read_options(info)
+    info.set_defaults(func=cmd_info)
 
 
     batch = commands.add_parser("batch", parents=[common], help="reconstruct many captures "

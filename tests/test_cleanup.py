@@ -1,0 +1,145 @@
+"""Raw-data clean-up: each option recovers a hidden object that the raw capture hides, reads H a
+block at a time, and does nothing when it is not asked for."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from zpnlos_cl import CaptureError, OptionError, peak_position, reconstruct, render, write_capture
+from zpnlos_cl import capture_files
+from zpnlos_cl.cleanup import clean
+from zpnlos_cl.cli import main
+from zpnlos_cl.scenes import points_scene
+
+OBJECT = (0.15, -0.1, 0.5)  # a small patch of 3 x 3 samples, off-centre
+WALL_POINTS, WALL = 24, 1.0
+DELTA = WALL / WALL_POINTS
+DEPTHS = np.arange(0.35, 0.66, DELTA)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    """The rendered patch (noiseless, t from 0), its signal scaled to 10⁶ photons."""
+    samples = [(OBJECT[0] + dx, OBJECT[1] + dy, OBJECT[2]) for dx in (-0.01, 0, 0.01)
+               for dy in (-0.01, 0, 0.01)]
+    base = render(points_scene(samples), wall_points=WALL_POINTS, wall_size=WALL, t_start=0.0,
+                  n_bins=204, backend="numpy")
+    signal = np.asarray(base.H, np.float64)
+    return base, signal * (1e6 / signal.sum())
+
+
+def with_H(base, H):
+    return dataclasses.replace(base, H=np.asarray(H, np.float32))
+
+
+def first_bounce(base, brightness):
+    """A bright return at each wall point before the hidden one: a light path from the laser
+    spot along the wall, |x_s − x_l| + 5 cm, with a decaying tail of three bins."""
+    xs, ys = np.meshgrid(base.sensor_x, base.sensor_y)
+    k = np.rint((np.hypot(xs - base.laser[0], ys - base.laser[1]) + 0.05) / base.delta_t)
+    H = np.zeros((base.n_bins,) + xs.shape)
+    iy, ix = np.indices(xs.shape)
+    for j, w in enumerate([1.0, 0.5, 0.2, 0.05]):
+        np.add.at(H, (k.astype(int) + j, iy, ix), brightness * w)
+    return H
+
+
+def lateral_error(capture):
+    """|peak − object| in x and y, in voxels (single frequency: no depth gating to help)."""
+    recon = reconstruct(capture, "rsd", backend="numpy", depths=DEPTHS)
+    x, y, _ = peak_position(recon.volume, recon.x, recon.y, recon.z)
+    return max(abs(x - OBJECT[0]), abs(y - OBJECT[1])) / DELTA
+
+
+@pytest.fixture(scope="module")
+def bounced(scene):
+    """Photon counts of the patch with a dark level of 2 and a first bounce 100 x brighter
+    than the brightest bin of the hidden patch."""
+    base, signal = scene
+    rng = np.random.default_rng(1)
+    return with_H(base, rng.poisson(signal + first_bounce(base, 100 * signal.max()) + 2.0))
+
+
+def test_removing_the_first_bounce_recovers_the_hidden_object(bounced):
+    assert lateral_error(bounced) > 2  # the first bounce hides it
+    cleaned = clean(bounced, remove_first_bounce=True)
+    assert lateral_error(cleaned) <= 1
+    assert cleaned.scene_info["cleanup"]["first_return_end_median_m"] < 0.9
+
+
+def test_a_time_window_after_the_first_bounce_recovers_the_hidden_object(bounced):
+    cleaned = clean(bounced, t_range=(0.85, 10.0))
+    assert cleaned.t_start >= 0.85 and cleaned.t_start - bounced.delta_t < 0.85
+    assert cleaned.n_bins == bounced.n_bins - round(cleaned.t_start / bounced.delta_t)
+    assert np.array_equal(np.asarray(cleaned.H), np.asarray(bounced.H)[-cleaned.n_bins:])
+    assert lateral_error(cleaned) <= 1
+
+
+def test_subtracting_the_background_recovers_the_hidden_object(scene):
+    """Ambient light 10 x the patch's brightest bin, its level varying over the wall."""
+    base, signal = scene
+    rng = np.random.default_rng(2)
+    ambient = 10 * signal.max() * (0.5 + rng.random(base.shape))
+    capture = with_H(base, rng.poisson(signal + ambient[None]))
+    assert lateral_error(capture) > 2
+    cleaned = clean(capture, subtract_background=True)
+    assert lateral_error(cleaned) <= 1
+    level = np.asarray(cleaned.H)[:20].mean(axis=0)  # bins before the patch's first return
+    assert np.all(abs(level) < 0.05 * ambient)
+
+
+def test_no_option_is_the_capture_itself(bounced):
+    assert clean(bounced) is bounced
+
+
+def test_clean_up_reads_H_a_block_of_bins_at_a_time(bounced, monkeypatch):
+    reads = []
+
+    class Counting:
+        shape, dtype = bounced.H.shape, np.float32
+
+        def __getitem__(self, key):
+            reads.append(key.stop - key.start)
+            return np.asarray(bounced.H)[key]
+
+    big = clean(bounced, remove_first_bounce=True, subtract_background=True)
+    monkeypatch.setattr(capture_files, "BLOCK_BYTES", 16 * 4 * WALL_POINTS**2)  # 16 bins
+    small = clean(dataclasses.replace(bounced, H=Counting()), remove_first_bounce=True,
+                  subtract_background=True)
+    assert reads and max(reads) <= 16 and sum(reads) == 3 * bounced.n_bins  # three passes
+    reads.clear()
+    np.testing.assert_allclose(np.asarray(small.H[40:56]), np.asarray(big.H)[40:56])
+    assert reads == [16]  # the view reads only the bins asked for
+
+
+def test_a_time_window_outside_the_capture_is_one_line(bounced):
+    with pytest.raises(OptionError, match="keeps 0 bins") as error:
+        clean(bounced, t_range=(50.0, 60.0))
+    assert "\n" not in str(error.value)
+    with pytest.raises(OptionError, match="not an interval"):
+        clean(bounced, t_range=(2.0, 1.0))
+
+
+def test_background_with_no_bins_before_the_first_return_is_refused(scene):
+    base, _ = scene
+    H = np.ones((50,) + base.shape)
+    H[1] = 100.0  # every wall point's first return in its second bin
+    with pytest.raises(CaptureError, match="no background to measure"):
+        clean(with_H(base, H), subtract_background=True)
+    assert clean(with_H(base, H), remove_first_bounce=True).H[1].max() == 0
+
+
+def test_the_command_line_takes_the_clean_up_flags(tmp_path, bounced, capsys):
+    path = write_capture(tmp_path / "b.h5", bounced)
+    out = tmp_path / "r.h5"
+    assert main(["reconstruct", str(path), "-o", str(out), "--backend", "numpy", "--lens", "rsd",
+                 "--remove-first-bounce", "--subtract-background", "--t-range", "0.1", "10",
+                 "--z-min", "0.35", "--z-max", "0.65", "--quiet"]) == 0
+    recon = capture_files.read_reconstruction(out)
+    x, y, _ = peak_position(recon.volume, recon.x, recon.y, recon.z)
+    assert max(abs(x - OBJECT[0]), abs(y - OBJECT[1])) <= DELTA
+    assert main(["reconstruct", str(path), "-o", str(tmp_path / "s.h5"), "--t-range", "1ns",
+                 "x", "--quiet"]) == 2
+    assert "--t-range 'x' is not a length" in capsys.readouterr().err
+    assert not (tmp_path / "s.h5").exists()
