@@ -449,6 +449,19 @@ def malformed():
     def mat(variables, version="v5"):
         return lambda p: save(p, variables, version)
 
+    def znlos(edit):
+        def make(p):
+            write_znlos(p, [H], x, y, np.zeros((1, 1, 3)), devices=DEVICES)
+            with h5py.File(p, "r+") as f:
+                edit(f)
+        return make
+
+    def replace(name, value):
+        def edit(f):
+            del f[name]
+            f[name] = value
+        return edit
+
     nan_meas = np.ones((4, 4, 8))
     nan_meas[1, 2, 3] = np.nan
     return [
@@ -471,6 +484,14 @@ def malformed():
         ("fk tofgrid shape", mat({"meas": np.ones((4, 4, 8)), "tofgrid": np.ones((3, 4))}),
          "tofgrid has shape"),
         ("unknown MATLAB", mat({"foo": np.ones(3)}), "neither 'meas'"),
+        ("znlos grid disagrees", znlos(replace("cameraGridPositions", np.zeros((3, 5, 5)))),
+         "does not match the 5x5 cameraGridPositions"),
+        ("znlos confocal flag disagrees", znlos(replace("isConfocal", 1)),
+         "isConfocal is True but 'data' has 7 axes"),
+        ("znlos missing deltaT", znlos(lambda f: f.__delitem__("deltaT")),
+         "field 'deltaT' is missing"),
+        ("znlos bent wall", znlos(lambda f: f["cameraGridPositions"].__setitem__(
+            (2, 1, 1), 0.05)), "not a plane"),
         ("truncated MATLAB", lambda p: p.write_bytes(b"MATLAB 5.0 MAT-file" + b" " * 40),
          "cannot read"),
     ]
