@@ -80,7 +80,7 @@ OUTPUT_SUFFIX = ".recon.h5"
 SUMMARY_NAMES = ("summary.csv", "summary.json")
 RECONSTRUCT_OPTIONS = ("lens", "bits", "window", "packed", "storage", "backend", "wavelength_m",
                        "wavelength_delta", "cycles", "frequencies", "depths", "z_min", "z_max",
-                       "planes", "memory_budget")
+                       "planes", "memory_budget", "fft")
 STATUSES = ("done", "skipped", "failed")
 WORKER_START_TIMEOUT_S = 120
 
@@ -261,9 +261,16 @@ def batch_options(**options) -> dict:
     storage = options.get("storage", "fly")
     backend = options.get("backend", "opencl")
     frequencies = options.get("frequencies", "volume")
-    check_storage(storage)
+    check_storage(storage, lens)
     check_backend(backend)
     check_frequency_mode(frequencies)
+    fft = options.get("fft")
+    if fft is not None:
+        from .backends.opencl.vkfft import check_fft
+
+        check_fft(str(fft).lower())
+        if backend != "opencl":
+            raise OptionError(f"fft '{fft}' applies to the OpenCL backend only; leave fft out")
     if options.get("wavelength_m") is not None and options.get("wavelength_delta") is not None:
         raise OptionError("give the wavelength in metres or in units of Δ, not both")
 
@@ -287,7 +294,7 @@ def batch_options(**options) -> dict:
             "wavelength_delta": number("wavelength_delta"), "cycles": number("cycles") or 0.0,
             "frequencies": frequencies, "depths": depths, "z_min": number("z_min"), "z_max": number("z_max"),
             "planes": planes, "memory_budget": None if options.get("memory_budget") is None
-            else parse_size(options["memory_budget"])}
+            else parse_size(options["memory_budget"])} | ({} if fft is None else {"fft": str(fft).lower()})
 
 
 def options_key(options: dict) -> str:
@@ -392,6 +399,7 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
                                                   "wavelength_delta", "cycles", "frequencies",
                                                   "depths",
                                                   "z_min", "z_max", "planes", "memory_budget")}
+                kwargs["fft"] = options.get("fft")
                 with _DEVICE_LOCK:
                     engine = None
                     if options["backend"] == "opencl":

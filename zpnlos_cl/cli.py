@@ -171,6 +171,7 @@ def add_lens_options(parser) -> None:
     from .backends import BACKENDS
     from .lenses import LENS_NAMES
     from .storage import STORAGES
+    from .backends.opencl.vkfft import FFT_LIBRARIES
 
     parser.add_argument("--lens", default="bzp", type=str.lower, choices=LENS_NAMES)
     parser.add_argument("--bits", type=int, default=None,
@@ -183,6 +184,9 @@ def add_lens_options(parser) -> None:
                         "per value (int8) instead of packed bits")
     parser.add_argument("--storage", default="fly", choices=STORAGES)
     parser.add_argument("--backend", default="opencl", choices=BACKENDS)
+    parser.add_argument("--fft", default=None, type=str.lower, choices=FFT_LIBRARIES,
+                        help="FFT library of the OpenCL backend: reikna (default) or vkfft "
+                             "(pyvkfft, an optional extra)")
     wave = parser.add_mutually_exclusive_group()
     wave.add_argument("--wavelength-delta", type=float, default=None,
                       help="wavelength in units of the wall spacing Δ (default 4)")
@@ -222,7 +226,7 @@ def reconstruct_options(args) -> dict:
     return dict(bits=args.bits, window=args.window, packed=args.packed, backend=args.backend,
                 device=args.device, wavelength_m=args.wavelength_m,
                 wavelength_delta=args.wavelength_delta, cycles=args.cycles,
-                frequencies=args.frequencies, memory_budget=args.memory_budget)
+                frequencies=args.frequencies, memory_budget=args.memory_budget, fft=args.fft)
 
 
 def add_read_options(parser) -> None:

@@ -57,6 +57,7 @@ class Reconstruction:
         batch: planes per FFT batch.
         group: frequencies whose field spectra were held at once (all, unless a budget said
             fewer).
+        fft: the FFT library that ran it (``reikna``, ``vkfft``; ``numpy`` for the NumPy path).
     """
 
     volume: np.ndarray
@@ -81,6 +82,7 @@ class Reconstruction:
     fft_shape: tuple[int, int] = (0, 0)
     batch: int = 0
     group: int = 1
+    fft: str = ""
 
     @property
     def grid(self) -> VolumeGrid:
@@ -106,7 +108,7 @@ class Reconstruction:
             "bank_bytes": int(self.bank_bytes), "planned_bytes": int(self.planned_bytes),
             "allocated_bytes": int(self.allocated_bytes),
             "fft_shape": list(self.fft_shape), "batch": int(self.batch),
-            "group": int(self.group),
+            "group": int(self.group), "fft": self.fft,
         }
 
 
@@ -151,7 +153,7 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
           backend: str = "opencl", device=None, wavelength_m: float | None = None,
           wavelength_delta: float | None = None, cycles: float = 0.0, frequencies: str = "volume",
           depths=None, z_min: float | None = None, z_max: float | None = None,
-          planes: int | None = None) -> Setup:
+          planes: int | None = None, fft: str | None = None) -> Setup:
     """Check the options of :func:`reconstruct` (same arguments) and decide what it models;
     warns (:class:`ZpnlosWarning`) where the lens is known to fail."""
     if not isinstance(capture, Capture) or capture.confocal:
@@ -172,7 +174,7 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
     freqs = pf.pulse_frequencies(capture, lam, cycles, grid, frequencies)
     for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z):
         warnings.warn(message, ZpnlosWarning, stacklevel=3)  # each distinct sentence once
-    engine = open_backend(backend, device)
+    engine = open_backend(backend, device, fft)
     geometry = plane_geometry(capture.shape, capture.spacing, frame_size(engine, storage))
     return Setup(capture, lens, storage, freqs, grid, engine, geometry)
 
@@ -191,7 +193,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                 frequencies: str = "volume", depths=None, z_min: float | None = None,
                 z_max: float | None = None, planes: int | None = None,
                 memory_budget: int | str | None = None, out=None,
-                progress=None) -> Reconstruction:
+                progress=None, fft: str | None = None) -> Reconstruction:
     """Reconstruct a hidden scene from a capture.
 
     Args:
@@ -206,6 +208,9 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
             its band-limited angular spectrum, one FFT per plane instead of two).
         backend: ``opencl`` (default) or ``numpy`` (the float64 reference).
         device: OpenCL device spec (``"0:1"``, a name part) or a :class:`~zpnlos_cl.device.Device`.
+        fft: the OpenCL backend's FFT library, ``reikna`` (default, the reference) or ``vkfft``
+            (pyvkfft, an optional extra; refused in one line where it is missing or fails its
+            self-check on the device); the NumPy backend takes none.
         wavelength_m: λ in metres; or ``wavelength_delta``: λ in units of Δ (default 4Δ).
         cycles: 0 for a single frequency, else the virtual pulse's length in periods.
         frequencies: a pulse's frequencies: ``volume`` (default: the step sized to the paths the
@@ -226,7 +231,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
     chosen = setup(capture, lens, bits=bits, window=window, packed=packed, storage=storage,
                    backend=backend, device=device, wavelength_m=wavelength_m,
                    wavelength_delta=wavelength_delta, cycles=cycles, frequencies=frequencies,
-                   depths=depths, z_min=z_min, z_max=z_max, planes=planes)
+                   depths=depths, z_min=z_min, z_max=z_max, planes=planes, fft=fft)
     grid, freqs, engine = chosen.grid, chosen.frequencies, chosen.engine
     plan = chosen.plan(memory_budget)
     if out is not None and tuple(getattr(out, "shape", ())) != grid.shape:
@@ -251,4 +256,4 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         depth_source=depth_source(depths, z_min, z_max), timings=timings,
         bank_bytes=report.bank_bytes, planned_bytes=report.planned_bytes,
         allocated_bytes=report.allocated_bytes, fft_shape=report.fft_shape, batch=report.batch,
-        group=plan.group)
+        group=plan.group, fft=engine.fft)

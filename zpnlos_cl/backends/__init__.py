@@ -7,7 +7,8 @@ gives the same small interface (:class:`Backend`, :class:`Propagator`), so that
 :func:`zpnlos_cl.reconstruct` never asks which one it runs:
 
 * ``numpy``: the plain float64 reference (``backends/numpy.py``);
-* ``opencl``: lenses generated on the device, FFTs through reikna (``backends/opencl/``).
+* ``opencl``: lenses generated on the device, FFTs through reikna or VkFFT
+  (``backends/opencl/``).
 
 A new backend is one new module here that defines ``open_backend(device)`` and its name in
 ``BACKENDS``.
@@ -95,7 +96,15 @@ def check_backend(name: str) -> None:
         raise OptionError(f"unknown backend '{name}'; choose one of {', '.join(BACKENDS)}")
 
 
-def open_backend(name: str, device=None) -> Backend:
-    """The backend ``name`` on ``device`` (an OpenCL spec or Device; ignored by ``numpy``)."""
+def open_backend(name: str, device=None, fft: str | None = None) -> Backend:
+    """The backend ``name`` on ``device`` (an OpenCL spec or Device; ignored by ``numpy``) with
+    the FFT library ``fft`` (OpenCL: ``reikna``, the default, or ``vkfft``; the NumPy backend
+    takes none: it uses pocketfft)."""
     check_backend(name)
-    return importlib.import_module(f"{__name__}.{name}").open_backend(device)
+    module = importlib.import_module(f"{__name__}.{name}")
+    if name == "numpy":
+        if fft is not None:
+            raise OptionError(f"fft '{fft}' applies to the OpenCL backend only (the NumPy "
+                              "backend uses NumPy's FFT); leave fft out")
+        return module.open_backend(device)
+    return module.open_backend(device, fft=fft)

@@ -42,6 +42,7 @@ class NumpyBackend:
 
     name = "numpy"
     device_name = "numpy"
+    fft = "numpy"  # pocketfft
 
     def fast_fft_size(self, n: int) -> int:
         """pocketfft's fast sizes: 2·3·5-smooth."""

@@ -1,11 +1,11 @@
-"""The OpenCL backend: lenses generated on the device, FFTs through reikna, float32.
+"""The OpenCL backend: lenses generated on the device, FFTs through reikna (or VkFFT), float32.
 
 One :class:`OpenCLBackend` serves one reconstruction: its phasor field and its propagator share
 one :class:`~.memory.Allocator`, so the report counts every device byte the reconstruction held.
 
 Modules: ``phasor_field`` (the DFT of H on the device), ``memory`` (the plan, checked before
 allocating, and the counting allocator), ``computations`` (the reikna FFTs with the lens fused
-in), ``banks`` (``spatial`` and ``spectral`` bank writers), ``propagator`` (the loops over batches
+in), ``vkfft`` (VkFFT in reikna's place, its self-check), ``banks`` (``spatial`` and ``spectral`` bank writers), ``propagator`` (the loops over batches
 and frequencies), ``sources`` (the generated defines and the ``kernels_cl`` snippets).
 """
 
@@ -16,13 +16,21 @@ from ...geometry import next_power_of_two
 from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
 from .propagator import OpenCLPropagator
+from .vkfft import check_fft, require_vkfft
 
 
-def open_backend(device=None) -> "OpenCLBackend":
-    """The OpenCL backend on ``device`` (a Device, a spec such as ``"0:1"``, or None: default)."""
+def open_backend(device=None, fft: str | None = None) -> "OpenCLBackend":
+    """The OpenCL backend on ``device`` (a Device, a spec such as ``"0:1"``, or None: default)
+    with the FFT library ``fft`` (``reikna``, the default, or ``vkfft``: refused in one line
+    unless pyvkfft is installed and passes its self-check on the device)."""
     from ...device import Device, get_device
 
-    return OpenCLBackend(device if isinstance(device, Device) else get_device(device))
+    fft = "reikna" if fft is None else str(fft).lower()
+    check_fft(fft)
+    chosen = device if isinstance(device, Device) else get_device(device)
+    if fft == "vkfft":
+        require_vkfft(chosen)
+    return OpenCLBackend(chosen, fft)
 
 
 class OpenCLBackend:
@@ -30,16 +38,18 @@ class OpenCLBackend:
 
     name = "opencl"
 
-    def __init__(self, device):
+    def __init__(self, device, fft: str = "reikna"):
         from reikna.cluda import ocl_api
 
         self.device = device
         self.device_name = device.name
+        self.fft = fft
         # a thread of its own, so that its FFT temporaries are this reconstruction's alone
         self.allocator = Allocator(ocl_api().Thread(device.queue))
 
     def fast_fft_size(self, n: int) -> int:
-        """reikna's fast sizes: powers of two (others use Bluestein, 4–15× slower on PoCL)."""
+        """reikna's fast sizes: powers of two (others use Bluestein, 4–15× slower on PoCL);
+        VkFFT takes the same frames, so that the two libraries compute the same volumes."""
         return next_power_of_two(n)
 
     def plan(self, capture, lens, storage_mode, geometry, frequencies, grid,
@@ -49,11 +59,12 @@ class OpenCLBackend:
         (default: what suits the device, see :func:`~.memory.default_batch_bytes`)."""
         largest = (batch_bytes or default_batch_bytes(self.device)) // (geometry.frame_size * 8)
         candidates = plans(lens, storage_mode, geometry, frequencies, grid, capture,
-                           max(1, largest))
+                           max(1, largest), fft=self.fft)
         plan = choose(candidates, budget, self.device.global_memory, self.device.max_allocation,
                       self.device.name, f"the {lens.label} {storage_mode} reconstruction")
         plan.settings = dict(lens=lens, storage=storage_mode, geometry=geometry,
-                             frequencies=frequencies, grid=grid, laser=capture.laser)
+                             frequencies=frequencies, grid=grid, laser=capture.laser,
+                             fft=self.fft)
         return plan
 
     def propagator(self, plan: Plan) -> OpenCLPropagator:

@@ -14,8 +14,12 @@
   place in ``phat``; for ``asm`` storage the RSD transfer function generated where it is read
   times the field's (``asm_multiply.mako``): ``zs``, ``p0``, ``inv_lam``, ``fg``, ``phat``.
 
-Every transformation is fused by reikna into the FFT kernels that read or write it: lens
-generation, unpacking, pairing and products cost no pass of their own.
+With reikna (``fft="reikna"``, the default and the reference) every transformation is fused into
+the FFT kernels that read or write it: lens generation, unpacking, pairing and products cost no
+pass of their own. With VkFFT (``fft="vkfft"``, :mod:`.vkfft`) the same transformations are
+built around an identity computation instead of the FFT (:func:`identity`), so each becomes a
+pass of its own before or after VkFFT's in-place transform: the same snippets, the same
+pairing of real lenses, one more pass over the frames per transform they border.
 """
 
 from __future__ import annotations
@@ -61,14 +65,17 @@ class Computations:
 
 
 def compile_computations(thread, lens: Lens, storage_mode: str, geometry: PlaneGeometry,
-                         layout: Layout) -> Computations:
-    """Build and compile every computation of a propagation on ``thread``."""
+                         layout: Layout, fft: str = "reikna") -> Computations:
+    """Build and compile every computation of a propagation on ``thread`` with the FFT library
+    ``fft`` (``reikna`` or ``vkfft``)."""
     from reikna.core import Type
 
-    fy, fx = geometry.fft_shape
-    types = {"frame": Type(np.complex64, shape=(layout.batch, fy, fx)),
-             "input": Type(np.complex64, shape=(layout.half, fy, fx)),
-             "phat": Type(np.complex64, shape=(layout.group, fy, fx))}
+    if fft == "vkfft":
+        from .vkfft import compile_vkfft_computations
+
+        return compile_vkfft_computations(thread, lens, storage_mode, geometry, layout)
+
+    types = types_of(geometry, layout)
     common = template_values(lens, geometry, layout)
     source = lens_source(lens, storage_mode, geometry, layout, types["input"], common)
     spectral = storage_mode == "spectral"
@@ -85,6 +92,36 @@ def _compile(thread, computation):
     return computation.compile(thread, compiler_options=BUILD_OPTIONS)
 
 
+def types_of(geometry: PlaneGeometry, layout: Layout) -> dict:
+    """The array types of a propagation: a batch of frames, the forward FFT's frames (half of
+    them for paired real lenses) and a group of field spectra."""
+    from reikna.core import Type
+
+    fy, fx = geometry.fft_shape
+    return {"frame": Type(np.complex64, shape=(layout.batch, fy, fx)),
+            "input": Type(np.complex64, shape=(layout.half, fy, fx)),
+            "phat": Type(np.complex64, shape=(layout.group, fy, fx))}
+
+
+def reikna_fft(array_t):
+    """reikna's FFT over the last two axes of ``array_t`` (parameters output, input, inverse)."""
+    from reikna.fft import FFT
+
+    return FFT(array_t, axes=(1, 2))
+
+
+def identity(array_t):
+    """A computation that copies ``input`` to ``output`` (both of ``array_t``): the FFT's place
+    for an FFT library that takes no transformations, so that the same transformations, connected
+    to it, run as passes of their own."""
+    from reikna.algorithms import PureParallel
+    from reikna.core import Annotation, Parameter
+
+    return PureParallel([Parameter("output", Annotation(array_t, "o")),
+                         Parameter("input", Annotation(array_t, "i"))],
+                        "${output.store_same}(${input.load_same});", guiding_array="output")
+
+
 def template_values(lens: Lens, geometry: PlaneGeometry, layout: Layout) -> dict:
     """The values the lens snippets are rendered with."""
     wy, wx = lens.window_for(geometry.kernel_shape)
@@ -97,16 +134,16 @@ def template_values(lens: Lens, geometry: PlaneGeometry, layout: Layout) -> dict
                 half=layout.half, lens_values=lens_values_module())
 
 
-def field_fft(geometry: PlaneGeometry, layout: Layout, phat_t):
-    """FFT of a group of phasor fields placed at the origin of the zero-padded frame."""
+def field_fft(geometry: PlaneGeometry, layout: Layout, phat_t, core=reikna_fft):
+    """FFT (``core``) of a group of phasor fields placed at the origin of the zero-padded
+    frame."""
     from reikna.core import Annotation, Parameter, Type
-    from reikna.fft import FFT
 
     field_t = Type(np.complex64, shape=(layout.group,) + tuple(geometry.wall_shape))
     pad = transformation("field_pad", [Parameter("output", Annotation(phat_t, "o")),
                                        Parameter("field", Annotation(field_t, "i"))],
                          ny=geometry.wall_shape[0], nx=geometry.wall_shape[1])
-    fft = FFT(phat_t, axes=(1, 2))
+    fft = core(phat_t)
     fft.parameter.input.connect(pad, pad.output, field=pad.field)
     return fft
 
@@ -137,40 +174,50 @@ def forward_fft(source, types: dict, layout: Layout, common: dict, with_field: b
     """FFT of the kernels from ``source``; its output ``spectra`` (batch frames) split into plane
     pairs (real lenses) and multiplied by the field spectrum ``phat[f]`` (``with_field``; ``f``
     counts within the group of field spectra held)."""
+    fft = kernels_in(reikna_fft(types["input"]), source)
+    return spectra_out(fft, types, layout, common, with_field)
+
+
+def kernels_in(computation, source):
+    """``computation`` (an FFT, or :func:`identity`) reading its input from ``source``."""
+    computation.parameter.input.connect(source, source.output, **_inputs_of(source, "output"))
+    return computation
+
+
+def spectra_out(computation, types: dict, layout: Layout, common: dict, with_field: bool):
+    """``computation`` (an FFT of the kernels' frames, or :func:`identity` after one) writing
+    ``spectra``: split into plane pairs (real lenses) and, ``with_field``, times ``phat[f]``."""
     from reikna.core import Annotation, Parameter
-    from reikna.fft import FFT
     from reikna.transformations import copy
 
-    fft = FFT(types["input"], axes=(1, 2))
-    fft.parameter.input.connect(source, source.output, **_inputs_of(source, "output"))
     kernels = "kernel_spectra" if with_field else "spectra"  # the kernels' own spectra
     if layout.paired:
         split = transformation(
             "pair_split", [Parameter("spectra", Annotation(types["frame"], "o")),
                            Parameter("input", Annotation(types["input"], "i"))], **common)
-        fft.parameter.output.connect(split, split.input, **{kernels: split.spectra})
+        computation.parameter.output.connect(split, split.input, **{kernels: split.spectra})
     else:
         rename = copy(types["frame"])
-        fft.parameter.output.connect(rename, rename.input, **{kernels: rename.output})
+        computation.parameter.output.connect(rename, rename.input, **{kernels: rename.output})
     if with_field:
         multiply = transformation(
             "spectrum_multiply", [Parameter("spectra", Annotation(types["frame"], "o")),
                                   Parameter("input", Annotation(types["frame"], "i")),
                                   Parameter("phat", Annotation(types["phat"], "i")),
                                   Parameter("f", Annotation(np.int32))])
-        fft.parameter.kernel_spectra.connect(multiply, multiply.input, spectra=multiply.spectra,
-                                             phat=multiply.phat, f=multiply.f)
-    return fft
+        computation.parameter.kernel_spectra.connect(
+            multiply, multiply.input, spectra=multiply.spectra, phat=multiply.phat, f=multiply.f)
+    return computation
 
 
-def inverse_fft(types: dict, layout: Layout, storage_mode: str, common: dict):
-    """Inverse FFT of a batch; its input is the bank spectrum × field's (``spectral``), the RSD
-    transfer function × field's (``asm``), or the product the forward FFT wrote."""
+def inverse_fft(types: dict, layout: Layout, storage_mode: str, common: dict, core=reikna_fft):
+    """Inverse FFT (``core``) of a batch; its input is the bank spectrum × field's
+    (``spectral``), the RSD transfer function × field's (``asm``), or the product the forward FFT
+    wrote."""
     from reikna.core import Annotation, Parameter, Type
-    from reikna.fft import FFT
 
     frame_t = types["frame"]
-    fft = FFT(frame_t, axes=(1, 2))
+    fft = core(frame_t)
     if storage_mode == "asm":
         from_spectrum = asm_source(types, layout, common)
         fft.parameter.input.connect(from_spectrum, from_spectrum.output,

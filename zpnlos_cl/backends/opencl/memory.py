@@ -57,11 +57,13 @@ def candidate_groups(frequencies: int) -> list[int]:
 
 def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: Frequencies,
                  grid: VolumeGrid, batch: int, half: int, group: int, block_bins: int,
-                 device_paths: bool, n_bins: int) -> dict[str, int]:
+                 device_paths: bool, n_bins: int, fft: str = "reikna") -> dict[str, int]:
     """Every device buffer a reconstruction holds at its peak, in bytes, for one way to run it:
     ``batch`` planes per FFT batch (``half`` forward frames: batch / 2 for paired real lenses),
     field spectra of ``group`` frequencies at once (the fields wait on the host when that is
-    fewer than all), ``block_bins`` time bins of H on the device at once."""
+    fewer than all), ``block_bins`` time bins of H on the device at once. VkFFT (``fft``)
+    transforms in place and keeps no temporaries of ours (its own, none for frames up to 4096
+    per axis in single precision, are not counted)."""
     nf, planes = len(frequencies), len(grid.z)
     ny, nx = geometry.wall_shape
     frame = geometry.frame_size * COMPLEX64
@@ -76,7 +78,7 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
         "plane batch": batch * ny * nx * FLOAT32,
     }
     buffers |= {f"FFT temporary {i + 1}": max(group, batch, half) * frame
-                for i in range(FFT_TEMPORARIES)}
+                for i in range(FFT_TEMPORARIES if fft == "reikna" else 0)}
     if device_paths:
         buffers["device-path phase"] = group * ny * nx * COMPLEX64
     if frequencies.is_pulse:
@@ -106,7 +108,7 @@ def frame_passes(storage_mode: str, planes: int, frequencies: int, batch: int, h
 
 
 def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: Frequencies,
-          grid: VolumeGrid, capture, largest_batch: int) -> list[Plan]:
+          grid: VolumeGrid, capture, largest_batch: int, fft: str = "reikna") -> list[Plan]:
     """Every way to run a reconstruction on the OpenCL backend, as :class:`Plan` candidates:
     each plane batch size, frequency group size and histogram block (the default of about
     CHUNK_BYTES, or one bin at a time)."""
@@ -122,7 +124,8 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
             for block_bins in blocks:
                 buffers = plan_buffers(lens, storage_mode, geometry, frequencies, grid, batch,
                                        half, group, block_bins,
-                                       capture.t_accounts_first_and_last_bounces, capture.n_bins)
+                                       capture.t_accounts_first_and_last_bounces, capture.n_bins,
+                                       fft)
                 launches = -(-capture.n_bins // block_bins) * -(-nf // group)
                 passes = frame_passes(storage_mode, len(grid.z), nf, batch, half, group)
                 out.append(Plan(batch=batch, group=group, fields_on_host=group < nf,

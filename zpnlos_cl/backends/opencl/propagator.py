@@ -66,7 +66,7 @@ class OpenCLPropagator:
 
         try:
             return compile_computations(self.allocator.thread, self.lens, self.storage,
-                                        self.geometry, self.layout)
+                                        self.geometry, self.layout, self.plan.settings["fft"])
         except cl.Error as error:
             raise DeviceError(f"OpenCL build of the {self.lens.label} {self.storage} pipeline "
                               f"failed on {self.device.name}: {first_build_error(str(error))}"

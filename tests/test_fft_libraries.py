@@ -1,0 +1,125 @@
+"""Specification of the FFT library choice of the OpenCL backend (``fft="reikna"|"vkfft"``).
+
+reikna is the default and the reference. VkFFT (pyvkfft, an optional extra) gives the same
+volumes for every lens and storage, keeps the pairing of real lenses (two planes per forward
+FFT), and is checked against NumPy once per process and device: where the check fails, or
+pyvkfft is missing, it is refused in one line.
+"""
+
+import sys
+
+import numpy as np
+import pytest
+
+from zpnlos_cl import DeviceError, Lens, OptionError, point_capture, reconstruct
+from zpnlos_cl.backends.opencl import vkfft
+from zpnlos_cl.storage import storages_for
+
+from test_cli import assert_user_error, zpnlos
+
+TOLERANCE = 1e-4  # of the volume maximum
+
+needs_vkfft = pytest.mark.skipif(not vkfft.can_import_pyvkfft(),
+                                 reason="pyvkfft is not installed (pip install '.[vkfft]')")
+
+LENSES = [Lens("rsd"), Lens("trimmed", window=11), Lens("bzp"), Lens("szp"), Lens("pzp", bits=3)]
+
+
+def test_unknown_fft_library_is_refused(point_32):
+    with pytest.raises(OptionError, match="unknown FFT library 'fftw'; choose one of reikna, vkfft"):
+        reconstruct(point_32, "rsd", fft="fftw")
+
+
+def test_the_numpy_backend_takes_no_fft_library(point_32):
+    with pytest.raises(OptionError, match="OpenCL backend only"):
+        reconstruct(point_32, "rsd", backend="numpy", fft="reikna")
+
+
+def test_reikna_is_the_default(point_32, device):
+    assert reconstruct(point_32, "bzp", device=device).fft == "reikna"
+    assert reconstruct(point_32, "bzp", backend="numpy").fft == "numpy"
+
+
+def test_missing_pyvkfft_is_one_line_naming_the_install(point_32, device, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyvkfft.opencl", None)  # import fails
+    monkeypatch.setattr(vkfft, "_verdicts", {})
+    with pytest.raises(OptionError, match=r"needs pyvkfft.*pip install '\.\[vkfft\]'"):
+        reconstruct(point_32, "rsd", device=device, fft="vkfft")
+
+
+def test_failed_self_check_refuses_vkfft_and_is_kept(point_32, device, monkeypatch):
+    calls = []
+    monkeypatch.setattr(vkfft, "_verdicts", {})
+    monkeypatch.setattr(vkfft, "self_check_error", lambda queue: calls.append(1) or 0.3)
+    for _ in range(2):
+        with pytest.raises(DeviceError, match="fails its self-check.*use fft 'reikna'"):
+            reconstruct(point_32, "rsd", device=device, fft="vkfft")
+    assert calls == [1]  # once per process and device
+
+
+@needs_vkfft
+def test_vkfft_passes_its_self_check_here_once(device, monkeypatch):
+    monkeypatch.setattr(vkfft, "_verdicts", {})
+    assert vkfft.self_check_error(device.queue) <= vkfft.CHECK_TOLERANCE
+    vkfft.require_vkfft(device)
+    monkeypatch.setattr(vkfft, "self_check_error", lambda queue: pytest.fail("checked twice"))
+    vkfft.require_vkfft(device)
+
+
+@needs_vkfft
+@pytest.mark.parametrize("lens", LENSES, ids=lambda lens: lens.label.replace(" ", "-"))
+def test_vkfft_volume_equals_reikna_and_numpy(point_32, device, lens):
+    for storage in storages_for(lens):
+        reference = reconstruct(point_32, lens, storage=storage, backend="numpy")
+        ours = reconstruct(point_32, lens, storage=storage, device=device)
+        theirs = reconstruct(point_32, lens, storage=storage, device=device, fft="vkfft")
+        assert theirs.fft == "vkfft" and theirs.bank_bytes == ours.bank_bytes
+        for volume in (theirs.volume, ours.volume):
+            assert np.abs(volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
+        assert theirs.allocated_bytes <= theirs.planned_bytes < ours.planned_bytes
+
+
+@needs_vkfft
+@pytest.mark.parametrize("storage", ["fly", "spectral", "asm"])
+def test_vkfft_pulse_equals_numpy(point_32, device, storage):
+    reference = reconstruct(point_32, "rsd", storage=storage, cycles=4, backend="numpy")
+    result = reconstruct(point_32, "rsd", storage=storage, cycles=4, device=device, fft="vkfft")
+    assert np.abs(result.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
+
+
+@needs_vkfft
+@pytest.mark.parametrize("storage", ["fly", "spatial", "spectral"])
+def test_vkfft_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage):
+    """Two planes per forward FFT for real lenses, the last, odd plane without a partner, over
+    several batches: the forward transforms run on half the batch's frames."""
+    from zpnlos_cl.backends import open_backend
+    from zpnlos_cl.geometry import plane_geometry
+    from zpnlos_cl.phasor_field import single_frequency
+    from zpnlos_cl.volumes import volume_grid
+
+    depths = np.linspace(0.3, 0.7, 7)
+    backend = open_backend("opencl", device, fft="vkfft")
+    freqs = single_frequency(point_32, 4 * point_32.delta)
+    grid = volume_grid(point_32, depths)
+    geometry = plane_geometry(point_32.shape, point_32.spacing, backend.fast_fft_size)
+    plan = backend.plan(point_32, Lens("bzp"), storage, geometry, freqs, grid,
+                        batch_bytes=4 * geometry.frame_size * 8)
+    propagator = backend.propagator(plan)
+    assert len(propagator.batches) >= 2 and propagator.layout.paired
+    assert propagator.computations.kernel_frames == propagator.batch // 2
+    propagator.generate()
+    volume = propagator.propagate(backend.phasor_field(point_32, freqs, plan))
+    reference = reconstruct(point_32, "bzp", storage=storage, backend="numpy",
+                            depths=grid.z).volume
+    assert np.abs(volume - reference).max() <= TOLERANCE * reference.max()
+
+
+def test_cli_refuses_an_unknown_fft_library(tmp_path):
+    capture = tmp_path / "point.h5"
+    assert zpnlos("synth", "point", "-o", capture, "--wall-points", "8", "--quiet").returncode == 0
+    result = zpnlos("reconstruct", capture, "-o", tmp_path / "r.h5", "--fft", "fftw", "--quiet")
+    assert result.returncode == 2 and "invalid choice: 'fftw'" in result.stderr
+    result = zpnlos("reconstruct", capture, "-o", tmp_path / "r.h5", "--fft", "vkfft",
+                    "--backend", "numpy", "--quiet")
+    assert_user_error(result, "OpenCL backend only")
+    assert not (tmp_path / "r.h5").exists()
