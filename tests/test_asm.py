@@ -176,3 +176,17 @@ def test_planes_at_the_wall_stay_finite(point_32, device):
         recon = reconstruct(point_32, "rsd", storage="asm", depths=depths, backend=backend,
                             device=device)
         assert np.all(np.isfinite(recon.volume))
+
+
+def test_cli_refuses_asm_for_a_zone_plate_in_one_line(tmp_path):
+    from test_cli import assert_user_error, zpnlos
+
+    capture = tmp_path / "point.h5"
+    assert zpnlos("synth", "point", "-o", capture, "--wall-points", "8", "--quiet").returncode == 0
+    result = zpnlos("reconstruct", capture, "-o", tmp_path / "r.h5", "--lens", "bzp",
+                    "--storage", "asm", "--quiet")
+    assert_user_error(result, "storage 'asm'", "lens 'rsd' only")
+    assert not (tmp_path / "r.h5").exists()
+    result = zpnlos("reconstruct", capture, "-o", tmp_path / "r.h5", "--lens", "rsd",
+                    "--storage", "asm", "--quiet")
+    assert result.returncode == 0, result.stderr

@@ -335,14 +335,51 @@ def rsd_transfer(geometry, z: float, wavelength: float) -> np.ndarray:
     offset 0 sits at frame sample ``geometry.centre`` (the linear phase
     exp(−2πi (my cy / Fy + mx cx / Fx))), so the inverse FFT of this times the padded field's
     spectrum puts voxel v where the ``spatial`` storages put it. The band limit's reach is the
-    kernel lattice's (:func:`kernel_reach`).
+    kernel lattice's (:func:`kernel_reach`). :class:`RsdTransfer` gives the same for many planes.
     """
-    (fy_n, fx_n), (sy, sx) = geometry.fft_shape, geometry.spacing
-    reach_y, reach_x = kernel_reach(geometry)
-    fy = frame_frequencies(fy_n, sy)[:, None]
-    fx = frame_frequencies(fx_n, sx)[None, :]
-    spectrum = rsd_spectrum(fy, fx, z, wavelength, reach_y, reach_x) / (sy * sx)
-    cy, cx = geometry.centre
-    my, mx = np.arange(fy_n)[:, None], np.arange(fx_n)[None, :]
-    turns = np.mod(my * cy, fy_n) / fy_n + np.mod(mx * cx, fx_n) / fx_n
-    return spectrum * np.exp(-2j * np.pi * turns)
+    return RsdTransfer(geometry, wavelength)(z)
+
+
+class RsdTransfer:
+    """:func:`rsd_transfer` of one geometry and wavelength for any plane depth: what does not
+    depend on z (frequencies, s, amplitude, the centre's phase) is formed once, on the
+    propagating frequencies only (|f| < 1/λ, the rest is always 0); per plane only the band
+    limit and the phase exp(−2πi z f²/(s + 1/λ)), with the operations of :func:`rsd_band` and
+    :func:`rsd_spectrum`, so the values are theirs."""
+
+    def __init__(self, geometry, wavelength: float):
+        f32 = np.float32
+        (fy_n, fx_n), (sy, sx) = geometry.fft_shape, geometry.spacing
+        self.shape = (fy_n, fx_n)
+        reach_y, reach_x = kernel_reach(geometry)
+        fy, fx = np.meshgrid(frame_frequencies(fy_n, sy), frame_frequencies(fx_n, sx),
+                             indexing="ij")
+        inv_lam32 = f32(1.0 / wavelength)
+        s2 = inv_lam32 * inv_lam32 - (fx * fx + fy * fy)
+        self.where = np.flatnonzero(s2 > 0)
+        fy, fx, s2 = fy.reshape(-1)[self.where], fx.reshape(-1)[self.where], s2.reshape(-1)[self.where]
+        s32 = np.sqrt(s2)
+        self.abs_fx, self.abs_fy = np.abs(fx), np.abs(fy)
+        self.reach_s_x = np.where(fx < 0, f32(reach_x[0]), f32(reach_x[1])) * s32
+        self.reach_s_y = np.where(fy < 0, f32(reach_y[0]), f32(reach_y[1])) * s32
+        fy, fx = fy.astype(np.float64), fx.astype(np.float64)
+        inv_lam = 1.0 / wavelength
+        f2 = fx * fx + fy * fy
+        s = np.sqrt(np.maximum(inv_lam * inv_lam - f2, 0.0))
+        self.phase_per_z = f2 / (s + inv_lam)
+        cy, cx = geometry.centre
+        my, mx = np.divmod(self.where, fx_n)
+        turns = np.mod(my * cy, fy_n) / fy_n + np.mod(mx * cx, fx_n) / fx_n
+        self.amplitude = 1j / s / (sy * sx) * np.exp(-2j * np.pi * turns)
+
+    def band(self, z: float) -> np.ndarray:
+        """Which of the propagating frequencies plane z keeps (:func:`rsd_band`), boolean."""
+        z32 = np.float32(z)
+        return (self.abs_fx * z32 <= self.reach_s_x) & (self.abs_fy * z32 <= self.reach_s_y)
+
+    def __call__(self, z: float) -> np.ndarray:
+        keep = self.band(z)
+        out = np.zeros(self.shape[0] * self.shape[1], np.complex128)
+        out[self.where[keep]] = self.amplitude[keep] * np.exp(
+            -2j * np.pi * np.mod(z * self.phase_per_z[keep], 1.0))
+        return out.reshape(self.shape)

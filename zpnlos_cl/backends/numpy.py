@@ -159,6 +159,7 @@ class NumpyPropagator:
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total, allocated_bytes=plan.total)
         self.bank = None
+        self.transfer = (None, None)  # asm: (frequency index, its lenses.RsdTransfer)
 
     def generate(self) -> None:
         """Build the bank of the storage mode (nothing for ``fly``)."""
@@ -190,9 +191,10 @@ class NumpyPropagator:
         if self.storage == "spectral":
             return self.bank[f_index][p0:p1]
         if self.storage == "asm":
-            wavelength = 1.0 / self.frequencies.values[f_index]
-            return np.stack([lenses.rsd_transfer(self.geometry, z, wavelength)
-                             for z in self.grid.z[p0:p1]])
+            if self.transfer[0] != f_index:  # one frequency's at a time: bounded memory
+                self.transfer = (f_index, lenses.RsdTransfer(
+                    self.geometry, 1.0 / self.frequencies.values[f_index]))
+            return np.stack([self.transfer[1](z) for z in self.grid.z[p0:p1]])
         return np.fft.fft2(self.kernels(f_index, p0, p1), s=self.geometry.fft_shape)
 
     def plane_fields(self, field_spectrum: np.ndarray, f_index: int, p0: int,

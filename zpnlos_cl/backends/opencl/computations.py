@@ -65,15 +65,15 @@ class Computations:
 
 
 def compile_computations(thread, lens: Lens, storage_mode: str, geometry: PlaneGeometry,
-                         layout: Layout, fft: str = "reikna") -> Computations:
+                         layout: Layout, fft: str = "reikna", queue=None) -> Computations:
     """Build and compile every computation of a propagation on ``thread`` with the FFT library
-    ``fft`` (``reikna`` or ``vkfft``)."""
+    ``fft`` (``reikna``, or ``vkfft`` on ``queue``, the thread's command queue)."""
     from reikna.core import Type
 
     if fft == "vkfft":
         from .vkfft import compile_vkfft_computations
 
-        return compile_vkfft_computations(thread, lens, storage_mode, geometry, layout)
+        return compile_vkfft_computations(thread, queue, lens, storage_mode, geometry, layout)
 
     types = types_of(geometry, layout)
     common = template_values(lens, geometry, layout)

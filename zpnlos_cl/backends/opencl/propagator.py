@@ -66,7 +66,8 @@ class OpenCLPropagator:
 
         try:
             return compile_computations(self.allocator.thread, self.lens, self.storage,
-                                        self.geometry, self.layout, self.plan.settings["fft"])
+                                        self.geometry, self.layout, self.plan.settings["fft"],
+                                        queue=self.device.queue)
         except cl.Error as error:
             raise DeviceError(f"OpenCL build of the {self.lens.label} {self.storage} pipeline "
                               f"failed on {self.device.name}: {first_build_error(str(error))}"

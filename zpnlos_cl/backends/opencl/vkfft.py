@@ -110,17 +110,18 @@ class VkFFTComputations(Computations):
     """The computations of :class:`~.computations.Computations`, called the same way, with
     VkFFT's transforms between our snippets' passes."""
 
-    def __init__(self, thread, lens, storage_mode: str, geometry, layout):
-        queue = thread._queue if hasattr(thread, "_queue") else thread.queue
+    def __init__(self, thread, queue, lens, storage_mode: str, geometry, layout):
         types = types_of(geometry, layout)
         common = template_values(lens, geometry, layout)
         self.layout, self.storage = layout, storage_mode
         self.kernel_frames = 0  # frames per forward transform (half a batch: paired real lenses)
-        compile_ = lambda computation: computation.compile(  # noqa: E731
-            thread, compiler_options=BUILD_OPTIONS)
+
+        def compile_(computation):
+            return computation.compile(thread, compiler_options=BUILD_OPTIONS)
+
         self.pad = compile_(field_fft(geometry, layout, types["phat"], core=identity))
         self.group_fft = vkfft_app(queue, types["phat"].shape)
-        self.generate = self.split = self.split_only = self.inverse_input = None
+        self.generate = self.split = self.inverse_input = None
         if storage_mode in ("spectral", "asm"):
             self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
                                                       core=identity))
@@ -168,7 +169,9 @@ class VkFFTComputations(Computations):
             self.batch_ifft.ifft(input, output)
 
 
-def compile_vkfft_computations(thread, lens, storage_mode: str, geometry, layout) -> Computations:
-    """The computations of a propagation with VkFFT (pyvkfft must be installed and pass its
-    self-check on the thread's device: :func:`require_vkfft`, called by the backend)."""
-    return VkFFTComputations(thread, lens, storage_mode, geometry, layout)
+def compile_vkfft_computations(thread, queue, lens, storage_mode: str, geometry,
+                               layout) -> Computations:
+    """The computations of a propagation with VkFFT on ``queue`` (the queue of reikna's
+    ``thread``; pyvkfft must be installed and pass its self-check on the device:
+    :func:`require_vkfft`, called by the backend)."""
+    return VkFFTComputations(thread, queue, lens, storage_mode, geometry, layout)
