@@ -107,8 +107,8 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
             from .znlos import read_znlos
 
             capture = read_znlos(f, source)
-            ndim = f["data"].ndim if hasattr(f["data"], "ndim") else 0
-            return CaptureFile(capture, "HDF5_ZNLOS", f"{ndim} axes")
+            first = capture.first if hasattr(capture, "first") else capture
+            return CaptureFile(capture, "HDF5_ZNLOS", first.scene_info.get("layout", ""))
         raise CaptureError(f"{source} is neither a tal capture (no 'H' dataset) nor a Z-NLOS "
                            "capture (no 'data' dataset)")
     except BaseException:

@@ -79,7 +79,8 @@ def read_znlos(f, source: str):
     if confocal_flag is not None and bool(confocal_flag) != (data.ndim == 5):
         raise CaptureError(f"{source}: isConfocal is {bool(confocal_flag)} but 'data' has "
                            f"{data.ndim} axes; the file does not agree with itself")
-    info = {"original_format": "HDF5_ZNLOS"}
+    info = {"original_format": "HDF5_ZNLOS",
+            "layout": f"{data.ndim} axes, {'channels' if forward else 'spatial'} first"}
     volume = {k: _array(f, n, source, required=False) for k, n in (
         ("center", "hiddenVolumePosition"), ("rotation", "hiddenVolumeRotation"),
         ("size", "hiddenVolumeSize"))}
