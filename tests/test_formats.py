@@ -208,13 +208,14 @@ def write_znlos(path, Hs, x, y, lasers, *, devices, reverse=False, world=(np.eye
     normals are moved to the world frame ``(R, o)``: p_world = R p + o."""
     R, o = world
     to_world = lambda p: np.asarray(p, float) @ R.T + o  # noqa: E731
-    share = np.array([0.5, 0.3, 0.2])[:, None, None, None, None] * np.array([0.7, 0.2, 0.1])[
+    bounces = np.array([0.0, 0.0, 0.7, 0.2, 0.1, 0.0])  # 6 bounce orders, as in the dataset
+    share = np.array([0.5, 0.3, 0.2])[:, None, None, None, None] * bounces[
         None, None, :, None, None]  # (colours, 1, bounces, 1, 1)
     if lasers is None:
         data = share * Hs[0].transpose(0, 2, 1)[None, :, None]
     else:
         l1, l2 = lasers.shape[:2]
-        data = np.zeros((3, Hs[0].shape[0], 3, len(x), len(y), l1, l2))
+        data = np.zeros((3, Hs[0].shape[0], len(bounces), len(x), len(y), l1, l2))
         for k, H in enumerate(Hs):
             data[..., k // l2, k % l2] = share * H.transpose(0, 2, 1)[None, :, None]
     grid = np.moveaxis(to_world(grid_xy3(x, y)), -1, 0)  # (3, s1, s2)
@@ -234,6 +235,7 @@ def write_znlos(path, Hs, x, y, lasers, *, devices, reverse=False, world=(np.eye
         f["deltaT"], f["t0"], f["t"] = DT, t0, Hs[0].shape[0]
         f["isConfocal"] = int(lasers is None)
         f["hiddenVolumePosition"], f["hiddenVolumeSize"] = to_world([0, 0, 0.5]), 0.6
+        f["hiddenVolumeRotation"] = np.zeros(3)
     return path
 
 
