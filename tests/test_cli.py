@@ -294,3 +294,19 @@ def test_reconstruct_takes_the_pulse_frequencies_and_writes_them(capture_file, t
     assert_user_error(zpnlos("reconstruct", capture_file, "-o", tmp_path / "x.h5",
                              "--frequencies", "dft"), "--frequencies", "volume")
     assert not (tmp_path / "x.h5").exists()
+
+
+def test_reconstruct_z_auto_takes_the_depths_from_the_signal(tmp_path):
+    capture = tmp_path / "late.h5"
+    result = zpnlos("synth", "point", "-o", capture, "--wall-points", "16", "--bins", "400",
+                    "--quiet")
+    assert result.returncode == 0, result.stderr
+    runs = {}
+    for flag in ([], ["--z-auto"]):
+        result = zpnlos("reconstruct", capture, "-o", tmp_path / f"r{len(flag)}.h5", "--json",
+                        "--cycles", "4", *flag)
+        assert result.returncode == 0, result.stderr
+        runs[bool(flag)] = json.loads(result.stdout)
+    assert runs[False]["depth_source"] == "signal" and runs[True]["depth_source"] == "z_auto"
+    assert runs[True]["z_range_m"][1] < runs[False]["z_range_m"][1]
+    assert runs[True]["shape"][0] < runs[False]["shape"][0]

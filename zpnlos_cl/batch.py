@@ -80,7 +80,7 @@ OUTPUT_SUFFIX = ".recon.h5"
 SUMMARY_NAMES = ("summary.csv", "summary.json")
 RECONSTRUCT_OPTIONS = ("lens", "bits", "window", "packed", "storage", "backend", "wavelength_m",
                        "wavelength_delta", "cycles", "frequencies", "depths", "z_min", "z_max",
-                       "planes", "memory_budget", "fft")
+                       "planes", "z_auto", "memory_budget", "fft")
 STATUSES = ("done", "skipped", "failed")
 WORKER_START_TIMEOUT_S = 120
 
@@ -289,12 +289,16 @@ def batch_options(**options) -> dict:
     depths = options.get("depths")
     if depths is not None:
         depths = [float(z) for z in depths]
+    # options added later (fft, z_auto) are absent at their defaults: earlier keys still match
+    extra = ({} if fft is None else {"fft": str(fft).lower()}) | (
+        {"z_auto": True} if options.get("z_auto") else {})
     return {"lens": lens.name, "bits": lens.bits, "window": lens.window, "packed": lens.packed,
             "storage": storage, "backend": backend, "wavelength_m": number("wavelength_m"),
             "wavelength_delta": number("wavelength_delta"), "cycles": number("cycles") or 0.0,
-            "frequencies": frequencies, "depths": depths, "z_min": number("z_min"), "z_max": number("z_max"),
-            "planes": planes, "memory_budget": None if options.get("memory_budget") is None
-            else parse_size(options["memory_budget"])} | ({} if fft is None else {"fft": str(fft).lower()})
+            "frequencies": frequencies, "depths": depths, "z_min": number("z_min"),
+            "z_max": number("z_max"), "planes": planes,
+            "memory_budget": None if options.get("memory_budget") is None
+            else parse_size(options["memory_budget"])} | extra
 
 
 def options_key(options: dict) -> str:
@@ -397,9 +401,10 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
                             packed=options["packed"])
                 kwargs = {k: options[k] for k in ("storage", "backend", "wavelength_m",
                                                   "wavelength_delta", "cycles", "frequencies",
-                                                  "depths",
-                                                  "z_min", "z_max", "planes", "memory_budget")}
+                                                  "depths", "z_min", "z_max", "planes",
+                                                  "memory_budget")}
                 kwargs["fft"] = options.get("fft")
+                kwargs["z_auto"] = bool(options.get("z_auto"))
                 with _DEVICE_LOCK:
                     engine = None
                     if options["backend"] == "opencl":

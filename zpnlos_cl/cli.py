@@ -200,6 +200,10 @@ def add_lens_options(parser) -> None:
     parser.add_argument("--z-min", type=float, default=None, help="nearest plane, metres")
     parser.add_argument("--z-max", type=float, default=None, help="farthest plane, metres")
     parser.add_argument("--planes", type=int, default=None, help="number of depth planes")
+    parser.add_argument("--z-auto", action="store_true",
+                        help="unset depth ends from the range of the capture's hidden-scene "
+                             "light (after the first bounce, above the noise floor, 2Δ margin) "
+                             "instead of the window's reach")
     parser.add_argument("--memory-budget", default=None, metavar="SIZE",
                         help="device memory to keep within, e.g. 64MB, 512MiB, 1.5GiB (every "
                              "buffer counts; default: the device's own limits)")
@@ -210,14 +214,18 @@ def run_reconstruction(capture, args, lens: str | None = None, storage: str | No
     """reconstruct() with the command line's options and a progress bar over planes."""
     from .reconstruction import reconstruct
 
+    from .volumes import depth_source
+
     depths = command_depths(capture, args) if depths is None else depths
     update, close = progress_bar(len(depths), description, args.quiet)
     try:
-        return reconstruct(capture, lens or args.lens, storage=storage or args.storage,
-                           depths=depths, progress=update, out=out,
-                           **reconstruct_options(args))
+        recon = reconstruct(capture, lens or args.lens, storage=storage or args.storage,
+                            depths=depths, progress=update, out=out,
+                            **reconstruct_options(args))
     finally:
         close()
+    recon.depth_source = depth_source(None, args.z_min, args.z_max, args.z_auto)
+    return recon
 
 
 def reconstruct_options(args) -> dict:
@@ -274,7 +282,7 @@ def command_depths(capture, args):
     """The depth planes the command line asks for (m)."""
     from .volumes import depth_planes
 
-    return depth_planes(capture, args.z_min, args.z_max, args.planes)
+    return depth_planes(capture, args.z_min, args.z_max, args.planes, z_auto=args.z_auto)
 
 
 def cmd_reconstruct(args) -> int:
@@ -422,7 +430,8 @@ def cmd_batch(args) -> int:
         summary = run_batch(args.inputs, out, scheduler=args.scheduler, workers=args.workers,
                             device=options.pop("device"), cpu_threads=args.cpu_threads,
                             progress=progress, lens=args.lens, storage=args.storage,
-                            z_min=args.z_min, z_max=args.z_max, planes=args.planes, **options)
+                            z_min=args.z_min, z_max=args.z_max, planes=args.planes,
+                            z_auto=args.z_auto, **options)
     finally:
         for bar in bars:
             bar.close()

@@ -45,8 +45,9 @@ class Reconstruction:
         frequency_step: the pulse's frequency step Δf, cycles per metre (0: single frequency);
             the pulse repeats every 1/Δf metres of path.
         summed_bins: the time bins ``(k0, k1)`` of H that the phasor field summed (k0 … k1 − 1).
-        depth_source: where the depth planes came from: ``given`` (depths, or both ends) or
-            ``signal`` (the window's reach, the near end from the first signal).
+        depth_source: where the depth planes came from: ``given`` (depths, or both ends),
+            ``signal`` (the window's reach, the near end from the first signal) or ``z_auto``
+            (the range of the capture's hidden-scene light).
         timings: seconds of ``compile``, ``phasor_field``, ``generation`` (bank),
             ``propagation`` and ``total``.
         bank_bytes: bytes of the kernel bank, measured from its arrays (0 for ``fly``).
@@ -153,7 +154,7 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
           backend: str = "opencl", device=None, wavelength_m: float | None = None,
           wavelength_delta: float | None = None, cycles: float = 0.0, frequencies: str = "volume",
           depths=None, z_min: float | None = None, z_max: float | None = None,
-          planes: int | None = None, fft: str | None = None) -> Setup:
+          planes: int | None = None, z_auto: bool = False, fft: str | None = None) -> Setup:
     """Check the options of :func:`reconstruct` (same arguments) and decide what it models;
     warns (:class:`ZpnlosWarning`) where the lens is known to fail."""
     if not isinstance(capture, Capture) or capture.confocal:
@@ -169,7 +170,9 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
     lam = resolve_wavelength(capture, wavelength_m, wavelength_delta)
     pf.check_wavelength(capture, lam)
     if depths is None:
-        depths = depth_planes(capture, z_min, z_max, planes)
+        depths = depth_planes(capture, z_min, z_max, planes, z_auto=bool(z_auto))
+    elif z_auto:
+        raise OptionError("give depths or z_auto, not both")
     grid = volume_grid(capture, depths)
     freqs = pf.pulse_frequencies(capture, lam, cycles, grid, frequencies)
     for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z):
@@ -191,7 +194,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                 backend: str = "opencl", device=None, wavelength_m: float | None = None,
                 wavelength_delta: float | None = None, cycles: float = 0.0,
                 frequencies: str = "volume", depths=None, z_min: float | None = None,
-                z_max: float | None = None, planes: int | None = None,
+                z_max: float | None = None, planes: int | None = None, z_auto: bool = False,
                 memory_budget: int | str | None = None, out=None,
                 progress=None, fft: str | None = None) -> Reconstruction:
     """Reconstruct a hidden scene from a capture.
@@ -219,6 +222,9 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
             capture's whole time window). No effect on a single frequency.
         depths: explicit plane depths (m); else ``z_min``, ``z_max``, ``planes`` (defaults: the
             depths the capture holds signal for, spaced by Δ).
+        z_auto: unset ends of the depth range from the range of the capture's hidden-scene
+            light (after the first bounce, above the noise floor, with a margin of 2Δ; see
+            :func:`~zpnlos_cl.volumes.signal_depth_range`) instead of the window's reach.
         memory_budget: device memory the reconstruction may hold at once (bytes, or text such as
             ``"64MB"``, ``"1.5GiB"``; host work memory for the NumPy backend); None: the
             device's own limits. Every buffer counts, the FFT library's temporaries included;
@@ -231,7 +237,8 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
     chosen = setup(capture, lens, bits=bits, window=window, packed=packed, storage=storage,
                    backend=backend, device=device, wavelength_m=wavelength_m,
                    wavelength_delta=wavelength_delta, cycles=cycles, frequencies=frequencies,
-                   depths=depths, z_min=z_min, z_max=z_max, planes=planes, fft=fft)
+                   depths=depths, z_min=z_min, z_max=z_max, planes=planes, z_auto=z_auto,
+                   fft=fft)
     grid, freqs, engine = chosen.grid, chosen.frequencies, chosen.engine
     plan = chosen.plan(memory_budget)
     if out is not None and tuple(getattr(out, "shape", ())) != grid.shape:
@@ -253,7 +260,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         cycles=float(cycles), frequencies=freqs.values, frequency_mode=freqs.mode,
         frequency_step=freqs.step,
         summed_bins=freqs.bins if freqs.bins is not None else (0, capture.n_bins),
-        depth_source=depth_source(depths, z_min, z_max), timings=timings,
+        depth_source=depth_source(depths, z_min, z_max, z_auto), timings=timings,
         bank_bytes=report.bank_bytes, planned_bytes=report.planned_bytes,
         allocated_bytes=report.allocated_bytes, fft_shape=report.fft_shape, batch=report.batch,
         group=plan.group, fft=engine.fft)

@@ -20,6 +20,23 @@ the shortest is at least 2z and at most sqrt(z² + D_l²) + z.
   SIGNAL_FRACTION of the brightest bin's, both above the darkest bin's (a constant ambient floor
   does not count as signal). This costs one pass over H, summed over the wall a block of bins at
   a time, and only when the nearest plane is not given.
+* Both ends from the signal (``z_auto``, :func:`signal_depth_range`): the range of the capture's
+  hidden-scene light. Per wall point, the bins whose hidden path is shorter than the wall-plane
+  path |x_l − x_s| plus a guard (FIRST_BOUNCE_GUARD_DELTAS Δ and two bins) hold only first-bounce
+  light (no hidden point can send light sooner: the triangle inequality) and are left out; the
+  rest is averaged over the wall points that count, in windows of SMOOTH_DELTAS Δ of bins.
+  The noise floor is an ambient level, its noise estimated from the bins of the quietest
+  windows; the light is the core of windows standing CORE_SIGMAS noise deviations (and
+  SIGNAL_FRACTION of the brightest) above it, grown by ever longer windows beside it while they
+  stand EXTEND_SIGMAS out (:func:`lit_bins`). From the first and last lit bins t_first and
+  t_last: the near end as above from t_first, the far end t_last / 2 (a reflector at depth z sends no light shorter than 2z, so
+  any reflector deeper than t_last / 2 would have sent all its light after the last lit bin),
+  each widened by AUTO_MARGIN_DELTAS Δ and kept within the window's reach. Both bounds hold for
+  every reflector whose light rises above the floor. A capture whose brightest light stands
+  less than TRUST_SIGMAS deviations out (so faint that an object's fainter parts may stay
+  below the floor: at 32², 10³ photons on an ambient floor of 0.2 per bin and wall point, the
+  cube's and the chair's far parts did) keeps the window's reach, with a warning. One pass
+  over H.
 """
 
 from __future__ import annotations
@@ -28,11 +45,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import warnings
+
 from .captures import Capture, bin_ranges
-from .errors import OptionError
+from .errors import OptionError, ZpnlosWarning
 
 SIGNAL_FRACTION = 1e-3  # of the brightest bin's wall sum (above the darkest): a bin holds signal
 SCAN_BYTES = 64 * 2**20  # bytes of H summed per step when looking for the first signal
+FIRST_BOUNCE_GUARD_DELTAS = 2.0  # first-bounce light: hidden path < |x_l − x_s| + 2Δ (+ 2 bins)
+SMOOTH_DELTAS = 2.0  # the hidden light's time profile is smoothed over 2Δ of path
+QUIET_FRACTION = 0.1  # the quietest tenth of the bins gives the noise floor and its spread
+CORE_SIGMAS = 6.0  # a window of the light's core stands 6 noise deviations above the floor
+EXTEND_SIGMAS = 4.0  # the light beside the core: 4 deviations (a few false windows in 10⁴)
+TRUST_SIGMAS = 30.0  # z_auto trusts light whose brightest window stands 30 deviations out
+AUTO_MARGIN_DELTAS = 2.0  # z_auto widens its range by 2Δ (half the default wavelength) each side
 
 
 @dataclass(frozen=True)
@@ -125,10 +151,172 @@ def signal_depth(capture: Capture) -> float | None:
     return (t_first * t_first - reach * reach) / (2.0 * t_first)
 
 
-def depth_range(capture: Capture, signal: bool = True) -> tuple[float, float]:
+def first_hidden_bins(capture: Capture) -> np.ndarray:
+    """Per wall point, the first time bin that can hold hidden-scene light rather than first
+    bounce: hidden path (t less the device paths) at least |x_l − x_s| plus the guard (module
+    notes), int ``(Ny · Nx,)``."""
+    xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y)
+    wall_path = np.hypot(xs - capture.laser[0], ys - capture.laser[1])
+    guard = FIRST_BOUNCE_GUARD_DELTAS * capture.delta + 2 * capture.delta_t
+    earliest = wall_path + guard + capture.bounce_paths()
+    return np.ceil((earliest - capture.t_start) / capture.delta_t).astype(np.int64).reshape(-1)
+
+
+def hidden_light(capture: Capture) -> tuple[np.ndarray, np.ndarray]:
+    """The capture's hidden-scene light per bin: H summed over the wall points whose
+    first-bounce bins are past (:func:`first_hidden_bins`), and how many wall points count, both
+    float64 ``(T,)`` (bins holding NaN/inf count none). One pass over H, a block of bins at a
+    time."""
+    ny, nx = capture.shape
+    first = first_hidden_bins(capture)
+    sums, counts = np.zeros(capture.n_bins), np.zeros(capture.n_bins)
+    for k0, k1 in bin_ranges(capture.n_bins, 4 * ny * nx, SCAN_BYTES):
+        block = np.asarray(capture.H[k0:k1], dtype=np.float64).reshape(k1 - k0, -1)
+        counting = np.arange(k0, k1)[:, None] >= first[None, :]
+        sums[k0:k1] = np.where(counting, block, 0.0).sum(axis=1)
+        counts[k0:k1] = counting.sum(axis=1)
+    bad = ~np.isfinite(sums)
+    sums[bad], counts[bad] = 0.0, 0.0
+    return sums, counts
+
+
+@dataclass(frozen=True)
+class LitBins:
+    """Where a capture's hidden-scene light lies in time (:func:`lit_bins`).
+
+    Attributes:
+        first, last: the first and last time bin holding light above the noise floor.
+        significance: the largest excess of a window over the floor, in noise deviations
+            (inf for a capture without noise).
+    """
+
+    first: int
+    last: int
+    significance: float
+
+    @property
+    def trusted(self) -> bool:
+        """Whether the light stands far enough above the noise (TRUST_SIGMAS) for its faint
+        parts to have been found too."""
+        return self.significance >= TRUST_SIGMAS
+
+
+def lit_bins(capture: Capture) -> LitBins | None:
+    """The time bins holding the capture's hidden-scene light above its noise floor (module
+    notes), or None when none does.
+
+    Noise model: each value (one wall point, one bin) carries noise of variance v, so the mean
+    of N values has variance v / N. v is estimated from the residuals inside the quiet windows
+    of w = SMOOTH_DELTAS Δ of bins (at least 2): Σ_k n_k (m_k − M)² / (w − 1) for bin means m_k
+    of n_k values around the window's mean M; unlike the windows' own spread, these do not
+    depend on having picked the windows for their low M.
+
+    1. The core: the first and last window of w bins whose excess over the floor (the median
+       of the quiet windows' means) exceeds CORE_SIGMAS sqrt(v / N) and SIGNAL_FRACTION of the
+       brightest window's excess.
+    2. The floor again, as the median of the windows outside the core (where most bins are
+       quiet this is the ambient level itself, not the quiet tenth's low tail).
+    3. Faint light beside the core: windows of w, 2w, 4w, … bins just before and after it are
+       added while their excess passes EXTEND_SIGMAS sqrt(v / N) (a tail too faint for w bins
+       can pass for more, its noise falling as the square root of their number); before the
+       core, SIGNAL_FRACTION of the brightest excess too (as for the default near end), after
+       it not (a far object may be far fainter than a near one).
+    """
+    sums, counts = hidden_light(capture)
+    width = max(2, int(round(SMOOTH_DELTAS * capture.delta / capture.delta_t)))
+    if capture.n_bins < 2 * width or counts.sum() == 0:
+        return None
+    total = np.concatenate([[0.0], np.cumsum(sums)])
+    number = np.concatenate([[0.0], np.cumsum(counts)])
+
+    def window(k0, k1):  # mean of the values of bins k0 … k1 − 1, and their number
+        n = number[k1] - number[k0]
+        return ((total[k1] - total[k0]) / n if n > 0 else np.nan), n
+
+    starts = np.arange(capture.n_bins - width + 1)
+    n_w = number[starts + width] - number[starts]
+    good = starts[n_w > 0]
+    if len(good) < 3:
+        return None
+    mean = (total[good + width] - total[good]) / n_w[good]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        bin_means = np.where(counts > 0, sums / counts, 0.0)
+    order = np.argsort(mean)[:max(3, int(np.ceil(QUIET_FRACTION * len(good))))]
+    residuals = [np.sum(counts[j:j + width] * (bin_means[j:j + width] - mean[i]) ** 2)
+                 for i, j in zip(order, good[order])]
+    variance = float(np.mean(residuals)) / (width - 1)
+    floor = float(np.median(mean[order]))
+    peak = float(mean.max()) - floor
+    if not peak > 0:
+        return None
+
+    def excess(k0, k1, sigmas, fraction):
+        value, n = window(k0, k1)
+        return n > 0 and value - floor > max(sigmas * np.sqrt(variance / n), fraction * peak)
+
+    deviation = np.sqrt(variance / n_w[good])
+    significance = (float(np.max((mean - floor) / deviation)) if variance > 0 else np.inf)
+    core = [j for j in good if excess(j, j + width, CORE_SIGMAS, SIGNAL_FRACTION)]
+    if not core:
+        return None
+    first, last = core[0], core[-1] + width  # bins first … last − 1
+    outside = mean[(good + width <= first) | (good >= last)]
+    if len(outside) >= 3:
+        floor = float(np.median(outside))
+    first = grow(first, -1, width, lambda k0, k1: excess(k0, k1, EXTEND_SIGMAS, SIGNAL_FRACTION))
+    last = grow(last, capture.n_bins + 1, width, lambda k0, k1: excess(k0, k1, EXTEND_SIGMAS, 0.0))
+    return LitBins(int(first), int(last - 1), significance)
+
+
+def grow(edge: int, limit: int, width: int, lit) -> int:
+    """Move an edge of the lit bins outward (towards ``limit``, exclusive: −1 or T + 1) over the
+    windows beside it that ``lit(k0, k1)`` accepts: windows of ``width``, 2 ``width``, …
+    bins; a lit window is first halved while its nearer half is lit too, and after each step
+    the windows start again at ``width`` bins."""
+    step = 1 if limit > edge else -1
+
+    def span(size):
+        return (edge, edge + size) if step > 0 else (edge - size, edge)
+
+    size = width
+    while (limit - edge) * step > size:
+        if lit(*span(size)):
+            while size > width and lit(*span(size // 2)):
+                size //= 2
+            edge, size = edge + step * size, width
+        else:
+            size *= 2
+    return edge
+
+
+def signal_depth_range(capture: Capture) -> tuple[float, float] | None:
+    """Nearest and farthest depth (m) that can hold the reflectors whose light the capture
+    records above its noise floor, widened by the margin (module notes: ``z_auto``), before
+    clipping to the window's reach; None when H holds no such light."""
+    bins = lit_bins(capture)
+    if bins is None:
+        return None
+    if not bins.trusted:
+        warnings.warn(
+            f"z_auto: the capture's hidden-scene light stands only {bins.significance:.3g} noise "
+            f"deviations above its floor (under {TRUST_SIGMAS:g}), too faint to tell where its "
+            "faintest parts end; the depth range is what the time window can reach. Give "
+            "z_min/z_max, or collect more photons.", ZpnlosWarning, stacklevel=4)
+        return None
+    paths = capture.bounce_paths()
+    margin = AUTO_MARGIN_DELTAS * capture.delta
+    t_first = capture.t_start + (bins.first - 1) * capture.delta_t - float(paths.max())
+    t_last = capture.t_start + (bins.last + 1) * capture.delta_t - float(paths.min())
+    reach = laser_reach(capture)
+    near = 0.0 if t_first <= reach else (t_first * t_first - reach * reach) / (2.0 * t_first)
+    return near - margin, t_last / 2.0 + margin
+
+
+def depth_range(capture: Capture, signal: bool = True, auto: bool = False) -> tuple[float, float]:
     """Nearest and farthest depth (m) of the default planes (module notes): the depths the time
     window can reach, the near end moved out to where the capture holds signal when ``signal``
-    (one pass over H) and H holds any."""
+    (one pass over H) and H holds any; with ``auto`` both ends from the range of the capture's
+    hidden-scene light (:func:`signal_depth_range`, one pass over H) instead."""
     t_lo, t_hi = hidden_path_range(capture)
     xs, ys = capture.sensor_x, capture.sensor_y
     reach_laser = laser_reach(capture)
@@ -150,6 +338,13 @@ def depth_range(capture: Capture, signal: bool = True) -> tuple[float, float]:
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if longest(mid) < t_lo else (lo, mid)
         z_near = max(floor, hi)
+    if auto:
+        found = signal_depth_range(capture)
+        if found is not None:
+            near, far = max(z_near, found[0]), min(z_far, found[1])
+            if near <= far:
+                return near, far
+        return z_near, z_far
     if signal:
         nearest = signal_depth(capture)
         if nearest is not None:
@@ -158,20 +353,22 @@ def depth_range(capture: Capture, signal: bool = True) -> tuple[float, float]:
 
 
 def depth_planes(capture: Capture, z_min: float | None = None, z_max: float | None = None,
-                 planes: int | None = None) -> np.ndarray:
+                 planes: int | None = None, z_auto: bool = False) -> np.ndarray:
     """Depths of the reconstruction planes, metres, float64, increasing.
 
     Unset ends come from :func:`depth_range` (metres; H is scanned for the first signal only
     when ``z_min`` is unset; a given ``z_max`` nearer than that signal keeps the window's near
-    end); unset ``planes`` gives a spacing of about Δ.
+    end), or with ``z_auto`` from the range of the hidden-scene light (a given end beyond the
+    other keeps the window's reach there); unset ``planes`` gives a spacing of about Δ.
     """
     if planes is not None and (int(planes) != planes or planes < 1):
         raise OptionError(f"planes must be a whole number >= 1, got {planes}")
     lo = hi = None
     if z_min is None or z_max is None:
-        lo, hi = depth_range(capture, signal=z_min is None)
-        if z_min is None and z_max is not None and lo > z_max:
-            lo = depth_range(capture, signal=False)[0]
+        lo, hi = depth_range(capture, signal=z_min is None or z_auto, auto=z_auto)
+        if (z_min is None and z_max is not None and lo > z_max) or (
+                z_max is None and z_min is not None and hi < z_min):
+            lo, hi = depth_range(capture, signal=False)
     z_min = lo if z_min is None else float(z_min)
     z_max = hi if z_max is None else float(z_max)
     if not (np.isfinite(z_min) and z_min > 0):
@@ -185,12 +382,14 @@ def depth_planes(capture: Capture, z_min: float | None = None, z_max: float | No
     return np.linspace(z_min, z_max, int(planes))
 
 
-def depth_source(depths=None, z_min: float | None = None, z_max: float | None = None) -> str:
+def depth_source(depths=None, z_min: float | None = None, z_max: float | None = None,
+                 z_auto: bool = False) -> str:
     """Where a reconstruction's depth planes come from: ``given`` (explicit depths or both
-    ends) or ``signal`` (the defaults of :func:`depth_range`)."""
+    ends), ``z_auto`` (:func:`signal_depth_range`) or ``signal`` (the defaults of
+    :func:`depth_range`)."""
     if depths is not None or (z_min is not None and z_max is not None):
         return "given"
-    return "signal"
+    return "z_auto" if z_auto else "signal"
 
 
 def volume_grid(capture: Capture, depths: np.ndarray) -> VolumeGrid:
