@@ -1,7 +1,7 @@
 // Writing a "spatial" bank: every plane's kernel in one of the formats of zpnlos_cl/storage.py,
 // chosen when the program is built: BANK_FORMAT is one of the generated FORMAT_* numbers.
-// Bank value j = (plane * wy + iy) * wx + ix covers the window of (wy, wx) samples centred on
-// offset 0; sample (iy, ix) sits at offset ((iy - (wy-1)/2) * sy, (ix - (wx-1)/2) * sx) metres.
+// Bank value j = (plane * wy + iy) * wx + ix covers the window of (wy, wx) samples from offset
+// (wy0, wx0); sample (iy, ix) sits at offset ((iy + wy0) * sy, (ix + wx0) * sx) metres.
 // Work item w writes the GROUP values j = GROUP w ... GROUP w + GROUP - 1, walking the window
 // without a division per value. Indices are 32-bit (the host refuses banks of 2^32 bits or
 // more). Needs lens_values.cl.
@@ -32,9 +32,9 @@ inline int sample_code(int lens, int bits, float dx, float dy, float z, float in
     uint plane = j0 / plane_size, rest = j0 - plane * plane_size;                              \
     int iy = (int)(rest / (uint)wx), ix = (int)(rest - (uint)iy * (uint)wx);                   \
     int n = (int)min((uint)GROUP, count - j0);                                                 \
-    float z = zs[plane], dy = (float)(iy - (wy - 1) / 2) * sy;                                 \
+    float z = zs[plane], dy = (float)(iy + wy0) * sy;                                          \
     for (int l = 0; l < n; ++l) {                                                              \
-        float dx = (float)(ix - (wx - 1) / 2) * sx;                                            \
+        float dx = (float)(ix + wx0) * sx;                                                     \
         BODY                                                                                   \
         if (++ix == wx) {                                                                      \
             ix = 0;                                                                            \
@@ -42,13 +42,13 @@ inline int sample_code(int lens, int bits, float dx, float dy, float z, float in
                 iy = 0;                                                                        \
                 z = zs[min((int)++plane, planes - 1)];                                         \
             }                                                                                  \
-            dy = (float)(iy - (wy - 1) / 2) * sy;                                              \
+            dy = (float)(iy + wy0) * sy;                                                       \
         }                                                                                      \
     }
 
 // count: values in the bank; n_bytes: its bytes; code_bits: bits per packed code.
 __kernel void write_bank(__global bank_t *bank, uint count, uint n_bytes, int code_bits, int lens,
-                         int bits, int wy, int wx, float sy, float sx, int planes,
+                         int bits, int wy, int wx, int wy0, int wx0, float sy, float sx, int planes,
                          __global const float *zs, float inv_lam)
 {
 #if BANK_FORMAT == FORMAT_COMPLEX64

@@ -1,12 +1,13 @@
 ## Reikna transformation (input of the forward FFT), "fly" storage: the lens value of FFT-frame
 ## sample (b, iy, ix) generated where the FFT reads it; no bank exists. Zero outside the kernel's
-## (ky, kx) support and the lens window (wy, wx). With `paired` (real lenses) the frame carries
+## (ky, kx) lattice and the lens window (wy, wx samples from offset (wy0, wx0)). With `paired` (real lenses) the frame carries
 ## two planes, K(p0 + b) + i K(p0 + b + half), split after the FFT by pair_split.mako.
 ## Uses lens_values.cl.
 // lens values: ${lens_values}
 int oy = (int)${idxs[1]} - ${cy};
 int ox = (int)${idxs[2]} - ${cx};
-int inside = (int)${idxs[1]} < ${ky} && (int)${idxs[2]} < ${kx} && in_window(oy, ox, ${wy}, ${wx});
+int inside = (int)${idxs[1]} < ${ky} && (int)${idxs[2]} < ${kx}
+             && oy >= ${wy0} && oy < ${wy0 + wy} && ox >= ${wx0} && ox < ${wx0 + wx};
 %for part in range(2 if paired else 1):
 float2 value${part} = (float2)(0.0f, 0.0f);
 if (inside) {

@@ -5,13 +5,13 @@
 // lens values: ${lens_values}
 int oy = (int)${idxs[1]} - ${cy};
 int ox = (int)${idxs[2]} - ${cx};
-int inside = (int)${idxs[1]} < ${ky} && (int)${idxs[2]} < ${kx} && in_window(oy, ox, ${wy}, ${wx});
+int inside = (int)${idxs[1]} < ${ky} && (int)${idxs[2]} < ${kx}
+             && oy >= ${wy0} && oy < ${wy0 + wy} && ox >= ${wx0} && ox < ${wx0 + wx};
 %for part in range(2 if paired else 1):
 float2 value${part} = (float2)(0.0f, 0.0f);
 if (inside) {
     int plane = min(${p0} + (int)${idxs[0]} + ${part * half}, ${planes - 1});
-    ulong j = ((ulong)plane * ${wy} + (ulong)(oy + ${(wy - 1) // 2})) * ${wx}
-              + (ulong)(ox + ${(wx - 1) // 2});
+    ulong j = ((ulong)plane * ${wy} + (ulong)(oy - ${wy0})) * ${wx} + (ulong)(ox - ${wx0});
 %if bank_format == "complex64":
     value${part} = ${bank.load_idx}(j);
 %elif bank_format == "float32":

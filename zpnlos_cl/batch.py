@@ -80,7 +80,8 @@ OUTPUT_SUFFIX = ".recon.h5"
 SUMMARY_NAMES = ("summary.csv", "summary.json")
 RECONSTRUCT_OPTIONS = ("lens", "bits", "window", "packed", "storage", "backend", "wavelength_m",
                        "wavelength_delta", "cycles", "frequencies", "depths", "z_min", "z_max",
-                       "planes", "z_auto", "memory_budget", "fft")
+                       "planes", "z_auto", "x_range", "y_range", "sampling", "memory_budget",
+                       "fft")
 STATUSES = ("done", "skipped", "failed")
 WORKER_START_TIMEOUT_S = 120
 
@@ -245,6 +246,7 @@ def batch_options(**options) -> dict:
     from .budget import parse_size
     from .lenses import Lens
     from .phasor_field import check_frequency_mode
+    from .sampling import parse_sampling
     from .storage import check_storage
 
     unknown = sorted(set(options) - set(RECONSTRUCT_OPTIONS))
@@ -283,6 +285,16 @@ def batch_options(**options) -> dict:
         except (TypeError, ValueError):
             raise OptionError(f"{name} must be a number, got {value!r}") from None
 
+    def value_range(name):
+        value = options.get(name)
+        if value is None:
+            return None
+        try:
+            lo, hi = (float(v) for v in value)
+        except (TypeError, ValueError):
+            raise OptionError(f"{name} must be two numbers A B in metres, got {value!r}") from None
+        return [lo, hi]
+
     planes = number("planes", int)
     if planes is not None and (planes < 1 or planes != options["planes"]):
         raise OptionError(f"planes must be a whole number >= 1, got {options['planes']}")
@@ -296,7 +308,9 @@ def batch_options(**options) -> dict:
             "storage": storage, "backend": backend, "wavelength_m": number("wavelength_m"),
             "wavelength_delta": number("wavelength_delta"), "cycles": number("cycles") or 0.0,
             "frequencies": frequencies, "depths": depths, "z_min": number("z_min"),
-            "z_max": number("z_max"), "planes": planes,
+            "z_max": number("z_max"), "planes": planes, "x_range": value_range("x_range"),
+            "y_range": value_range("y_range"),
+            "sampling": parse_sampling(options.get("sampling", "native")),
             "memory_budget": None if options.get("memory_budget") is None
             else parse_size(options["memory_budget"])} | extra
 

@@ -204,6 +204,16 @@ def add_lens_options(parser) -> None:
                         help="unset depth ends from the range of the capture's hidden-scene "
                              "light (after the first bounce, above the noise floor, 2Δ margin) "
                              "instead of the window's reach")
+    parser.add_argument("--x-range", type=float, nargs=2, default=None, metavar=("A", "B"),
+                        help="voxels from x = A to B metres (snapped to the propagation "
+                             "lattice; may be smaller than the wall, offset or beyond it; "
+                             "default: the wall)")
+    parser.add_argument("--y-range", type=float, nargs=2, default=None, metavar=("A", "B"),
+                        help="voxels from y = A to B metres (as --x-range)")
+    parser.add_argument("--sampling", default="native", metavar="native|auto|SPACING",
+                        help="propagation lattice: the capture's (native, default), the "
+                             "coarsest the band and lens allow (auto), or a spacing in metres; "
+                             "the field is resampled band-limited and the voxels follow")
     parser.add_argument("--memory-budget", default=None, metavar="SIZE",
                         help="device memory to keep within, e.g. 64MB, 512MiB, 1.5GiB (every "
                              "buffer counts; default: the device's own limits)")
@@ -234,7 +244,8 @@ def reconstruct_options(args) -> dict:
     return dict(bits=args.bits, window=args.window, packed=args.packed, backend=args.backend,
                 device=args.device, wavelength_m=args.wavelength_m,
                 wavelength_delta=args.wavelength_delta, cycles=args.cycles,
-                frequencies=args.frequencies, memory_budget=args.memory_budget, fft=args.fft)
+                frequencies=args.frequencies, x_range=args.x_range, y_range=args.y_range,
+                sampling=args.sampling, memory_budget=args.memory_budget, fft=args.fft)
 
 
 def add_read_options(parser) -> None:
@@ -298,7 +309,8 @@ def cmd_reconstruct(args) -> int:
     png = output_path(args.png, (".png",)) if args.png else None
     _, capture = load_capture(args, source)  # lazy: the block reads refuse NaN/inf
     depths = command_depths(capture, args)
-    with reconstruction_writer(out, (len(depths),) + capture.shape, source) as writer:
+    shape = volume_shape(capture, args, depths)
+    with reconstruction_writer(out, shape, source) as writer:
         recon = run_reconstruction(capture, args, depths=depths, out=writer.volume)
         writer.finish(recon)
         summary = recon.summary() | {"output": str(out), "png": None if png is None else str(png)}
@@ -309,12 +321,27 @@ def cmd_reconstruct(args) -> int:
         print_json(summary)
     elif not args.quiet:
         t = recon.timings
+        print(recon.modelled_line())
         print(f"wrote {out}: {recon.lens.label}, {args.storage}, {len(depths)} planes "
               f"on {recon.device}; bank {human_bytes(recon.bank_bytes)}, device memory "
               f"{human_bytes(recon.allocated_bytes)} (planned {human_bytes(recon.planned_bytes)}); "
               f"generation {t['generation']:.2f} s, propagation {t['propagation']:.2f} s, "
               f"total {t['total']:.2f} s")
     return 0
+
+
+def volume_shape(capture, args, depths) -> tuple[int, int, int]:
+    """The ``[z, y, x]`` shape of the volume the command line asks for (its voxel grid, decided
+    as reconstruct() will; its warnings are left to the reconstruction)."""
+    import warnings
+
+    from .reconstruction import setup
+
+    options = reconstruct_options(args)
+    options.pop("memory_budget")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return setup(capture, args.lens, storage=args.storage, depths=depths, **options).grid.shape
 
 
 def cmd_plan(args) -> int:
@@ -389,7 +416,7 @@ def plan_row(chosen, lens, mode: str, budget) -> dict:
 
     row = {"lens": lens.label, "storage": mode, "fits": False,
            "bank_bytes": storages.bank_bytes(lens, mode, len(chosen.grid.z),
-                                             chosen.geometry.kernel_shape,
+                                             chosen.geometry.bank_kernel(lens),
                                              chosen.geometry.fft_shape, len(chosen.frequencies))}
     try:
         plan = chosen.plan(budget, lens=lens, storage=mode)

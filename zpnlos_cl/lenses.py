@@ -245,10 +245,13 @@ def lens_values(lens: Lens, dy: np.ndarray, dx: np.ndarray, z: float,
 
 def window_mask(lens: Lens, offsets_y: np.ndarray, offsets_x: np.ndarray,
                 kernel_shape: tuple[int, int]) -> np.ndarray:
-    """Boolean mask of the kernel samples a lens keeps (all, or the centred trimmed window).
+    """Boolean mask of the kernel samples a lens keeps: all, or for ``trimmed`` its centred
+    window (sized against ``kernel_shape``, the whole wall's kernel).
 
-    ``offsets_y``/``offsets_x`` are integer sample offsets from the kernel centre.
+    ``offsets_y``/``offsets_x`` are integer sample offsets from offset 0.
     """
+    if "window" not in lens.kind.options:
+        return np.ones((len(offsets_y), len(offsets_x)), bool)
     wy, wx = lens.window_for(kernel_shape)
     return (np.abs(offsets_y)[:, None] <= (wy - 1) // 2) & (np.abs(offsets_x)[None, :] <= (wx - 1) // 2)
 

@@ -91,6 +91,19 @@ def alias_radius(order: int, wavelength: float, spacing: float, depth: float) ->
     return depth * s / math.sqrt(1.0 - s * s)
 
 
+def alias_free_spacing(lens: Lens, wavelength: float, sine: float) -> float | None:
+    """The coarsest wall spacing (m) on which the first spurious harmonic n of a quantised
+    ``lens`` does not alias anywhere the reconstruction looks: n·sinθ_max ≤ λ/(2s), i.e.
+    s = λ / (2 n sinθ_max) for the shortest wavelength λ (m) and the largest sinθ between a wall
+    sample and a voxel. None for unquantised lenses (their limit is the field's, λ/2). A
+    propagation lattice coarser than this (``zpnlos_cl.sampling``) makes the harmonic alias on
+    part of the wall; :func:`lens_warnings` with that spacing says where."""
+    order = first_harmonic(lens)
+    if order is None:
+        return None
+    return math.inf if sine <= 0 else wavelength / (2.0 * order * float(sine))
+
+
 def aliased_fraction(radius: float, half_width: float) -> float:
     """Fraction of a square wall of half-width ``half_width`` lying farther than ``radius`` from
     its centre (the part of the wall where a harmonic aliases, seen from the central voxel)."""
@@ -202,9 +215,14 @@ def capture_photons(capture) -> float | None:
         return None
 
 
-def reconstruction_warnings(capture, lens: Lens, frequencies, depths) -> list[str]:
+def reconstruction_warnings(capture, lens: Lens, frequencies, depths,
+                            spacing=None) -> list[str]:
     """:func:`lens_warnings` for a reconstruction of ``capture``: the shortest wavelength of its
-    ``frequencies`` (the first to alias), the capture's wall and photon budget."""
+    ``frequencies`` (the first to alias), the propagation lattice's ``spacing`` (m; default the
+    capture's: a coarser lattice moves the harmonics' aliasing nearer), the capture's wall
+    extent and photon budget."""
     wavelength = 1.0 / float(np.max(frequencies.values))
-    return lens_warnings(lens, wavelength, capture.spacing, capture.shape, depths,
-                         capture_photons(capture))
+    spacing = capture.spacing if spacing is None else tuple(spacing)
+    extent = (capture.shape[0] * capture.spacing[0], capture.shape[1] * capture.spacing[1])
+    shape = tuple(max(1, int(round(e / s))) for e, s in zip(extent, spacing))
+    return lens_warnings(lens, wavelength, spacing, shape, depths, capture_photons(capture))

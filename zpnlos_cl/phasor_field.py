@@ -135,6 +135,19 @@ def check_frequency_mode(mode: str) -> None:
                           "requested depths, default) or 'window' (the capture's DFT bins)")
 
 
+def highest_frequency(capture: Capture, wavelength: float, cycles: float) -> float:
+    """The highest frequency (cycles per metre) a reconstruction at central λ (m) can use,
+    whatever its step: 1/λ for a single frequency; a pulse's band edge 1/λ + 3/(2πσ), at most
+    the wall's sampling limit 1/(2Δ) (where :func:`virtual_pulse` and :func:`volume_pulse` trim
+    it). The propagation lattice is sized from it before the voxels, and so the step, are known
+    (:mod:`zpnlos_cl.sampling`)."""
+    if not cycles:
+        return 1.0 / wavelength
+    sigma = cycles * wavelength / 6.0
+    edge = 1.0 / wavelength + 3.0 / (2.0 * np.pi * sigma)
+    return float(min(edge, 0.5 / capture.delta, 0.5 / capture.delta_t))
+
+
 def pulse_frequencies(capture: Capture, wavelength: float, cycles: float, grid=None,
                       mode: str = "volume") -> Frequencies:
     """The frequencies of a reconstruction: 1/λ when ``cycles`` is 0, else a virtual pulse

@@ -21,7 +21,9 @@ from .errors import OptionError, ZpnlosWarning
 from .geometry import next_power_of_two, plane_geometry
 from .lenses import Lens
 from .storage import check_storage
-from .volumes import VolumeGrid, depth_planes, depth_source, volume_grid
+from .sampling import choose_sampling, lateral_extent
+from .volumes import (VolumeGrid, check_depths, check_range, depth_planes, depth_source,
+                      volume_grid, voxel_lattice)
 
 __all__ = ["BACKENDS", "Reconstruction", "Setup", "reconstruct", "resolve_wavelength", "setup"]
 
@@ -59,6 +61,10 @@ class Reconstruction:
         group: frequencies whose field spectra were held at once (all, unless a budget said
             fewer).
         fft: the FFT library that ran it (``reikna``, ``vkfft``; ``numpy`` for the NumPy path).
+        sampling: how the propagation lattice was chosen (``native``, ``auto``, ``spacing``).
+        spacing: ``(Δy, Δx)`` of the propagation lattice and the voxels, metres.
+        field_shape: ``(Ny, Nx)`` samples of the propagated field (the capture's wall, or its
+            resampling).
     """
 
     volume: np.ndarray
@@ -84,18 +90,50 @@ class Reconstruction:
     batch: int = 0
     group: int = 1
     fft: str = ""
+    sampling: str = "native"
+    spacing: tuple[float, float] = (0.0, 0.0)
+    field_shape: tuple[int, int] = (0, 0)
 
     @property
     def grid(self) -> VolumeGrid:
         """The volume's grid."""
         return VolumeGrid(self.x, self.y, self.z)
 
-    def summary(self) -> dict:
-        """Everything but the arrays, as plain JSON-ready values."""
+    def modelled(self) -> dict:
+        """What was modelled: the voxel grid (x, y, z ranges in metres and counts), the
+        propagation spacing and how it was chosen, the field's samples, the frequency count,
+        the FFT frame and the planes."""
+        def extent(axis):
+            return [float(axis[0]), float(axis[-1])] if len(axis) else [None, None]
+
         return {
+            "x_range": extent(self.x), "y_range": extent(self.y), "z_range": extent(self.z),
+            "voxels": [len(self.z), len(self.y), len(self.x)], "planes": len(self.z),
+            "spacing_m": [float(v) for v in self.spacing], "sampling": self.sampling,
+            "field_shape": [int(v) for v in self.field_shape],
+            "frequencies": len(self.frequencies), "fft_shape": [int(v) for v in self.fft_shape],
+        }
+
+    def modelled_line(self) -> str:
+        """:meth:`modelled` on one line, for the command line."""
+        m = self.modelled()
+        (x0, x1), (y0, y1), (z0, z1) = m["x_range"], m["y_range"], m["z_range"]
+        dy, dx = m["spacing_m"]
+        spacing = f"{dx * 1e3:.4g} mm" if abs(dx - dy) <= 1e-12 * max(dx, dy) else \
+            f"{dx * 1e3:.4g}x{dy * 1e3:.4g} mm"
+        return (f"modelled: x {x0:.4g}..{x1:.4g} m ({len(self.x)}), y {y0:.4g}..{y1:.4g} m "
+                f"({len(self.y)}), z {z0:.4g}..{z1:.4g} m ({len(self.z)} planes); spacing "
+                f"{spacing} ({m['sampling']}, field {m['field_shape'][1]}x{m['field_shape'][0]}); "
+                f"{m['frequencies']} frequenc{'y' if m['frequencies'] == 1 else 'ies'}; "
+                f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}")
+
+    def summary(self) -> dict:
+        """Everything but the arrays, as plain JSON-ready values (:meth:`modelled` included)."""
+        field = self.field_shape if self.field_shape[0] else (len(self.y), len(self.x))
+        return self.modelled() | {
             "lens": self.lens.name, "lens_label": self.lens.label, "bits": self.lens.bits,
             "window": None if self.lens.name != "trimmed" else int(
-                self.lens.window_for((2 * len(self.y) - 1, 2 * len(self.x) - 1))[0]),
+                self.lens.window_for((2 * field[0] - 1, 2 * field[1] - 1))[0]),
             "packed": self.lens.packed, "storage": self.storage, "backend": self.backend,
             "device": self.device, "wavelength_m": float(self.wavelength_m),
             "cycles": float(self.cycles), "frequencies": len(self.frequencies),
@@ -140,6 +178,7 @@ class Setup:
     grid: VolumeGrid
     engine: object
     geometry: object
+    sampling: object = None
 
     def plan(self, budget=None, lens: Lens | None = None, storage: str | None = None):
         """The backend's plan within ``budget`` (bytes or text like ``"64MB"``; None: the
@@ -154,7 +193,8 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
           backend: str = "opencl", device=None, wavelength_m: float | None = None,
           wavelength_delta: float | None = None, cycles: float = 0.0, frequencies: str = "volume",
           depths=None, z_min: float | None = None, z_max: float | None = None,
-          planes: int | None = None, z_auto: bool = False, fft: str | None = None) -> Setup:
+          planes: int | None = None, z_auto: bool = False, x_range=None, y_range=None,
+          sampling="native", fft: str | None = None) -> Setup:
     """Check the options of :func:`reconstruct` (same arguments) and decide what it models;
     warns (:class:`ZpnlosWarning`) where the lens is known to fail."""
     if not isinstance(capture, Capture) or capture.confocal:
@@ -173,13 +213,19 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
         depths = depth_planes(capture, z_min, z_max, planes, z_auto=bool(z_auto))
     elif z_auto:
         raise OptionError("give depths or z_auto, not both")
-    grid = volume_grid(capture, depths)
+    depths = check_depths(depths)
+    x_range, y_range = check_range(x_range, "x_range"), check_range(y_range, "y_range")
+    lattice = choose_sampling(capture, lens, pf.highest_frequency(capture, lam, cycles), depths,
+                              sampling, lateral_extent(capture, x_range, y_range))
+    start, shape = voxel_lattice(lattice, x_range, y_range)
+    grid = volume_grid(capture, depths, lattice, start, shape)
     freqs = pf.pulse_frequencies(capture, lam, cycles, grid, frequencies)
-    for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z):
+    for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z, lattice.spacing):
         warnings.warn(message, ZpnlosWarning, stacklevel=3)  # each distinct sentence once
     engine = open_backend(backend, device, fft)
-    geometry = plane_geometry(capture.shape, capture.spacing, frame_size(engine, storage))
-    return Setup(capture, lens, storage, freqs, grid, engine, geometry)
+    geometry = plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, storage), shape,
+                              start, capture.shape, capture.spacing)
+    return Setup(capture, lens, storage, freqs, grid, engine, geometry, lattice)
 
 
 def frame_size(engine, storage: str):
@@ -195,6 +241,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                 wavelength_delta: float | None = None, cycles: float = 0.0,
                 frequencies: str = "volume", depths=None, z_min: float | None = None,
                 z_max: float | None = None, planes: int | None = None, z_auto: bool = False,
+                x_range=None, y_range=None, sampling="native",
                 memory_budget: int | str | None = None, out=None,
                 progress=None, fft: str | None = None) -> Reconstruction:
     """Reconstruct a hidden scene from a capture.
@@ -225,6 +272,13 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         z_auto: unset ends of the depth range from the range of the capture's hidden-scene
             light (after the first bounce, above the noise floor, with a margin of 2Δ; see
             :func:`~zpnlos_cl.volumes.signal_depth_range`) instead of the window's reach.
+        x_range, y_range: ``(A, B)`` metres: the voxels' extent along x / y, snapped to the
+            propagation lattice (the lattice points nearest A and B and those between); it may
+            be smaller than the wall, offset from it or reach beyond it. Default: the wall.
+        sampling: the propagation lattice: ``native`` (the capture's, default), ``auto`` (the
+            coarsest that the band, 1/(2 f_max), and the lens allow; see
+            :mod:`zpnlos_cl.sampling`) or a spacing in metres. The field is resampled
+            band-limited; the voxels follow the lattice.
         memory_budget: device memory the reconstruction may hold at once (bytes, or text such as
             ``"64MB"``, ``"1.5GiB"``; host work memory for the NumPy backend); None: the
             device's own limits. Every buffer counts, the FFT library's temporaries included;
@@ -238,7 +292,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                    backend=backend, device=device, wavelength_m=wavelength_m,
                    wavelength_delta=wavelength_delta, cycles=cycles, frequencies=frequencies,
                    depths=depths, z_min=z_min, z_max=z_max, planes=planes, z_auto=z_auto,
-                   fft=fft)
+                   x_range=x_range, y_range=y_range, sampling=sampling, fft=fft)
     grid, freqs, engine = chosen.grid, chosen.frequencies, chosen.engine
     plan = chosen.plan(memory_budget)
     if out is not None and tuple(getattr(out, "shape", ())) != grid.shape:
@@ -263,4 +317,5 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         depth_source=depth_source(depths, z_min, z_max, z_auto), timings=timings,
         bank_bytes=report.bank_bytes, planned_bytes=report.planned_bytes,
         allocated_bytes=report.allocated_bytes, fft_shape=report.fft_shape, batch=report.batch,
-        group=plan.group, fft=engine.fft)
+        group=plan.group, fft=engine.fft, sampling=chosen.sampling.mode,
+        spacing=chosen.geometry.spacing, field_shape=chosen.geometry.wall_shape)

@@ -25,6 +25,7 @@ from ..geometry import PlaneGeometry, next_smooth, plane_batches, sample_offsets
 from ..lenses import Lens
 from ..phasor_field import (Frequencies, dft_table, illumination_paths, read_bins, sensor_phase,
                             time_chunks)
+from ..sampling import resample_field
 from ..volumes import VolumeGrid
 from . import PropagationReport
 
@@ -49,15 +50,20 @@ class NumpyBackend:
         return next_smooth(n)
 
     def phasor_field(self, capture, frequencies: Frequencies, plan: Plan | None = None) -> np.ndarray:
-        """The phasor field of every frequency, complex128 ``(F, Ny, Nx)`` (``plan`` unused: the
-        host holds every frequency's field)."""
+        """The phasor field of every frequency, complex128 ``(F, Ny, Nx)``, resampled to the
+        plan's propagation lattice when it is not the capture's (the host holds every
+        frequency's field)."""
         table = dft_table(capture, frequencies)
         field = np.zeros((len(frequencies), capture.shape[0] * capture.shape[1]), np.complex128)
         for k0, k1 in time_chunks(capture, span=frequencies.bins):
             field += table[:, k0:k1] @ read_bins(capture, k0, k1).astype(np.float64)
         field = field.reshape((len(frequencies),) + capture.shape)
         shift = sensor_phase(capture, frequencies)
-        return field if shift is None else field * shift
+        field = field if shift is None else field * shift
+        geometry = None if plan is None else plan.settings["geometry"]
+        if geometry is not None and geometry.resampled:
+            field = resample_field(field, geometry.wall_shape)
+        return field
 
     def plan(self, capture, lens: Lens, storage_mode: str, geometry: PlaneGeometry,
              frequencies: Frequencies, grid: VolumeGrid, budget: int | None = None,
@@ -68,7 +74,7 @@ class NumpyBackend:
         nf = len(frequencies)
         per_plane = plane_bytes(geometry)
         largest = max(1, (batch_bytes if budget is None else budget) // per_plane)
-        bank = storage.bank_bytes(lens, storage_mode, len(grid.z), geometry.kernel_shape,
+        bank = storage.bank_bytes(lens, storage_mode, len(grid.z), geometry.bank_kernel(lens),
                                   geometry.fft_shape, nf)
         candidates = []
         for batch in sorted({plane_batches(len(grid.z), size)[0] for size in
@@ -104,7 +110,7 @@ COMPLEX128 = 16
 
 def plane_bytes(geometry: PlaneGeometry) -> int:
     """Host work bytes per plane of a batch: its kernel, three FFT frames and a pulse's sum."""
-    ny, nx = geometry.wall_shape
+    ny, nx = geometry.voxel_shape
     ky, kx = geometry.kernel_shape
     return COMPLEX128 * (ky * kx + 3 * geometry.frame_size + ny * nx)
 
@@ -118,28 +124,34 @@ def host_memory() -> int:
 
 
 def kernel_plane(lens: Lens, geometry: PlaneGeometry, z: float, wavelength: float) -> np.ndarray:
-    """The lens's kernel of one plane on the kernel lattice, (2Ny − 1, 2Nx − 1), float64/complex128."""
+    """The lens's kernel of one plane on the kernel lattice, (Ny + My − 1, Nx + Mx − 1),
+    float64/complex128."""
     oy, ox = geometry.offsets(0), geometry.offsets(1)
     dy, dx = sample_offsets(oy, ox, geometry.spacing)
     return lenses.lens_values(lens, dy, dx, z, wavelength) * lenses.window_mask(
-        lens, oy, ox, geometry.kernel_shape)
+        lens, oy, ox, geometry.full_kernel_shape)
 
 
 def spatial_bank(lens: Lens, geometry: PlaneGeometry, depths: np.ndarray,
                  wavelength: float) -> np.ndarray:
     """The ``spatial`` bank of one wavelength (m) as :func:`zpnlos_cl.storage.encode` lays it out."""
-    window = lens.window_for(geometry.kernel_shape)
-    dy, dx = sample_offsets(*window_offsets(window), geometry.spacing)
+    start, window = geometry.bank_window(lens)
+    dy, dx = sample_offsets(*window_offsets(start, window), geometry.spacing)
     sample = lenses.lens_codes_at if storage.bank_format(lens).holds_codes else lenses.lens_values
     return storage.encode(lens, np.stack([sample(lens, dy, dx, z, wavelength) for z in depths]))
 
 
-def spread_window(window_values: np.ndarray, geometry: PlaneGeometry) -> np.ndarray:
-    """Window values ``(P, Wy, Wx)`` placed at the centre of the full kernel lattice."""
-    wy, wx = window_values.shape[1:]
-    cy, cx = geometry.centre
+def spread_window(window_values: np.ndarray, geometry: PlaneGeometry, lens: Lens) -> np.ndarray:
+    """A ``spatial`` bank's window values ``(P, Wy, Wx)`` placed where they sit on the kernel
+    lattice (the parts of a trimmed window beyond the lattice left out)."""
+    (sy, sx), (wy, wx) = geometry.bank_window(lens)
     full = np.zeros((len(window_values),) + geometry.kernel_shape, np.complex128)
-    full[:, cy - (wy - 1) // 2: cy + wy // 2 + 1, cx - (wx - 1) // 2: cx + wx // 2 + 1] = window_values
+    (ky, kx), (y0, x0) = geometry.kernel_shape, geometry.kernel_start
+    ly, lx = max(sy, y0), max(sx, x0)  # the overlap of window and lattice, in offsets
+    hy, hx = min(sy + wy, y0 + ky), min(sx + wx, x0 + kx)
+    if ly < hy and lx < hx:
+        full[:, ly - y0:hy - y0, lx - x0:hx - x0] = window_values[:, ly - sy:hy - sy,
+                                                                  lx - sx:hx - sx]
     return full
 
 
@@ -178,9 +190,9 @@ class NumpyPropagator:
     def kernels(self, f_index: int, p0: int, p1: int) -> np.ndarray:
         """Kernels of planes p0 … p1 − 1 at frequency ``f_index`` on the kernel lattice."""
         if self.storage == "spatial":
-            window = self.lens.window_for(self.geometry.kernel_shape)
+            window = self.geometry.bank_window(self.lens)[1]
             values = storage.decode(self.lens, self.bank[f_index], p0, p1, window)
-            return spread_window(values, self.geometry)
+            return spread_window(values, self.geometry, self.lens)
         wavelength = 1.0 / self.frequencies.values[f_index]
         return np.stack([kernel_plane(self.lens, self.geometry, z, wavelength)
                          for z in self.grid.z[p0:p1]])
@@ -199,10 +211,10 @@ class NumpyPropagator:
 
     def plane_fields(self, field_spectrum: np.ndarray, f_index: int, p0: int,
                      p1: int) -> np.ndarray:
-        """Complex fields Φ_f of planes p0 … p1 − 1 for one frequency, ``(p1 − p0, Ny, Nx)``,
+        """Complex fields Φ_f of planes p0 … p1 − 1 for one frequency, ``(p1 − p0, My, Mx)``,
         from the padded field's FFT ``field_spectrum``."""
-        ny, nx = self.geometry.wall_shape
-        cy, cx = self.geometry.centre
+        ny, nx = self.geometry.voxel_shape
+        cy, cx = self.geometry.crop
         frame = np.fft.ifft2(self.kernel_spectra(f_index, p0, p1) * field_spectrum[None])
         return frame[:, cy:cy + ny, cx:cx + nx]
 

@@ -25,19 +25,19 @@ def spatial_bank(device, allocator, lens: Lens, geometry: PlaneGeometry, zs, pla
     """The ``spatial`` bank of ``planes`` planes at depths ``zs`` (device float32, m) for one
     wavelength (m): a flat device array of the format's dtype."""
     fmt = storage.bank_format(lens)
-    wy, wx = lens.window_for(geometry.kernel_shape)
+    (wy0, wx0), (wy, wx) = geometry.bank_window(lens)
     count = wy * wx * planes
     if count * fmt.value_bits(lens) >= 2**32:
         raise OptionError(
             f"a spatial bank of {planes} planes of {wy}x{wx} values is too large to index "
             "(2^32 bits or more); use storage 'fly' or fewer planes")
-    bank = allocator.empty((storage.spatial_bank_length(lens, planes, geometry.kernel_shape),),
+    bank = allocator.empty((storage.spatial_bank_length(lens, planes, geometry.bank_kernel(lens)),),
                            fmt.dtype)
     program = device.program("lens_values", "lens_bank", header=header(BANK_FORMAT=fmt.id))
     program.write_bank(-(-count // GROUP), bank=bank, count=count,
-                       n_bytes=storage.spatial_bank_bytes(lens, planes, geometry.kernel_shape),
+                       n_bytes=storage.spatial_bank_bytes(lens, planes, geometry.bank_kernel(lens)),
                        code_bits=lens.code_bits, lens=lens.id, bits=lens.device_bits, wy=wy,
-                       wx=wx, sy=geometry.spacing[0], sx=geometry.spacing[1], planes=planes,
+                       wx=wx, wy0=wy0, wx0=wx0, sy=geometry.spacing[0], sx=geometry.spacing[1], planes=planes,
                        zs=zs, inv_lam=1.0 / wavelength)
     return bank
 

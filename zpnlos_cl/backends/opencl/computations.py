@@ -124,11 +124,12 @@ def identity(array_t):
 
 def template_values(lens: Lens, geometry: PlaneGeometry, layout: Layout) -> dict:
     """The values the lens snippets are rendered with."""
-    wy, wx = lens.window_for(geometry.kernel_shape)
+    (wy0, wx0), (wy, wx) = geometry.bank_window(lens)
     fy, fx = geometry.fft_shape
     reach = ", ".join(c_float(r) for side in kernel_reach(geometry) for r in side)
     return dict(reach=reach, planes=layout.planes, cy=geometry.centre[0], cx=geometry.centre[1],
                 ky=geometry.kernel_shape[0], kx=geometry.kernel_shape[1], wy=wy, wx=wx,
+                wy0=wy0, wx0=wx0,
                 lens_id=lens.id, bits=lens.device_bits, sy=c_float(geometry.spacing[0]),
                 sx=c_float(geometry.spacing[1]), fy=fy, fx=fx, paired=layout.paired,
                 half=layout.half, lens_values=lens_values_module())
@@ -158,12 +159,12 @@ def lens_source(lens: Lens, storage_mode: str, geometry: PlaneGeometry, layout: 
     output = Parameter("output", Annotation(input_t, "o"))
     if storage_mode == "spatial":
         fmt = storage.bank_format(lens)
-        length = storage.spatial_bank_length(lens, layout.planes, geometry.kernel_shape)
+        length = storage.spatial_bank_length(lens, layout.planes, geometry.bank_kernel(lens))
         bank_t = Type(fmt.dtype, shape=(length,))
         return transformation(
             "lens_unpack", [output, Parameter("bank", Annotation(bank_t, "i")), p0],
             bank_format=fmt.name, code_bits=lens.code_bits,
-            n_bytes=storage.spatial_bank_bytes(lens, layout.planes, geometry.kernel_shape),
+            n_bytes=storage.spatial_bank_bytes(lens, layout.planes, geometry.bank_kernel(lens)),
             **common)
     zs_t = Type(np.float32, shape=(layout.planes,))
     return transformation("lens_fly", [output, Parameter("zs", Annotation(zs_t, "i")), p0,

@@ -65,27 +65,30 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
     transforms in place and keeps no temporaries of ours (its own, none for frames up to 4096
     per axis in single precision, are not counted)."""
     nf, planes = len(frequencies), len(grid.z)
-    ny, nx = geometry.wall_shape
+    sy, sx = geometry.capture_shape  # the capture's sensors: the field is made there
+    my, mx = geometry.voxel_shape
     frame = geometry.frame_size * COMPLEX64
     buffers = {
-        "phasor fields": group * ny * nx * COMPLEX64,
+        "phasor fields": group * sy * sx * COMPLEX64,
         "DFT table": group * n_bins * COMPLEX64,
-        "histogram block": block_bins * ny * nx * FLOAT32,
+        "histogram block": block_bins * sy * sx * FLOAT32,
         "depths": planes * FLOAT32,
         "field spectra": group * frame,
         "kernel spectra": batch * frame,
         "FFT frames": batch * frame,
-        "plane batch": batch * ny * nx * FLOAT32,
+        "plane batch": batch * my * mx * FLOAT32,
     }
+    if geometry.resampled:
+        buffers["resampled fields"] = group * geometry.wall_shape[0] * geometry.wall_shape[1] * COMPLEX64
     buffers |= {f"FFT temporary {i + 1}": max(group, batch, half) * frame
                 for i in range(FFT_TEMPORARIES if fft == "reikna" else 0)}
     if device_paths:
-        buffers["device-path phase"] = group * ny * nx * COMPLEX64
+        buffers["device-path phase"] = group * sy * sx * COMPLEX64
     if frequencies.is_pulse:
-        buffers["pulse sum"] = batch * ny * nx * COMPLEX64
+        buffers["pulse sum"] = batch * my * mx * COMPLEX64
         buffers["pulse carriers"] = nf * planes * COMPLEX64
     if storage_mode == "spatial":
-        one = storage.spatial_bank_bytes(lens, planes, geometry.kernel_shape)
+        one = storage.spatial_bank_bytes(lens, planes, geometry.bank_kernel(lens))
         buffers.update({f"spatial bank {i + 1} of {nf}": one for i in range(nf)})
     elif storage_mode == "spectral":
         buffers["spectral bank"] = storage.spectral_bank_bytes(planes, geometry.fft_shape, nf)
@@ -112,8 +115,8 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
     """Every way to run a reconstruction on the OpenCL backend, as :class:`Plan` candidates:
     each plane batch size, frequency group size and histogram block (the default of about
     CHUNK_BYTES, or one bin at a time)."""
-    paired = not lens.is_complex
-    ny, nx = geometry.wall_shape
+    paired = pairs_planes(lens, geometry)
+    ny, nx = geometry.capture_shape
     nf = len(frequencies)
     blocks = sorted({min(capture.n_bins, max(1, CHUNK_BYTES // (FLOAT32 * ny * nx))), 1},
                     reverse=True)
@@ -132,6 +135,13 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
                                 block_bins=block_bins, buffers=buffers,
                                 passes=passes + DFT_LAUNCH * launches))
     return out
+
+
+def pairs_planes(lens: Lens, geometry: PlaneGeometry) -> bool:
+    """Whether one forward FFT carries two planes' kernels: real lenses on a kernel lattice
+    symmetric about offset 0 (see ``pair_split.mako``; voxels off the wall's centre are
+    propagated one plane per frame)."""
+    return not lens.is_complex and geometry.symmetric
 
 
 def default_batch_bytes(device) -> int:

@@ -14,18 +14,28 @@ import numpy as np
 
 from ...budget import Plan
 from ...phasor_field import Frequencies, dft_table, read_bins, sensor_phase, time_chunks
+from ...sampling import resample_field
 from .memory import Allocator
 
 
 def phasor_field(device, allocator: Allocator, capture, frequencies: Frequencies, plan: Plan):
-    """The phasor field of every frequency ``(F, Ny, Nx)`` complex64: a device array, or a host
-    array when ``plan.fields_on_host``."""
+    """The phasor field of every frequency ``(F, Ny, Nx)`` complex64 on the plan's propagation
+    lattice: a device array, or a host array when ``plan.fields_on_host``.
+
+    A field propagated on a lattice other than the capture's is resampled on the host
+    (:func:`zpnlos_cl.sampling.resample_field`, float64 FFTs of the F wall fields: small beside
+    the propagation's) and sent back."""
+    shape = plan.settings["geometry"].wall_shape
     if not plan.fields_on_host:
-        return field_group(device, allocator, capture, frequencies, 0, len(frequencies), plan)
-    out = np.empty((len(frequencies),) + capture.shape, np.complex64)
+        field = field_group(device, allocator, capture, frequencies, 0, len(frequencies), plan)
+        if shape == capture.shape:
+            return field
+        return allocator.to_device(resample_field(field.get(), shape).astype(np.complex64))
+    out = np.empty((len(frequencies),) + tuple(shape), np.complex64)
     for g0 in range(0, len(frequencies), plan.group):
         g1 = min(len(frequencies), g0 + plan.group)
-        out[g0:g1] = field_group(device, allocator, capture, frequencies, g0, g1, plan).get()
+        group = field_group(device, allocator, capture, frequencies, g0, g1, plan).get()
+        out[g0:g1] = group if shape == capture.shape else resample_field(group, shape)
     return out
 
 

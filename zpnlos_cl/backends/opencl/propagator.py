@@ -29,7 +29,7 @@ from ...phasor_field import pulse_carriers
 from .. import PropagationReport
 from . import banks
 from .computations import Layout, compile_computations
-from .memory import Allocator
+from .memory import Allocator, pairs_planes
 
 
 class OpenCLPropagator:
@@ -42,7 +42,7 @@ class OpenCLPropagator:
         self.geometry, self.frequencies = settings["geometry"], settings["frequencies"]
         self.grid, self.laser = settings["grid"], settings["laser"]
         storage.check_storage(self.storage, self.lens)
-        paired = not self.lens.is_complex
+        paired = pairs_planes(self.lens, self.geometry)
         self.batch, self.batches = plane_batches(len(self.grid.z), plan.batch,
                                                  multiple=2 if paired else 1)
         nf = len(self.frequencies)
@@ -99,7 +99,7 @@ class OpenCLPropagator:
         """
         start = time.perf_counter()
         fy, fx = self.geometry.fft_shape
-        ny, nx = self.geometry.wall_shape
+        ny, nx = self.geometry.voxel_shape
         out = np.empty(self.grid.shape, np.float32) if out is None else out
         phat = self.allocator.empty((self.plan.group, fy, fx), np.complex64)
         spectra = FieldSpectra(self, fields, phat)
@@ -119,7 +119,7 @@ class OpenCLPropagator:
 
     def _single_frequency(self, planes, frames, spectra):
         """Each batch's |Φ| into ``planes``; yields the batch's plane range when done."""
-        ny, nx = self.geometry.wall_shape
+        ny, nx = self.geometry.voxel_shape
         for p0, p1 in self.batches:
             phat = spectra.group(0)
             frame = self._frame(frames, phat, p0, 0, 0)
@@ -129,7 +129,7 @@ class OpenCLPropagator:
 
     def _pulse(self, planes, frames, spectra):
         """Each batch's |Σ_f W(f) e^{2πi f (z + |x_l − x_v|)} Φ_f| into ``planes``."""
-        ny, nx = self.geometry.wall_shape
+        ny, nx = self.geometry.voxel_shape
         total = self.allocator.empty((self.batch, ny, nx), np.complex64)
         carriers = self.allocator.to_device(
             pulse_carriers(self.frequencies, self.grid.z).astype(np.complex64))
@@ -152,9 +152,9 @@ class OpenCLPropagator:
 
     def _crop(self) -> dict:
         """Where the voxels sit in an inverse-FFT frame: sizes and offset, samples."""
-        (ny, nx), (fy, fx) = self.geometry.wall_shape, self.geometry.fft_shape
-        return dict(ny=ny, nx=nx, fy=fy, fx=fx, oy=self.geometry.centre[0],
-                    ox=self.geometry.centre[1])
+        (ny, nx), (fy, fx) = self.geometry.voxel_shape, self.geometry.fft_shape
+        return dict(ny=ny, nx=nx, fy=fy, fx=fx, oy=self.geometry.crop[0],
+                    ox=self.geometry.crop[1])
 
     def _frame(self, frames, phat, p0: int, f_index: int, in_group: int):
         """The inverse-FFT frame of the batch from plane p0 at frequency ``f_index`` (held at
