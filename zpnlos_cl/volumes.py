@@ -406,12 +406,10 @@ def check_depths(depths) -> np.ndarray:
     return depths
 
 
-def snap_range(value_range, first: float, spacing: float, count: int,
-               name: str) -> tuple[int, int]:
-    """Lattice index of the first voxel and the number of voxels of ``value_range`` = (A, B)
-    metres on the lattice first + j·spacing (module notes); None: the ``count`` field samples."""
+def check_range(value_range, name: str) -> tuple[float, float] | None:
+    """``(A, B)`` metres, A ≤ B, both finite, from a user's range (None stays None)."""
     if value_range is None:
-        return 0, int(count)
+        return None
     try:
         lo, hi = (float(v) for v in value_range)
     except (TypeError, ValueError):
@@ -420,6 +418,16 @@ def snap_range(value_range, first: float, spacing: float, count: int,
         raise OptionError(f"{name} must be finite, got {lo} {hi}")
     if hi < lo:
         raise OptionError(f"{name} must run from the smaller value to the larger, got {lo} {hi}")
+    return lo, hi
+
+
+def snap_range(value_range, first: float, spacing: float, count: int,
+               name: str) -> tuple[int, int]:
+    """Lattice index of the first voxel and the number of voxels of ``value_range`` = (A, B)
+    metres on the lattice first + j·spacing (module notes); None: the ``count`` field samples."""
+    if value_range is None:
+        return 0, int(count)
+    lo, hi = check_range(value_range, name)
     j0 = int(np.round((lo - first) / spacing))
     j1 = int(np.round((hi - first) / spacing))
     return j0, max(1, j1 - j0 + 1)
