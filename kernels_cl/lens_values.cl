@@ -60,8 +60,9 @@ inline int in_window(int oy, int ox, int wy, int wx)
 // angular spectrum of the RSD lens, (i / s) exp(-2 pi i z f^2 / (s + 1/lambda)) / (sy sx) with
 // s = sqrt(1/lambda^2 - f^2), times exp(-2 pi i (my cy / fy + mx cx / fx)) (the kernel centre's
 // place in the frame), at sample (my, mx) of an (fy, fx) frame of samples (sy, sx) metres apart.
-// Zero outside the band |f_x| z <= reach_x s, |f_y| z <= reach_y s (reach: the kernel lattice's
-// negative- and positive-side offsets, metres, as (y-, y+, x-, x+)), formed as rsd_band forms it.
+// Zero outside the band -reach_x- s <= f_x z <= reach_x+ s (and so for y; reach: the kernel
+// lattice's negative- and positive-side offsets, metres, as (y-, y+, x-, x+), one side negative
+// for a lattice off offset 0), formed as rsd_band forms it.
 inline float2 rsd_transfer(int my, int mx, int fy, int fx, int cy, int cx, float sy, float sx,
                            float4 reach, float z, float inv_lam)
 {
@@ -70,9 +71,9 @@ inline float2 rsd_transfer(int my, int mx, int fy, int fx, int cy, int cx, float
     float f2 = qx * qx + qy * qy;
     float s2 = inv_lam * inv_lam - f2;
     float s = sqrt(fmax(s2, 0.0f));
-    float reach_y = qy < 0.0f ? reach.x : reach.y;
-    float reach_x = qx < 0.0f ? reach.z : reach.w;
-    if (!(s2 > 0.0f) || fabs(qx) * z > reach_x * s || fabs(qy) * z > reach_y * s)
+    float ox = qx * z, oy = qy * z;  // the stationary offset times s: on the lattice or zero
+    if (!(s2 > 0.0f) || ox < -reach.z * s || ox > reach.w * s || oy < -reach.x * s
+        || oy > reach.y * s)
         return (float2)(0.0f, 0.0f);
     float turns = z * f2 / (s + inv_lam);
     turns -= floor(turns);

@@ -9,13 +9,14 @@ import h5py
 import numpy as np
 import pytest
 
-from zpnlos_cl import STORAGES, Lens, point_capture, reconstruct, setup
+from zpnlos_cl import Lens, point_capture, reconstruct, setup
 from zpnlos_cl.errors import OptionError
 from zpnlos_cl.geometry import plane_geometry
 from zpnlos_cl.lenses import plane_carrier
-from zpnlos_cl.storage import bank_bytes
+from zpnlos_cl.storage import KERNEL_STORAGES, bank_bytes
 
 TOLERANCE = 1e-4  # of the whole volume's maximum: float32 against float64
+ASM_RMSE = 0.02  # asm against the sampled kernel, max-normalised
 CUT = (slice(3, 31), slice(5, 21))  # y 3..30, x 5..20 of a 32² wall: off-centre, asymmetric
 LENSES = [Lens("rsd"), Lens("bzp"), Lens("pzp", bits=2), Lens("trimmed", window=11),
           Lens("szp")]
@@ -43,7 +44,7 @@ def quiet_reconstruct(*args, **kwargs):
 
 
 @pytest.mark.parametrize("backend", ["numpy", "opencl"])
-@pytest.mark.parametrize("storage", STORAGES)
+@pytest.mark.parametrize("storage", KERNEL_STORAGES)
 @pytest.mark.parametrize("lens", LENSES, ids=lens_id)
 def test_a_region_equals_the_same_region_cut_from_the_whole_volume(capture, lens, storage,
                                                                      backend):
@@ -55,6 +56,20 @@ def test_a_region_equals_the_same_region_cut_from_the_whole_volume(capture, lens
     np.testing.assert_array_equal(region.x, whole.x[CUT[1]])
     np.testing.assert_allclose(region.y, whole.y[CUT[0]], atol=1e-12)
     assert np.abs(region.volume - cut).max() <= TOLERANCE * whole.volume.max()
+
+
+@pytest.mark.parametrize("backend", ["numpy", "opencl"])
+def test_an_asm_region_matches_the_sampled_kernel_as_on_the_whole_wall(capture, backend):
+    """``asm`` band-limits the RSD spectrum to the kernel lattice's reach, which a region
+    changes, so a region is not bit for bit the cut of the whole; it stands for the region's
+    sampled kernel as closely as the whole wall's asm stands for the whole kernel (measured
+    RMSE 0.007 whole, 0.011 for this region, of max-normalised volumes)."""
+    from zpnlos_cl import rmse
+
+    for extent in ({}, ranges(capture)):
+        asm = quiet_reconstruct(capture, "rsd", storage="asm", backend=backend, planes=6, **extent)
+        fly = quiet_reconstruct(capture, "rsd", storage="fly", backend=backend, planes=6, **extent)
+        assert rmse(asm.volume, fly.volume) <= ASM_RMSE
 
 
 @pytest.mark.parametrize("backend", ["numpy", "opencl"])

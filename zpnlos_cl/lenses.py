@@ -272,16 +272,19 @@ def frame_frequencies(frame: int, spacing: float) -> np.ndarray:
 
 def rsd_band(fy: np.ndarray, fx: np.ndarray, z: float, wavelength: float,
              reach_y: tuple[float, float], reach_x: tuple[float, float]) -> np.ndarray:
-    """The band limit of :func:`rsd_spectrum`: where |fx| z ≤ reach_x · s and |fy| z ≤
-    reach_y · s with s = sqrt(1/λ² − f²) > 0. Formed in float32, operation for operation as
-    ``kernels_cl/lens_values.cl``, so that both backends keep the same frequencies."""
+    """The band limit of :func:`rsd_spectrum`: where the stationary offset f·z/s lies on the
+    kernel lattice, −reach_x[0] ≤ fx z / s ≤ reach_x[1] (and so for y), s = sqrt(1/λ² − f²) > 0
+    (for a lattice holding offset 0: |fx| z ≤ reach_x · s on each side; a lattice of voxels off
+    the wall, :class:`~zpnlos_cl.geometry.PlaneGeometry`, may hold offsets of one sign only).
+    Formed in float32, operation for operation as ``kernels_cl/lens_values.cl``, so that both
+    backends keep the same frequencies."""
     f32 = np.float32
     fy, fx, z, inv_lam = f32(fy), f32(fx), f32(z), f32(1.0 / wavelength)
     s2 = inv_lam * inv_lam - (fx * fx + fy * fy)
     s = np.sqrt(np.maximum(s2, f32(0)))
-    reach_fx = np.where(fx < 0, f32(reach_x[0]), f32(reach_x[1]))
-    reach_fy = np.where(fy < 0, f32(reach_y[0]), f32(reach_y[1]))
-    return (s2 > 0) & (np.abs(fx) * z <= reach_fx * s) & (np.abs(fy) * z <= reach_fy * s)
+    ox, oy = fx * z, fy * z
+    return ((s2 > 0) & (ox >= -f32(reach_x[0]) * s) & (ox <= f32(reach_x[1]) * s)
+            & (oy >= -f32(reach_y[0]) * s) & (oy <= f32(reach_y[1]) * s))
 
 
 def rsd_spectrum(fy: np.ndarray, fx: np.ndarray, z: float, wavelength: float,
