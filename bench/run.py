@@ -95,6 +95,13 @@ def parse(argv):
     parser.add_argument("--skip-timing", action="store_true", help="no lens × storage × backend")
     parser.add_argument("--skip-sweeps", action="store_true", help="no failure sweeps")
     parser.add_argument("--skip-budget", action="store_true", help="no memory-budget runs")
+    parser.add_argument("--skip-sized", action="store_true", help="no sized-model runs")
+    parser.add_argument("--only-sized", action="store_true",
+                        help="run only the sized-model experiment (issue 8: regions, auto "
+                             "sampling, sized frequencies, tal.pf_dev) and write sized.json, "
+                             "sized.md and sized_speed_accuracy.png to --out")
+    parser.add_argument("--no-tal", action="store_true",
+                        help="the sized-model experiment without tal.pf_dev")
     parser.add_argument("--only-budget", action="store_true",
                         help="run only the memory-budget experiment and add it to the "
                              "results.json already in --out (then redo the summary)")
@@ -131,6 +138,9 @@ def main(argv=None) -> int:
     out = output_folder(args)
     if args.check_only:
         return check.report(check.check_results(out), str(out))
+    if args.only_sized:
+        run_sized_experiment(cfg, args, out)
+        return 0
     if args.summary_only or args.only_budget:
         results = json.loads((out / "results.json").read_text())
         if args.only_budget:
@@ -196,10 +206,27 @@ def run(cfg, args, argv, out: Path) -> dict:
         results["sweeps"] = sweeps.run_sweeps(cfg, device)
     if not args.skip_budget:
         results["budget"] = budget.run_budget(cfg, device, captures["R"])
+    if not args.skip_sized:
+        run_sized_experiment(cfg, args, out)
     results["meta"]["elapsed_s"] = time.perf_counter() - start
     names = write_outputs(results, images, out)
     log(f"wrote {out / 'results.json'}, summary.md and {len(names)} charts in "
         f"{results['meta']['elapsed_s']:.0f} s")
+    return results
+
+
+def run_sized_experiment(cfg, args, out: Path) -> dict:
+    """The sized-model experiment (``experiments/sized.py``) at the run's wall and planes
+    (``--quick``: 64², 64 planes), its files written to ``out``."""
+    from zpnlos_cl.device import get_device
+
+    from bench.experiments import sized
+    from bench.report_sized import write_sized
+
+    results = sized.run_sized(cfg.wall, cfg.planes, tal=not args.no_tal,
+                              device=get_device(args.device))
+    names = write_sized(results, out)
+    log(f"wrote {', '.join(names)} to {out}")
     return results
 
 
