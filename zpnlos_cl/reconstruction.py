@@ -112,6 +112,7 @@ class Reconstruction:
             "spacing_m": [float(v) for v in self.spacing], "sampling": self.sampling,
             "field_shape": [int(v) for v in self.field_shape],
             "frequencies": len(self.frequencies), "fft_shape": [int(v) for v in self.fft_shape],
+            "frequency_mode": self.frequency_mode,
         }
 
     def modelled_line(self) -> str:
@@ -124,8 +125,10 @@ class Reconstruction:
         return (f"modelled: x {x0:.4g}..{x1:.4g} m ({len(self.x)}), y {y0:.4g}..{y1:.4g} m "
                 f"({len(self.y)}), z {z0:.4g}..{z1:.4g} m ({len(self.z)} planes); spacing "
                 f"{spacing} ({m['sampling']}, field {m['field_shape'][1]}x{m['field_shape'][0]}); "
-                f"{m['frequencies']} frequenc{'y' if m['frequencies'] == 1 else 'ies'}; "
-                f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}")
+                f"{m['frequencies']} frequenc{'y' if m['frequencies'] == 1 else 'ies'}"
+                + (f" ({self.frequency_mode}, period {1.0 / self.frequency_step:.3g} m); "
+                   if self.frequency_step else "; ")
+                + f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}")
 
     def summary(self) -> dict:
         """Everything but the arrays, as plain JSON-ready values (:meth:`modelled` included)."""
