@@ -14,14 +14,16 @@ __kernel void plane_magnitude(__global float *volume, __global const float2 *fra
     volume[(size_t)(p0 + b) * ny * nx + (size_t)y * nx + x] = hypot(v.x, v.y);
 }
 
-// Virtual pulse: acc[b] += carrier[b] * exp(2 pi i f rho^2 / (d_l + z)) * Phi_f, where
-// carrier[f, p] = W(f) exp(2 pi i f 2 z_p) holds the weight, the plane carrier and the z part of the
-// illumination path d_l = |x_l - x_v| = z + rho^2 / (d_l + z) (computed on the host in double).
+// Coherent sum (virtual pulse, several lasers): acc[b] += carrier[b] * exp(2 pi i f rho^2 / (d_l + z))
+// * Phi_f, where carrier[f, p] = W(f) exp(2 pi i f 2 z_p) holds the weight, the plane carrier and the
+// z part of the illumination path d_l = |x_l - x_v| = z + rho^2 / (d_l + z) (computed on the host in
+// double). Confocal (illuminate = 0): carrier[f, p] is the plane carrier exp(2 pi i (2f) z_p) of the
+// kernel at 2f and there is no illumination term.
 __kernel void accumulate_frequency(__global float2 *acc, __global const float2 *frame,
                                    __global const float2 *carrier, __global const float *zs,
                                    int f_index, int p0, int planes, float freq, float rel_x0, float rel_y0,
-                                   float sx, float sy, int batch, int ny, int nx, int fy, int fx,
-                                   int oy, int ox)
+                                   float sx, float sy, int illuminate, int batch, int ny, int nx,
+                                   int fy, int fx, int oy, int ox)
 {
     int gid = get_global_id(0);
     if (gid >= batch * ny * nx)
@@ -32,7 +34,7 @@ __kernel void accumulate_frequency(__global float2 *acc, __global const float2 *
     float rx = rel_x0 + x * sx, ry = rel_y0 + y * sy;
     float rho2 = rx * rx + ry * ry;
     float whole;
-    float turns = 2.0f * fract(freq * rho2 / (sqrt(rho2 + z * z) + z), &whole);
+    float turns = illuminate ? 2.0f * fract(freq * rho2 / (sqrt(rho2 + z * z) + z), &whole) : 0.0f;
     float2 c = carrier[(size_t)f_index * planes + plane];
     float2 e = (float2)(c.x * cospi(turns) - c.y * sinpi(turns), c.x * sinpi(turns) + c.y * cospi(turns));
     float2 v = frame[((size_t)b * fy + y + oy) * fx + x + ox];

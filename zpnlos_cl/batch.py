@@ -80,8 +80,8 @@ OUTPUT_SUFFIX = ".recon.h5"
 SUMMARY_NAMES = ("summary.csv", "summary.json")
 RECONSTRUCT_OPTIONS = ("lens", "bits", "window", "packed", "storage", "backend", "wavelength_m",
                        "wavelength_delta", "cycles", "frequencies", "depths", "z_min", "z_max",
-                       "planes", "z_auto", "x_range", "y_range", "sampling", "memory_budget",
-                       "fft")
+                       "planes", "z_auto", "x_range", "y_range", "sampling", "laser",
+                       "memory_budget", "fft")
 STATUSES = ("done", "skipped", "failed")
 WORKER_START_TIMEOUT_S = 120
 
@@ -301,9 +301,14 @@ def batch_options(**options) -> dict:
     depths = options.get("depths")
     if depths is not None:
         depths = [float(z) for z in depths]
-    # options added later (fft, z_auto) are absent at their defaults: earlier keys still match
+    # options added later (fft, z_auto, laser) are absent at their defaults: earlier keys still match
     extra = ({} if fft is None else {"fft": str(fft).lower()}) | (
         {"z_auto": True} if options.get("z_auto") else {})
+    laser = number("laser", int)
+    if laser is not None:  # likewise
+        if laser < 0 or laser != options["laser"]:
+            raise OptionError(f"laser must be a whole number >= 0, got {options['laser']}")
+        extra["laser"] = laser
     return {"lens": lens.name, "bits": lens.bits, "window": lens.window, "packed": lens.packed,
             "storage": storage, "backend": backend, "wavelength_m": number("wavelength_m"),
             "wavelength_delta": number("wavelength_delta"), "cycles": number("cycles") or 0.0,
@@ -419,6 +424,7 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
                                                   "memory_budget")}
                 kwargs["fft"] = options.get("fft")
                 kwargs["z_auto"] = bool(options.get("z_auto"))
+                kwargs["laser"] = options.get("laser")
                 with _DEVICE_LOCK:
                     engine = None
                     if options["backend"] == "opencl":

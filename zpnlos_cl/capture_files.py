@@ -12,6 +12,8 @@ sensor grid's two axes), ``sensor_grid_xyz`` / ``laser_grid_xyz`` of ``*_grid_fo
 ``scene_info`` as JSON, which is YAML; on reading, a scene_info that is not JSON is kept as its
 text under the key ``yaml``.
 
+Confocal captures are written as T_Sx_Sy with ``laser_grid_xyz`` equal to ``sensor_grid_xyz``
+(tal's ``is_confocal()``), multi-laser ones as T_Lx_Ly_Sx_Sy with an (L, 1, 3) laser grid.
 ``H`` is read lazily, a block of time bins at a time (``capture.H[k0:k1]``), and never held
 twice; reading a file does not scan H's values (the reconstruction's block reads refuse NaN/inf),
 and writing one refuses NaN/inf as each block is written. Every file is written to a temporary
@@ -30,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .captures import Capture, bin_ranges
+from .captures import Capture, MultiLaserCapture, bin_ranges, laser_captures
 from .errors import CaptureError, OptionError
 
 H_FORMATS = {"UNKNOWN": 0, "T_Sx_Sy": 1, "T_Lx_Ly_Sx_Sy": 2, "T_Si": 3, "T_Li_Si": 4}
@@ -288,42 +290,61 @@ def _point_or_none(f, name: str, value) -> None:
         f[name] = np.asarray(value, dtype=np.float32).reshape(3)
 
 
-def write_capture(path, capture: Capture) -> Path:
-    """Write ``capture`` as a tal HDF5 capture (HDF5_TAL, T_Sx_Sy, X_Y_3 grids) at ``path``.
+def write_capture(path, capture) -> Path:
+    """Write ``capture`` as a tal HDF5 capture (HDF5_TAL, X_Y_3 grids) at ``path``.
 
-    H is written (T, Nx, Ny) float32, a block of bins at a time, checked for NaN/inf; device
-    positions the capture lacks are written as tal's None (an empty dataset). Exactly tal's fields
-    are written (its reader refuses any other key); scene_info is stored as JSON text.
+    A single-laser capture is ``T_Sx_Sy`` with a (1, 1, 3) laser grid; a confocal one is
+    ``T_Sx_Sy`` with the laser grid equal to the sensor grid (tal's ``is_confocal()``); a
+    :class:`~zpnlos_cl.captures.MultiLaserCapture` of L lasers is ``T_Lx_Ly_Sx_Sy`` with H
+    (T, L, 1, Nx, Ny) and an (L, 1, 3) laser grid (its scene_info is the first laser's).
+    H is written (T, Nx, Ny) float32 per laser, a block of bins at a time, checked for NaN/inf;
+    device positions the capture lacks are written as tal's None (an empty dataset). Exactly
+    tal's fields are written (its reader refuses any other key); scene_info is stored as JSON
+    text.
     """
     import h5py
 
     path = Path(path)
-    t, ny, nx = capture.H.shape
-    xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y, indexing="ij")
+    lasers = laser_captures(capture)
+    first = lasers[0]
+    multi = isinstance(capture, MultiLaserCapture)
+    t, ny, nx = first.H.shape
+    xs, ys = np.meshgrid(first.sensor_x, first.sensor_y, indexing="ij")
     grid = np.stack([xs, ys, np.zeros_like(xs)], axis=-1).astype(np.float32)
-    normals = np.broadcast_to(np.array([0, 0, 1], np.float32), grid.shape)
+    normals = np.ascontiguousarray(np.broadcast_to(np.array([0, 0, 1], np.float32), grid.shape))
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        H = f.create_dataset("H", (t, nx, ny), dtype=np.float32)
-        for k0, k1 in bin_blocks(t, 4 * nx * ny):
-            block = np.asarray(capture.H[k0:k1], dtype=np.float32)
-            if not np.all(np.isfinite(block)):
-                raise CaptureError(f"H holds NaN or inf values (bins {k0} to {k1 - 1}); clean the "
-                                   "capture before writing it")
-            H[k0:k1] = block.transpose(0, 2, 1)
-        _enum_dataset(f, "H_format", H_FORMATS, "T_Sx_Sy")
-        _point_or_none(f, "sensor_xyz", capture.sensor_device)
+        shape = (t, len(lasers), 1, nx, ny) if multi else (t, nx, ny)
+        H = f.create_dataset("H", shape, dtype=np.float32)
+        for index, one in enumerate(lasers):
+            for k0, k1 in bin_blocks(t, 4 * nx * ny):
+                block = np.asarray(one.H[k0:k1], dtype=np.float32)
+                if not np.all(np.isfinite(block)):
+                    raise CaptureError(f"H holds NaN or inf values (bins {k0} to {k1 - 1}); clean "
+                                       "the capture before writing it")
+                if multi:
+                    H[k0:k1, index, 0] = block.transpose(0, 2, 1)
+                else:
+                    H[k0:k1] = block.transpose(0, 2, 1)
+        _enum_dataset(f, "H_format", H_FORMATS, "T_Lx_Ly_Sx_Sy" if multi else "T_Sx_Sy")
+        _point_or_none(f, "sensor_xyz", first.sensor_device)
         f["sensor_grid_xyz"] = grid
-        f["sensor_grid_normals"] = np.ascontiguousarray(normals)
+        f["sensor_grid_normals"] = normals
         _enum_dataset(f, "sensor_grid_format", GRID_FORMATS, "X_Y_3")
-        _point_or_none(f, "laser_xyz", capture.laser_device)
-        f["laser_grid_xyz"] = capture.laser.astype(np.float32).reshape(1, 1, 3)
-        f["laser_grid_normals"] = np.array([0, 0, 1], np.float32).reshape(1, 1, 3)
+        _point_or_none(f, "laser_xyz", first.laser_device)
+        if first.confocal:
+            f["laser_grid_xyz"] = grid
+            f["laser_grid_normals"] = normals
+        else:
+            points = np.stack([one.laser for one in lasers]).astype(np.float32)
+            f["laser_grid_xyz"] = points.reshape(len(lasers), 1, 3)
+            f["laser_grid_normals"] = np.tile(np.array([0, 0, 1], np.float32),
+                                              (len(lasers), 1, 1))
         _enum_dataset(f, "laser_grid_format", GRID_FORMATS, "X_Y_3")
         f["volume_format"] = h5py.Empty(np.float64)
-        f["delta_t"] = np.float64(capture.delta_t)
-        f["t_start"] = np.float64(capture.t_start)
-        f["t_accounts_first_and_last_bounces"] = bool(capture.t_accounts_first_and_last_bounces)
-        f["scene_info"] = json.dumps(json_ready(capture.scene_info))
+        f["delta_t"] = np.float64(first.delta_t)
+        f["t_start"] = np.float64(first.t_start)
+        f["t_accounts_first_and_last_bounces"] = bool(first.t_accounts_first_and_last_bounces)
+        f["scene_info"] = json.dumps(json_ready(first.scene_info))
         f.attrs["written_by"] = f"zpnlos-cl {_version()}"
     return path
 

@@ -260,3 +260,17 @@ def validate(capture: Capture) -> None:
                 raise CaptureError(
                     f"t_accounts_first_and_last_bounces is set but {name} is missing; give the "
                     "device position or clear the flag")
+
+
+def laser_captures(capture) -> tuple:
+    """The single-laser (or confocal) captures of ``capture``: its lasers' for a
+    :class:`MultiLaserCapture`, else the capture itself."""
+    return capture.captures if isinstance(capture, MultiLaserCapture) else (capture,)
+
+
+def laser_points(capture) -> np.ndarray | None:
+    """The laser points of ``capture``, metres, shape ``(L, 3)``; None for a confocal capture
+    (the laser follows the sensor: no separate illumination)."""
+    if isinstance(capture, MultiLaserCapture):
+        return capture.lasers
+    return None if capture.confocal else capture.laser.reshape(1, 3)

@@ -134,16 +134,42 @@ def add_render_options(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="noise seed")
 
 
+def add_illumination_options(parser) -> None:
+    """``synth``'s confocal and multi-laser options."""
+    lit = parser.add_mutually_exclusive_group()
+    lit.add_argument("--confocal", action="store_true",
+                     help="a confocal capture: the laser follows the sensor over the wall")
+    lit.add_argument("--laser-at", action="append", default=None, dest="lasers", metavar="X,Y",
+                     type=laser_point,
+                     help="a laser point on the wall (metres); repeat it for a multi-laser "
+                          "capture (one capture per laser on the same bins, written as tal's "
+                          "T_Lx_Ly_Sx_Sy); write negative values as --laser-at=-0.3,0 "
+                          "(default: one laser at 0,0)")
+
+
+def laser_point(text: str) -> tuple[float, float]:
+    """An ``X,Y`` laser point in metres."""
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"laser point '{text}' is not X,Y in metres (e.g. "
+                                         "0.3,-0.2)") from None
+    return x, y
+
+
 def render_capture(args, scene: str):
     """render() with the command line's scene options and a progress bar over surface samples."""
     from .rendering import render
 
+    lasers = getattr(args, "lasers", None)
+    light = (dict(laser=lasers[0]) if lasers and len(lasers) == 1  # one laser: a plain capture
+             else dict(lasers=lasers, confocal=getattr(args, "confocal", False)))
     update, close = progress_bar(None, f"rendering {scene}", args.quiet, unit="sample")
     try:
         return render(scene, wall_points=args.wall_points, wall_size=args.wall_size,
                       delta_t=args.bin_width, n_bins=args.bins, photons=args.photons,
                       ambient=args.ambient, seed=args.seed, backend=args.backend,
-                      device=args.device, progress=update)
+                      device=args.device, progress=update, **light)
     finally:
         close()
 
@@ -156,14 +182,17 @@ def cmd_synth(args) -> int:
     start = time.perf_counter()
     capture = render_capture(args, args.scene)
     write_capture(out, capture)
+    lasers = 0 if args.confocal else len(args.lasers or [None])
     summary = {"scene": args.scene, "output": str(out), "wall_points": args.wall_points,
                "bins": capture.n_bins, "delta_t_m": capture.delta_t,
+               "confocal": bool(args.confocal), "lasers": lasers,
                "seconds": round(time.perf_counter() - start, 3)}
     if args.json:
         print_json(summary)
     elif not args.quiet:
-        print(f"wrote {out}: {args.scene}, {args.wall_points}² wall, {capture.n_bins} bins of "
-              f"{capture.delta_t * 1000:.2f} mm, {summary['seconds']:.1f} s")
+        lit = "confocal" if args.confocal else f"{lasers} laser{'s' if lasers > 1 else ''}"
+        print(f"wrote {out}: {args.scene}, {args.wall_points}² wall, {lit}, {capture.n_bins} "
+              f"bins of {capture.delta_t * 1000:.2f} mm, {summary['seconds']:.1f} s")
     return 0
 
 
@@ -189,7 +218,8 @@ def add_lens_options(parser) -> None:
                              "(pyvkfft, an optional extra)")
     wave = parser.add_mutually_exclusive_group()
     wave.add_argument("--wavelength-delta", type=float, default=None,
-                      help="wavelength in units of the wall spacing Δ (default 4)")
+                      help="wavelength in units of the wall spacing Δ (default 4; 8 for a "
+                           "confocal capture, whose lenses work at λ/2)")
     wave.add_argument("--wavelength-m", type=float, default=None, help="wavelength in metres")
     parser.add_argument("--cycles", type=float, default=0.0,
                         help="virtual pulse length in periods (0: single frequency)")
@@ -214,6 +244,9 @@ def add_lens_options(parser) -> None:
                         help="propagation lattice: the capture's (native, default), the "
                              "coarsest the band and lens allow (auto), or a spacing in metres; "
                              "the field is resampled band-limited and the voxels follow")
+    parser.add_argument("--laser", type=int, default=None, metavar="K",
+                        help="reconstruct laser K (0-based) of a multi-laser capture alone "
+                             "(default: all lasers combined coherently, one propagation each)")
     parser.add_argument("--memory-budget", default=None, metavar="SIZE",
                         help="device memory to keep within, e.g. 64MB, 512MiB, 1.5GiB (every "
                              "buffer counts; default: the device's own limits)")
@@ -245,7 +278,8 @@ def reconstruct_options(args) -> dict:
                 device=args.device, wavelength_m=args.wavelength_m,
                 wavelength_delta=args.wavelength_delta, cycles=args.cycles,
                 frequencies=args.frequencies, x_range=args.x_range, y_range=args.y_range,
-                sampling=args.sampling, memory_budget=args.memory_budget, fft=args.fft)
+                sampling=args.sampling, laser=args.laser, memory_budget=args.memory_budget,
+                fft=args.fft)
 
 
 def add_read_options(parser) -> None:
@@ -290,10 +324,12 @@ def load_capture(args, path, cleanup: bool = True):
 
 
 def command_depths(capture, args):
-    """The depth planes the command line asks for (m)."""
+    """The depth planes the command line asks for (m), of the laser it chose (``--laser``)."""
+    from .reconstruction import choose_laser
     from .volumes import depth_planes
 
-    return depth_planes(capture, args.z_min, args.z_max, args.planes, z_auto=args.z_auto)
+    return depth_planes(choose_laser(capture, args.laser), args.z_min, args.z_max, args.planes,
+                        z_auto=args.z_auto)
 
 
 def cmd_reconstruct(args) -> int:
@@ -634,6 +670,7 @@ def build_parser() -> Parser:
     synth.add_argument("-o", "--out", required=True, help="capture file (.h5)")
     synth.add_argument("--backend", default="opencl", choices=("opencl", "numpy"))
     add_render_options(synth)
+    add_illumination_options(synth)
     synth.set_defaults(func=cmd_synth)
 
     recon = commands.add_parser("reconstruct", parents=[common], help="reconstruct a capture")

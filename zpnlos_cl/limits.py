@@ -143,10 +143,11 @@ def _ordinal(n: int) -> str:
 
 
 def lens_warnings(lens: Lens, wavelength: float, spacing, wall_shape, depths,
-                  photons: float | None = None) -> list[str]:
+                  photons: float | None = None, name: str = "λ") -> list[str]:
     """Plain-words warnings for reconstructing with ``lens`` at ``wavelength`` (m) on a wall of
     ``wall_shape`` = (Ny, Nx) points spaced ``spacing`` = (Δy, Δx) (or one Δ) metres, on the planes
-    at ``depths`` (m); ``photons``: the capture's expected signal photons, if known.
+    at ``depths`` (m); ``photons``: the capture's expected signal photons, if known; ``name``:
+    what the sentences call the lens's wavelength (``λ/2`` for a confocal capture).
 
     Returns the distinct sentences (possibly none), in a fixed order. Pure: no device, no capture.
     """
@@ -172,7 +173,8 @@ def lens_warnings(lens: Lens, wavelength: float, spacing, wall_shape, depths,
         radius = alias_radius(order, wavelength, delta, z_near)
         out.append(
             f"{lens.label}: its {_ordinal(order)} harmonic (amplitude 1/{order}) aliases on the "
-            f"wall grid wherever {order}·sinθ > λ/(2Δ) (λ = {lam_d:.3g}Δ): beyond {radius:.3g} m "
+            f"wall grid wherever {order}·sinθ > {name}/(2Δ) ({name} = {lam_d:.3g}Δ): beyond "
+            f"{radius:.3g} m "
             f"of offset at the nearest plane z = {z_near:.3g} m, i.e. on "
             f"{aliased_fraction(radius, half):.0%} of the wall. Planes nearer than {limit_z:.3g} m "
             "fill with streak artifacts (measured by the benchmark); use more phase bits "
@@ -218,11 +220,14 @@ def capture_photons(capture) -> float | None:
 def reconstruction_warnings(capture, lens: Lens, frequencies, depths,
                             spacing=None) -> list[str]:
     """:func:`lens_warnings` for a reconstruction of ``capture``: the shortest wavelength of its
-    ``frequencies`` (the first to alias), the propagation lattice's ``spacing`` (m; default the
-    capture's: a coarser lattice moves the harmonics' aliasing nearer), the capture's wall
-    extent and photon budget."""
-    wavelength = 1.0 / float(np.max(frequencies.values))
+    ``frequencies``' kernels (the first to alias; λ/2 for a confocal capture, whose lenses work
+    at twice the frequency, so every limit above applies to λ/2), the propagation lattice's
+    ``spacing`` (m; default the capture's: a coarser lattice moves the harmonics' aliasing
+    nearer), the capture's wall extent and photon budget."""
+    wavelength = 1.0 / float(np.max(frequencies.kernel_values))
+    name = "λ" if frequencies.path_factor == 1 else f"λ/{frequencies.path_factor:g}"
     spacing = capture.spacing if spacing is None else tuple(spacing)
     extent = (capture.shape[0] * capture.spacing[0], capture.shape[1] * capture.spacing[1])
     shape = tuple(max(1, int(round(e / s))) for e, s in zip(extent, spacing))
-    return lens_warnings(lens, wavelength, spacing, shape, depths, capture_photons(capture))
+    return lens_warnings(lens, wavelength, spacing, shape, depths, capture_photons(capture),
+                         name)

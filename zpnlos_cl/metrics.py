@@ -100,6 +100,17 @@ def silhouette_correlation(image: np.ndarray, mask: np.ndarray) -> float | None:
     return None if denominator == 0 else float(np.dot(a, b) / denominator)
 
 
+def peak_area(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> float:
+    """Area (m²) of the voxels of a plane ``image[y, x]`` at or above half its peak: the size of
+    a point reflector's focal spot (smaller is sharper); 0 for an all-zero plane."""
+    image = np.asarray(image, dtype=np.float64)
+    peak = float(image.max()) if image.size else 0.0
+    if peak <= 0:
+        return 0.0
+    cell = abs(float(x[1] - x[0])) * abs(float(y[1] - y[0]))
+    return float(np.count_nonzero(image >= 0.5 * peak)) * cell
+
+
 def point_artifact(image: np.ndarray, x: np.ndarray, y: np.ndarray, point, wavelength: float,
                    exclusion: float = 5.0) -> tuple[float | None, float | None]:
     """How cleanly a plane ``image[y, x]`` images a point reflector at ``point`` = (x, y) metres.

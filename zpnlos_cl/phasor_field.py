@@ -18,6 +18,33 @@ there, with a warning that says how much of its weight was lost. Two choices of 
 
 When the capture's ``t`` includes the device paths, the per-sensor phase exp(+2πi f d_s) removes
 them. Frequencies are in cycles per metre of optical path.
+
+Confocal captures (laser and sensor at each wall point x_s; ``shared/PHYSICS.md``). A reflector
+at x_v returns to x_s after the hidden path t = 2 |x_v − x_s| = 2R, so its phasor field is
+P_f(x_s) = Σ_k H[k, x_s] e^{−2πi f t_k} ∝ e^{−2πi f · 2R}, and the voxel value that undoes it is
+
+    Φ_f(x_v) = Σ_s P_f(x_s) · e^{+2πi f · 2R} / R = Σ_s P_f(x_s) · e^{+2πi R / (λ/2)} / R,
+
+the non-confocal RSD kernel at the wavelength λ/2 (frequency 2f). The illumination path is part
+of 2R, so there is no separate illumination term. Every lens therefore takes its zone number
+M = (2/(λ/2))(R − z) at λ/2, the plane carrier factored out of it is e^{2πi (2f) z}, and the
+sampling limit 2Δ applies to the kernel's λ/2: λ ≥ 4Δ (for a pulse, its band's shortest λ/2).
+``Frequencies.path_factor`` is that 2 (1 for a laser point): the DFT of H uses f, the kernels
+use ``kernel_values`` = path_factor · f. The user's wavelength λ is always the phasor field's
+(the data's) wavelength; the default for a confocal capture is 8Δ, so that its kernel works at
+λ/2 = 4Δ, the paper's sampling (and the same lateral resolution as a non-confocal 4Δ).
+
+A pulse sums the fields of its frequencies after each voxel's phase (carrier and illumination)
+is restored: with a laser point x_l, W(f) e^{2πi (f z + f |x_l − x_v|)} (the lens's plane
+carrier at f, then the illumination path); confocal, W(f) e^{2πi (2f) z} (the plane carrier at
+2f, nothing else). Both have the same per-plane part W(f) e^{2πi f · 2z} (:func:`pulse_carriers`):
+with a laser point |x_l − x_v| = z + ρ²/(|x_l − x_v| + z), leaving e^{2πi f ρ²/(|x_l − x_v| + z)}
+per voxel; confocal leaves nothing.
+
+Multi-laser captures: laser l's capture is an ordinary non-confocal one; the combination sums
+Σ_l Σ_f W(f) e^{2πi f (z + |x_l − x_v|)} Φ_{l,f} before the magnitude (also for a single
+frequency: the lasers' relative phases matter), so the virtual illumination focuses on every voxel.
+The fields are laser-major: field j is laser j // F at frequency j % F.
 """
 
 from __future__ import annotations
@@ -28,7 +55,7 @@ import numpy as np
 
 import warnings
 
-from .captures import Capture, bin_ranges
+from .captures import Capture, bin_ranges, laser_captures
 from .errors import CaptureError, OptionError, ZpnlosWarning
 
 CHUNK_BYTES = 64 * 2**20  # histogram bytes read (and sent to the device) per step
@@ -47,6 +74,8 @@ class Frequencies:
             every bin.
         mode: how the frequencies were chosen: ``single``, ``window`` (the capture's time-DFT
             bins) or ``volume`` (the step sized to the volume's paths).
+        path_factor: how many times each path is travelled: 1 with a laser point, 2 for a
+            confocal capture (the kernels work at f · path_factor, wavelength λ / path_factor).
     """
 
     values: np.ndarray
@@ -55,12 +84,23 @@ class Frequencies:
     cycles: float = 0.0
     bins: tuple[int, int] | None = None
     mode: str = "single"
+    path_factor: float = 1.0
 
     @property
     def step(self) -> float:
         """The frequency step Δf, cycles per metre (0 for a single frequency); the virtual
         pulse repeats every 1/Δf metres of path."""
         return float(np.min(np.diff(self.values))) if len(self.values) > 1 else 0.0
+
+    @property
+    def kernel_values(self) -> np.ndarray:
+        """The frequencies of the lenses, cycles per metre: path_factor · f."""
+        return self.path_factor * self.values
+
+    @property
+    def kernel_wavelength_m(self) -> float:
+        """The lenses' (central) wavelength λ / path_factor, metres."""
+        return self.wavelength_m / self.path_factor
 
     @property
     def is_pulse(self) -> bool:
@@ -71,16 +111,28 @@ class Frequencies:
         return len(self.values)
 
 
+def capture_path_factor(capture) -> float:
+    """2 for a confocal capture (every path travelled twice), else 1."""
+    return 2.0 if getattr(capture, "confocal", False) else 1.0
+
+
 def check_wavelength(capture: Capture, wavelength: float) -> None:
-    """Raise OptionError when λ (m) is below the wall's sampling limit 2Δ (Δ: the coarser of the
-    two spacings, which aliases first) or the time sampling 2·delta_t."""
+    """Raise OptionError when the kernels' λ / path_factor (λ in m) is below the wall's sampling
+    limit 2Δ (Δ: the coarser of the two spacings, which aliases first), i.e. λ < 2Δ with a laser
+    point and λ < 4Δ confocal, or λ is below the time sampling 2·delta_t."""
     if not (np.isfinite(wavelength) and wavelength > 0):
         raise OptionError(f"wavelength must be a positive number of metres, got {wavelength}")
-    limit = 2.0 * capture.delta
+    factor = capture_path_factor(capture)
+    limit = 2.0 * capture.delta * factor
     if wavelength < limit * (1 - 1e-9):
+        if factor == 1:
+            raise OptionError(
+                f"wavelength {wavelength:.4g} m is below the wall's sampling limit 2Δ = "
+                f"{limit:.4g} m; use a wavelength of at least 2Δ (default 4Δ)")
         raise OptionError(
-            f"wavelength {wavelength:.4g} m is below the wall's sampling limit 2Δ = {limit:.4g} m; "
-            "use a wavelength of at least 2Δ (default 4Δ)")
+            f"wavelength {wavelength:.4g} m is too short for a confocal capture: its kernels work "
+            f"at λ/2, which must be at least the wall's sampling limit 2Δ, so λ >= 4Δ = "
+            f"{limit:.4g} m; use a wavelength of at least 4Δ (default 8Δ)")
     if wavelength < 2.0 * capture.delta_t * (1 - 1e-9):
         raise CaptureError(
             f"the capture's bins (delta_t = {capture.delta_t:.4g} m) are too wide for wavelength "
@@ -94,7 +146,8 @@ def check_wavelength(capture: Capture, wavelength: float) -> None:
 def single_frequency(capture: Capture, wavelength: float) -> Frequencies:
     """The single frequency f = 1/λ (paper's setting); λ in metres."""
     check_wavelength(capture, wavelength)
-    return Frequencies(np.array([1.0 / wavelength]), np.ones(1), float(wavelength), 0.0)
+    return Frequencies(np.array([1.0 / wavelength]), np.ones(1), float(wavelength), 0.0,
+                       path_factor=capture_path_factor(capture))
 
 
 def virtual_pulse(capture: Capture, wavelength: float, cycles: float) -> Frequencies:
@@ -116,13 +169,14 @@ def virtual_pulse(capture: Capture, wavelength: float, cycles: float) -> Frequen
             f"the capture's time window ({capture.n_bins} bins) holds no DFT frequency of a "
             f"{cycles:g}-cycle pulse at {wavelength:.4g} m; it needs more time bins or more cycles")
     weights = np.exp(-(sigma * 2 * np.pi * (band - centre)) ** 2 / 2)
-    wall_limit, bin_limit = 0.5 / capture.delta, 0.5 / capture.delta_t
+    factor = capture_path_factor(capture)
+    wall_limit, bin_limit = 0.5 / (capture.delta * factor), 0.5 / capture.delta_t
     keep = (band <= wall_limit * (1 + 1e-9)) & (band < bin_limit)
     if not keep.all():
         warnings.warn(trimmed_band_message(band, weights, keep, wavelength, cycles, capture),
                       ZpnlosWarning, stacklevel=3)
     return Frequencies(band[keep], weights[keep], float(wavelength), float(cycles),
-                       mode="window")
+                       mode="window", path_factor=factor)
 
 
 FREQUENCY_MODES = ("volume", "window")
@@ -140,12 +194,14 @@ def highest_frequency(capture: Capture, wavelength: float, cycles: float) -> flo
     whatever its step: 1/λ for a single frequency; a pulse's band edge 1/λ + 3/(2πσ), at most
     the wall's sampling limit 1/(2Δ) (where :func:`virtual_pulse` and :func:`volume_pulse` trim
     it). The propagation lattice is sized from it before the voxels, and so the step, are known
-    (:mod:`zpnlos_cl.sampling`)."""
+    (:mod:`zpnlos_cl.sampling`). It is the lenses' frequency, path_factor · f: a confocal
+    field varies on the wall as e^{−2πi f · 2R}, at twice the frequency (limit 1/(4Δ) on f)."""
+    factor = capture_path_factor(capture)
     if not cycles:
-        return 1.0 / wavelength
+        return factor / wavelength
     sigma = cycles * wavelength / 6.0
     edge = 1.0 / wavelength + 3.0 / (2.0 * np.pi * sigma)
-    return float(min(edge, 0.5 / capture.delta, 0.5 / capture.delta_t))
+    return factor * float(min(edge, 0.5 / (capture.delta * factor), 0.5 / capture.delta_t))
 
 
 def pulse_frequencies(capture: Capture, wavelength: float, cycles: float, grid=None,
@@ -200,7 +256,7 @@ def volume_pulse(capture: Capture, wavelength: float, cycles: float, grid) -> Fr
     sigma = cycles * wavelength / 6.0
     centre, spread, reach = 1.0 / wavelength, 1.0 / (2.0 * np.pi * sigma), 3.0 * sigma
     shortest, longest = path_span(capture, grid)
-    devices = capture.bounce_paths()
+    devices = np.stack([one.bounce_paths() for one in laser_captures(capture)])
     d_lo, d_hi = float(devices.min()), float(devices.max())
     first = int(np.floor((shortest - reach + d_lo - capture.t_start) / capture.delta_t))
     last = int(np.ceil((longest + reach + d_hi - capture.t_start) / capture.delta_t))
@@ -219,13 +275,14 @@ def volume_pulse(capture: Capture, wavelength: float, cycles: float, grid) -> Fr
     band = centre + np.arange(-count, count + 1) * step
     band = band[band > 0]
     weights = np.exp(-(sigma * 2 * np.pi * (band - centre)) ** 2 / 2)
-    wall_limit, bin_limit = 0.5 / capture.delta, 0.5 / capture.delta_t
+    factor = capture_path_factor(capture)
+    wall_limit, bin_limit = 0.5 / (capture.delta * factor), 0.5 / capture.delta_t
     keep = (band <= wall_limit * (1 + 1e-9)) & (band < bin_limit)
     if not keep.all():
         warnings.warn(trimmed_band_message(band, weights, keep, wavelength, cycles, capture),
                       ZpnlosWarning, stacklevel=3)
     return Frequencies(band[keep], weights[keep], float(wavelength), float(cycles),
-                       bins=(k0, k1), mode="volume")
+                       bins=(k0, k1), mode="volume", path_factor=factor)
 
 
 def trimmed_band_message(band: np.ndarray, weights: np.ndarray, keep: np.ndarray,
@@ -233,7 +290,10 @@ def trimmed_band_message(band: np.ndarray, weights: np.ndarray, keep: np.ndarray
     """The warning for a pulse band cut at the wall's (2Δ) or the bins' (2·delta_t) limit."""
     shortest = 1.0 / band.max()
     lost = float(weights[~keep].sum() / weights.sum())
-    limit = ("the wall's sampling limit 2Δ" if shortest < 2 * capture.delta * (1 - 1e-9)
+    factor = capture_path_factor(capture)
+    limit = (("the wall's sampling limit 2Δ" if factor == 1 else
+              "the confocal limit 4Δ (its kernels work at λ/2 >= 2Δ)")
+             if shortest < 2 * capture.delta * factor * (1 - 1e-9)
              else "the time bins' limit 2·delta_t")
     return (f"virtual pulse: a {cycles:g}-cycle pulse at λ = {wavelength / capture.delta:.3g}Δ "
             f"reaches wavelengths down to {shortest / capture.delta:.3g}Δ, below {limit}; its "
@@ -283,10 +343,25 @@ def pulse_carriers(frequencies: Frequencies, depths: np.ndarray) -> np.ndarray:
 
     The illumination path of voxel v is d_l = |x_l − x_v| = z + ρ²/(d_l + z), ρ its lateral
     distance from the laser point; this carries the exp(2πi f z) of the lens's factored-out plane
-    carrier and the z of d_l, leaving exp(2πi f ρ²/(d_l + z)) per voxel.
+    carrier and the z of d_l, leaving exp(2πi f ρ²/(d_l + z)) per voxel. Confocal, it is the
+    plane carrier exp(2πi (2f) z) of the kernel at 2f, with nothing left per voxel.
     """
     turns = np.mod(np.outer(frequencies.values, 2.0 * np.asarray(depths)), 1.0)
     return frequencies.weights[:, None] * np.exp(2j * np.pi * turns)
+
+
+def voxel_phases(frequencies: Frequencies, f_index: int, laser: np.ndarray | None,
+                 x: np.ndarray, y: np.ndarray, depths: np.ndarray) -> np.ndarray:
+    """The phase a field Φ_f is multiplied by before fields are summed, complex128
+    ``(P, Ny, Nx)``: W(f) · exp(2πi (f_k z + f |x_l − x_v|)) with f_k = path_factor · f the
+    kernel's frequency (its factored-out plane carrier) and the illumination path of ``laser``
+    (None: confocal, no illumination term)."""
+    f = frequencies.values[f_index]
+    z = np.asarray(depths, dtype=np.float64)[:, None, None]
+    turns = np.broadcast_to(frequencies.path_factor * f * z, (len(z), len(y), len(x)))
+    if laser is not None:
+        turns = turns + f * illumination_paths(laser, x, y, depths)
+    return frequencies.weights[f_index] * np.exp(2j * np.pi * np.mod(turns, 1.0))
 
 
 def illumination_paths(laser: np.ndarray, x: np.ndarray, y: np.ndarray,

@@ -2,6 +2,19 @@
 
 Data flows one way: capture -> phasor field -> propagation with a lens -> volume. The result
 holds the volume, its axes, the timings, the memory figures and the device that ran it.
+
+Three kinds of capture are reconstructed (:mod:`zpnlos_cl.phasor_field` derives the physics):
+
+* one laser point: the lenses at λ, a pulse's illumination phase per voxel;
+* confocal (``Capture(confocal=True)``): every path is travelled twice, so the lenses work at
+  λ/2 (zone number, plane carrier, the 2Δ limit: λ ≥ 4Δ) with no illumination term; the user's
+  λ stays the phasor field's wavelength and defaults to 8Δ (kernels at λ/2 = 4Δ, the paper's
+  sampling);
+* several lasers (:class:`~zpnlos_cl.captures.MultiLaserCapture`): ``laser=K`` reconstructs
+  laser K alone; by default every laser's fields are propagated (one propagation per laser: L
+  times the FFTs of one) and summed coherently, each with its own illumination phase
+  exp(+2πi f |x_l − x_v|), before the magnitude, so the virtual illumination focuses on every
+  voxel. The sum is a complex accumulator of one batch of planes.
 """
 
 from __future__ import annotations
@@ -16,7 +29,7 @@ from . import limits
 from . import phasor_field as pf
 from .backends import BACKENDS, check_backend, open_backend
 from .budget import parse_size
-from .captures import Capture
+from .captures import Capture, MultiLaserCapture, laser_points
 from .errors import OptionError, ZpnlosWarning
 from .geometry import next_power_of_two, plane_geometry
 from .lenses import Lens
@@ -58,13 +71,17 @@ class Reconstruction:
             the FFT library's temporaries included.
         fft_shape: FFT frame per plane.
         batch: planes per FFT batch.
-        group: frequencies whose field spectra were held at once (all, unless a budget said
-            fewer).
+        group: fields (one per laser and frequency) whose spectra were held at once (all,
+            unless a budget said fewer).
         fft: the FFT library that ran it (``reikna``, ``vkfft``; ``numpy`` for the NumPy path).
         sampling: how the propagation lattice was chosen (``native``, ``auto``, ``spacing``).
         spacing: ``(Δy, Δx)`` of the propagation lattice and the voxels, metres.
         field_shape: ``(Ny, Nx)`` samples of the propagated field (the capture's wall, or its
             resampling).
+        confocal: the capture was confocal (lenses at λ/2).
+        lasers: the laser points whose fields were combined, metres ``(L, 3)`` (empty for a
+            confocal capture).
+        laser: the laser chosen from a multi-laser capture (``laser=K``), else None.
     """
 
     volume: np.ndarray
@@ -93,6 +110,9 @@ class Reconstruction:
     sampling: str = "native"
     spacing: tuple[float, float] = (0.0, 0.0)
     field_shape: tuple[int, int] = (0, 0)
+    confocal: bool = False
+    lasers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    laser: int | None = None
 
     @property
     def grid(self) -> VolumeGrid:
@@ -151,18 +171,28 @@ class Reconstruction:
             "allocated_bytes": int(self.allocated_bytes),
             "fft_shape": list(self.fft_shape), "batch": int(self.batch),
             "group": int(self.group), "fft": self.fft,
+            "group": int(self.group), "confocal": bool(self.confocal),
+            "lasers": int(len(self.lasers)),
+            "laser": None if self.laser is None else int(self.laser),
         }
+
+
+def default_wavelength_delta(capture) -> float:
+    """The default phasor-field wavelength in units of Δ: 4 (the paper's), 8 for a confocal
+    capture (its kernels then work at λ/2 = 4Δ)."""
+    return 8.0 if getattr(capture, "confocal", False) else 4.0
 
 
 def resolve_wavelength(capture: Capture, wavelength_m: float | None,
                        wavelength_delta: float | None) -> float:
-    """λ in metres from ``wavelength_m`` (metres) or ``wavelength_delta`` (units of the wall
-    spacing Δ; default 4)."""
+    """λ in metres (the phasor field's wavelength) from ``wavelength_m`` (metres) or
+    ``wavelength_delta`` (units of the wall spacing Δ; default 4, confocal 8)."""
     if wavelength_m is not None and wavelength_delta is not None:
         raise OptionError("give the wavelength in metres or in units of Δ, not both")
     if wavelength_m is not None:
         return float(wavelength_m)
-    factor = 4.0 if wavelength_delta is None else float(wavelength_delta)
+    factor = (default_wavelength_delta(capture) if wavelength_delta is None
+              else float(wavelength_delta))
     if not (np.isfinite(factor) and factor > 0):
         raise OptionError(f"wavelength in units of Δ must be > 0, got {wavelength_delta}")
     return factor * capture.delta
@@ -182,6 +212,7 @@ class Setup:
     engine: object
     geometry: object
     sampling: object = None
+    laser: int | None = None
 
     def plan(self, budget=None, lens: Lens | None = None, storage: str | None = None):
         """The backend's plan within ``budget`` (bytes or text like ``"64MB"``; None: the
@@ -197,11 +228,10 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
           wavelength_delta: float | None = None, cycles: float = 0.0, frequencies: str = "volume",
           depths=None, z_min: float | None = None, z_max: float | None = None,
           planes: int | None = None, z_auto: bool = False, x_range=None, y_range=None,
-          sampling="native", fft: str | None = None) -> Setup:
+          sampling="native", fft: str | None = None, laser: int | None = None) -> Setup:
     """Check the options of :func:`reconstruct` (same arguments) and decide what it models;
     warns (:class:`ZpnlosWarning`) where the lens is known to fail."""
-    if not isinstance(capture, Capture) or capture.confocal:
-        raise OptionError("confocal and multi-laser captures are not reconstructed yet")
+    capture = choose_laser(capture, laser)
     if isinstance(lens, Lens):
         if (bits, window, packed) != (None, None, None):
             raise OptionError("give bits, window and packing in the Lens, not beside it")
@@ -228,7 +258,28 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
     engine = open_backend(backend, device, fft)
     geometry = plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, storage), shape,
                               start, capture.shape, capture.spacing)
-    return Setup(capture, lens, storage, freqs, grid, engine, geometry, lattice)
+    return Setup(capture, lens, storage, freqs, grid, engine, geometry, lattice, laser)
+
+
+def choose_laser(capture, laser: int | None):
+    """The capture to reconstruct: laser ``laser`` of a multi-laser capture (None: all of
+    them, combined; a one-laser MultiLaserCapture is its laser), or ``capture`` itself
+    (``laser`` 0 or None for a single-laser capture; None for a confocal one)."""
+    if isinstance(capture, MultiLaserCapture):
+        if laser is not None:
+            return capture.laser_capture(laser)
+        return capture.first if len(capture) == 1 else capture
+    if not isinstance(capture, Capture):
+        raise OptionError(f"cannot reconstruct a {type(capture).__name__}; give a Capture or a "
+                          "MultiLaserCapture")
+    if laser is not None:
+        if capture.confocal:
+            raise OptionError("a confocal capture has no separate lasers; leave the laser "
+                              "option out")
+        if laser != 0:
+            raise OptionError(f"laser {laser} does not exist; this capture has one laser "
+                              "(laser 0)")
+    return capture
 
 
 def frame_size(engine, storage: str):
@@ -244,13 +295,14 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                 wavelength_delta: float | None = None, cycles: float = 0.0,
                 frequencies: str = "volume", depths=None, z_min: float | None = None,
                 z_max: float | None = None, planes: int | None = None, z_auto: bool = False,
-                x_range=None, y_range=None, sampling="native",
+                x_range=None, y_range=None, sampling="native", laser: int | None = None,
                 memory_budget: int | str | None = None, out=None,
                 progress=None, fft: str | None = None) -> Reconstruction:
     """Reconstruct a hidden scene from a capture.
 
     Args:
-        capture: the transient capture.
+        capture: the transient capture: a :class:`~zpnlos_cl.captures.Capture` (one laser
+            point, or confocal) or a :class:`~zpnlos_cl.captures.MultiLaserCapture`.
         lens: lens name (``rsd``, ``trimmed``, ``fzp``, ``bzp``, ``szp``, ``pzp``) or a Lens.
         bits: bits of the phase zone plate (``pzp`` only), 1 to 8 (default 2).
         window: trimmed RSD window side in samples, odd (``trimmed`` only; default
@@ -264,7 +316,8 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         fft: the OpenCL backend's FFT library, ``reikna`` (default, the reference) or ``vkfft``
             (pyvkfft, an optional extra; refused in one line where it is missing or fails its
             self-check on the device); the NumPy backend takes none.
-        wavelength_m: λ in metres; or ``wavelength_delta``: λ in units of Δ (default 4Δ).
+        wavelength_m: λ in metres; or ``wavelength_delta``: λ in units of Δ (default 4Δ; 8Δ
+            for a confocal capture, whose lenses work at λ/2).
         cycles: 0 for a single frequency, else the virtual pulse's length in periods.
         frequencies: a pulse's frequencies: ``volume`` (default: the step sized to the paths the
             requested voxels can receive, only the bins of H on those paths summed; see
@@ -282,6 +335,8 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
             coarsest that the band, 1/(2 f_max), and the lens allow; see
             :mod:`zpnlos_cl.sampling`) or a spacing in metres. The field is resampled
             band-limited; the voxels follow the lattice.
+        laser: reconstruct laser K (0-based) of a multi-laser capture alone; None (default)
+            combines every laser coherently (one propagation per laser).
         memory_budget: device memory the reconstruction may hold at once (bytes, or text such as
             ``"64MB"``, ``"1.5GiB"``; host work memory for the NumPy backend); None: the
             device's own limits. Every buffer counts, the FFT library's temporaries included;
@@ -295,7 +350,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                    backend=backend, device=device, wavelength_m=wavelength_m,
                    wavelength_delta=wavelength_delta, cycles=cycles, frequencies=frequencies,
                    depths=depths, z_min=z_min, z_max=z_max, planes=planes, z_auto=z_auto,
-                   x_range=x_range, y_range=y_range, sampling=sampling, fft=fft)
+                   x_range=x_range, y_range=y_range, sampling=sampling, fft=fft, laser=laser)
     grid, freqs, engine = chosen.grid, chosen.frequencies, chosen.engine
     plan = chosen.plan(memory_budget)
     if out is not None and tuple(getattr(out, "shape", ())) != grid.shape:
@@ -303,7 +358,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                           f"volume is {grid.shape}; give an array of the volume's shape")
     propagator = engine.propagator(plan)
     t0 = time.perf_counter()
-    fields = engine.phasor_field(capture, freqs, plan)
+    fields = engine.phasor_field(chosen.capture, freqs, plan)
     phasor_s = time.perf_counter() - t0
     propagator.generate()
     volume = propagator.propagate(fields, progress=progress, out=out)
@@ -321,4 +376,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         bank_bytes=report.bank_bytes, planned_bytes=report.planned_bytes,
         allocated_bytes=report.allocated_bytes, fft_shape=report.fft_shape, batch=report.batch,
         group=plan.group, fft=engine.fft, sampling=chosen.sampling.mode,
-        spacing=chosen.geometry.spacing, field_shape=chosen.geometry.wall_shape)
+        spacing=chosen.geometry.spacing, field_shape=chosen.geometry.wall_shape,
+        confocal=bool(getattr(chosen.capture, "confocal", False)),
+        lasers=np.zeros((0, 3)) if laser_points(chosen.capture) is None
+        else laser_points(chosen.capture), laser=laser)

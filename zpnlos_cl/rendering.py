@@ -15,6 +15,11 @@ another one still reaches the wall; exact for convex objects such as the cube, w
 visibility, approximate for the chair), and the first and last bounces between the devices and
 the wall (the captures have ``t_accounts_first_and_last_bounces`` false).
 
+Confocal captures (``confocal=True``): the laser follows the sensor, so x_l = x_s, the path is
+d = 2 d_s and w = ρ · A · (cos θ_surf,s · cos θ_wall,s / d_s²)². Several lasers
+(``lasers=[(x, y), ...]``): one capture per laser point on the same bins, a
+:class:`~zpnlos_cl.captures.MultiLaserCapture`.
+
 The OpenCL renderer (``kernels_cl/render_transient.cl``) accumulates in float32; the NumPy one in
 float64. Photon noise (optional) is drawn on the host from a seeded NumPy generator.
 """
@@ -23,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .captures import Capture, wall_axis
+from .captures import Capture, MultiLaserCapture, wall_axis
 from .errors import OptionError
 from .scenes import MAX_INFO_TRIANGLES, Scene, SurfaceSamples, depth_map, sample_scene
 from .scenes import scene as build_scene
@@ -34,11 +39,16 @@ EVALS_PER_BLOCK = 2**21  # the same for one NumPy block
 LANES = 8  # wall points per work item (kernels_cl/render_transient.cl)
 
 
-def laser_side(samples: SurfaceSamples, laser: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def laser_side(samples: SurfaceSamples, laser: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """Per sample: the laser-side path d_l (m) and factor ρ·A·cos θ_wall,l·cos θ_surf,l / d_l².
 
-    The factor is 0 for samples facing away from the laser point (culled).
+    The factor is 0 for samples facing away from the laser point (culled). Confocal
+    (``laser`` None): d_l = 0 and the factor ρ·A for samples facing the wall (the laser-side
+    terms are the sensor side's, applied per wall point).
     """
+    if laser is None:
+        facing = samples.normals[:, 2] < 0
+        return np.zeros(len(samples.points)), np.where(facing, samples.albedo * samples.areas, 0.0)
     to_laser = np.asarray(laser, dtype=np.float64) - samples.points
     d_l = np.linalg.norm(to_laser, axis=1)
     cos_surface = np.einsum("ij,ij->i", samples.normals, to_laser) / d_l
@@ -49,15 +59,17 @@ def laser_side(samples: SurfaceSamples, laser: np.ndarray) -> tuple[np.ndarray, 
 
 def path_range(samples: SurfaceSamples, sensor_x: np.ndarray, sensor_y: np.ndarray,
                laser: np.ndarray) -> tuple[float, float]:
-    """Shortest and longest hidden path (m) from the laser point via any sample to the wall grid."""
+    """Shortest and longest hidden path (m) from the laser point (None: confocal) via any sample to
+    the wall grid."""
     d_l, _ = laser_side(samples, laser)
     p = samples.points
     near_x = np.clip(p[:, 0], sensor_x[0], sensor_x[-1]) - p[:, 0]
     near_y = np.clip(p[:, 1], sensor_y[0], sensor_y[-1]) - p[:, 1]
     far_x = np.maximum(abs(p[:, 0] - sensor_x[0]), abs(p[:, 0] - sensor_x[-1]))
     far_y = np.maximum(abs(p[:, 1] - sensor_y[0]), abs(p[:, 1] - sensor_y[-1]))
-    shortest = d_l + np.sqrt(near_x**2 + near_y**2 + p[:, 2] ** 2)
-    longest = d_l + np.sqrt(far_x**2 + far_y**2 + p[:, 2] ** 2)
+    twice = 2.0 if laser is None else 1.0
+    shortest = d_l + twice * np.sqrt(near_x**2 + near_y**2 + p[:, 2] ** 2)
+    longest = d_l + twice * np.sqrt(far_x**2 + far_y**2 + p[:, 2] ** 2)
     return float(shortest.min()), float(longest.max())
 
 
@@ -76,9 +88,10 @@ def transient_numpy(samples: SurfaceSamples, sensor_x: np.ndarray, sensor_y: np.
                     progress=None) -> np.ndarray:
     """The transient H [t, y, x] (float32) of the samples, the NumPy reference (float64 sums).
 
-    Sensor axes, laser point, delta_t and t_start in metres; ``progress`` gets the number of
-    samples finished at each step."""
+    Sensor axes, laser point (None: confocal), delta_t and t_start in metres; ``progress``
+    gets the number of samples finished at each step."""
     d_l, factor = laser_side(samples, laser)
+    confocal = laser is None
     keep = factor > 0
     p, n, d_l, factor = samples.points[keep], samples.normals[keep], d_l[keep], factor[keep]
     wx, wy = (a.ravel() for a in np.meshgrid(sensor_x, sensor_y))
@@ -91,9 +104,12 @@ def transient_numpy(samples: SurfaceSamples, sensor_x: np.ndarray, sensor_y: np.
             vx, vy = wx[None, w0:w0 + walls] - pi[:, 0], wy[None, w0:w0 + walls] - pi[:, 1]
             d2 = vx * vx + vy * vy + pi[:, 2] ** 2
             facing = ni[:, 0] * vx + ni[:, 1] * vy - ni[:, 2] * pi[:, 2]
-            bins = np.floor((d_l[i0:i0 + step, None] + np.sqrt(d2) - t_start) / delta_t + 0.5)
+            d_s = np.sqrt(d2)
+            path = 2 * d_s if confocal else d_l[i0:i0 + step, None] + d_s
+            bins = np.floor((path - t_start) / delta_t + 0.5)
             inside = (facing > 0) & (bins >= 0) & (bins < n_bins)
-            weight = factor[i0:i0 + step, None] * facing * pi[:, 2] / (d2 * d2)
+            sensor = facing * pi[:, 2] / (d2 * d2)
+            weight = factor[i0:i0 + step, None] * sensor * (sensor if confocal else 1.0)
             width = vx.shape[1]
             index = bins.astype(np.int64) * width + np.arange(width)
             hist[:, w0:w0 + width] += np.bincount(
@@ -106,7 +122,8 @@ def transient_numpy(samples: SurfaceSamples, sensor_x: np.ndarray, sensor_y: np.
 def transient_opencl(device, samples: SurfaceSamples, sensor_x: np.ndarray,
                      sensor_y: np.ndarray, laser: np.ndarray, delta_t: float, n_bins: int,
                      t_start: float = 0.0, progress=None) -> np.ndarray:
-    """The transient H [t, y, x] (float32) rendered on the OpenCL device (float32 sums)."""
+    """The transient H [t, y, x] (float32) rendered on the OpenCL device (float32 sums); laser
+    None: confocal."""
     d_l, factor = laser_side(samples, laser)
     keep = factor > 0
     sample4 = np.concatenate([samples.points[keep], d_l[keep, None]], axis=1).astype(np.float32)
@@ -124,7 +141,7 @@ def transient_opencl(device, samples: SurfaceSamples, sensor_x: np.ndarray,
         program.render_transient(n_pad // LANES, hist=hist, sample=sample_dev, normal=normal_dev,
                                  wall_x=x_dev, wall_y=y_dev, first=first, count=count,
                                  n_pad=n_pad, t_start=t_start, inv_dt=1.0 / delta_t,
-                                 n_bins=n_bins)
+                                 n_bins=n_bins, confocal=int(laser is None))
         device.queue.finish()
         if progress is not None:
             progress(count)
@@ -174,7 +191,8 @@ def render(scene: str | Scene = "R", *, wall_points: int = 256, wall_size: float
            delta_t: float | None = None, n_bins: int | None = None,
            t_start: float | None = None, bins_per_wavelength: float = 8.0,
            photons: float | None = None, ambient: float = 0.0, seed: int = 0,
-           backend: str = "opencl", device=None, progress=None) -> Capture:
+           backend: str = "opencl", device=None, progress=None, confocal: bool = False,
+           lasers=None):
     """Render a capture of a hidden scene seen from a square wall centred at the origin.
 
     Args:
@@ -191,11 +209,16 @@ def render(scene: str | Scene = "R", *, wall_points: int = 256, wall_size: float
         backend: ``opencl`` (default) or ``numpy``; device: OpenCL device spec or Device.
         progress: optional callable receiving the number of surface samples finished at
             each step (samples facing away from the laser are skipped, not counted).
+        confocal: the laser follows the sensor (a confocal Capture; ``laser`` ignored).
+        lasers: several laser points ``[(x, y), ...]`` (m): a MultiLaserCapture of one capture
+            per laser on the same bins (``laser`` ignored; ``photons`` is each laser's budget).
 
     Returns a Capture (H float32 [t, y, x]) whose scene_info holds the scene's geometry, the
     options and the ground-truth depth map ``depth_map_m`` ([y][x] metres, null where empty).
     """
     check_options(wall_points, wall_size, bins_per_wavelength, photons, ambient, backend)
+    if confocal and lasers is not None:
+        raise OptionError("a capture is confocal or has several lasers, not both")
     chosen = scene if isinstance(scene, Scene) else build_scene(scene)
     axis = wall_axis(wall_size, int(wall_points))
     delta = wall_size / wall_points
@@ -204,39 +227,52 @@ def render(scene: str | Scene = "R", *, wall_points: int = 256, wall_size: float
     dt = wavelength / bins_per_wavelength if delta_t is None else float(delta_t)
     if not (np.isfinite(dt) and dt > 0):
         raise OptionError(f"delta_t must be a positive number of metres, got {delta_t}")
-    laser_xyz = np.array([laser[0], laser[1], 0.0], dtype=np.float64)
+    spots = [tuple(laser)] if lasers is None else [tuple(spot) for spot in lasers]
+    if not spots or any(len(spot) != 2 for spot in spots):
+        raise OptionError("lasers must be a list of (x, y) wall points in metres")
+    points = [None] if confocal else [np.array([x, y, 0.0], dtype=np.float64) for x, y in spots]
     samples = sample_scene(chosen, spacing, np.random.default_rng([int(seed), 0]))
-    lit = int(np.count_nonzero(laser_side(samples, laser_xyz)[1] > 0))
-    if lit == 0:
-        raise OptionError(
-            f"no surface of scene {chosen.name} faces the laser point; check that the normals "
-            "(triangle winding) face the wall (−z)")
-    first, count = bin_layout(samples, axis, axis, laser_xyz, dt, 2 * wavelength)
+    layouts = []
+    for point in points:
+        lit = int(np.count_nonzero(laser_side(samples, point)[1] > 0))
+        if lit == 0:
+            raise OptionError(
+                f"no surface of scene {chosen.name} faces the laser point; check that the normals "
+                "(triangle winding) face the wall (−z)")
+        layouts.append((lit,) + bin_layout(samples, axis, axis, point, dt, 2 * wavelength))
+    first = min(layout[1] for layout in layouts)
+    last = max(layout[1] + (layout[2] - 1) * dt for layout in layouts)
     t0 = first if t_start is None else float(t_start)
-    bins = count if n_bins is None else int(n_bins)
+    bins = int(round((last - first) / dt)) + 1 if n_bins is None else int(n_bins)
     if bins < 2:
         raise OptionError(f"n_bins must be at least 2, got {n_bins}")
-    if backend == "numpy":
-        device_name = "numpy"
-        H = transient_numpy(samples, axis, axis, laser_xyz, dt, bins, t0, progress)
-    else:
+    dev = None
+    if backend == "opencl":
         from .device import Device, get_device
 
         dev = device if isinstance(device, Device) else get_device(device)
-        device_name = dev.name
-        H = transient_opencl(dev, samples, axis, axis, laser_xyz, dt, bins, t0, progress)
-    noise = None
-    if photons is not None:
-        rng = np.random.default_rng([int(seed), 1])
-        H, scale = add_noise(H, float(photons), float(ambient), rng)
-        noise = {"photons": float(photons), "ambient": float(ambient), "photon_scale": scale}
-    info = scene_info(chosen, axis, wall_size, int(wall_points), laser_xyz, spacing, samples, lit,
-                      dt, t0, bins, noise, int(seed), backend, device_name)
-    return Capture(H, axis, axis, laser_xyz, dt, t0, scene_info=info)
+    captures = []
+    for index, (point, layout) in enumerate(zip(points, layouts)):
+        if dev is None:
+            device_name = "numpy"
+            H = transient_numpy(samples, axis, axis, point, dt, bins, t0, progress)
+        else:
+            device_name = dev.name
+            H = transient_opencl(dev, samples, axis, axis, point, dt, bins, t0, progress)
+        noise = None
+        if photons is not None:
+            rng = np.random.default_rng([int(seed), 1] + ([index] if index else []))
+            H, scale = add_noise(H, float(photons), float(ambient), rng)
+            noise = {"photons": float(photons), "ambient": float(ambient), "photon_scale": scale}
+        info = scene_info(chosen, axis, wall_size, int(wall_points), point, spacing, samples,
+                          layout[0], dt, t0, bins, noise, int(seed), backend, device_name)
+        captures.append(Capture(H, axis, axis, point, dt, t0, scene_info=info,
+                                confocal=confocal))
+    return captures[0] if lasers is None else MultiLaserCapture(captures)
 
 
 def scene_info(chosen: Scene, axis: np.ndarray, wall_size: float, wall_points: int,
-               laser: np.ndarray, spacing: float, samples: SurfaceSamples, lit: int,
+               laser: np.ndarray | None, spacing: float, samples: SurfaceSamples, lit: int,
                delta_t: float, t_start: float, n_bins: int, noise: dict | None, seed: int,
                backend: str, device_name: str) -> dict:
     """The JSON-ready description of a rendered capture (geometry, options, ground truth)."""
@@ -250,10 +286,11 @@ def scene_info(chosen: Scene, axis: np.ndarray, wall_size: float, wall_points: i
         "generator": f"zpnlos-cl {__version__} rendering.render",
         "scene": chosen.name,
         "model": "three-bounce Lambertian (laser spot -> surface -> wall); no interreflection, "
-                 "no occlusion",
+                 "no occlusion" + ("; confocal (laser spot = wall point)" if laser is None else ""),
         "geometry": geometry,
         "wall": {"size_m": wall_size, "points": wall_points},
-        "laser_m": laser.tolist(),
+        "laser_m": None if laser is None else laser.tolist(),
+        "confocal": laser is None,
         "samples": {"count": len(samples), "lit": lit, "spacing_m": spacing,
                     "albedo": float(chosen.albedo)},
         "bins": {"delta_t_m": delta_t, "t_start_m": t_start, "n_bins": n_bins},

@@ -43,6 +43,13 @@ the shortest is at least 2z and at most sqrt(z² + D_l²) + z.
   below the floor: at 32², 10³ photons on an ambient floor of 0.2 per bin and wall point, the
   cube's and the chair's far parts did) keeps the window's reach, with a warning. One pass
   over H.
+
+Confocal captures: the hidden path of voxel v seen from wall point x_s is 2 |x_v − x_s|, with no
+laser reach: the shortest is 2z (from the wall point below the voxel, for every voxel of the
+plane), the longest 2 sqrt(z² + D²). So the far end is t/2 as before, the window's near end is
+where 2 sqrt(z² + D²) reaches t_start, and the signal's nearest plane is z = t_first / 2 (the
+laser-reach formula with D_l = 0). Multi-laser captures: the union of their lasers' ranges (each
+laser's H scanned once for its first signal).
 """
 
 from __future__ import annotations
@@ -53,7 +60,7 @@ import numpy as np
 
 import warnings
 
-from .captures import Capture, bin_ranges
+from .captures import Capture, MultiLaserCapture, bin_ranges
 from .errors import OptionError, ZpnlosWarning
 
 SIGNAL_FRACTION = 1e-3  # of the brightest bin's wall sum (above the darkest): a bin holds signal
@@ -93,12 +100,14 @@ def path_span(capture: Capture, grid: VolumeGrid) -> tuple[float, float]:
 
     Both legs grow with the depth, so the shortest is at the nearest plane (each voxel to its
     nearest wall point) and the longest at the farthest plane (each voxel to its farthest wall
-    corner); laterally every voxel column is evaluated.
+    corner); laterally every voxel column is evaluated. Confocal: the path 2 |x_v − x_s|;
+    several lasers: the span of all of them.
     """
-    laser = capture.laser
+    if isinstance(capture, MultiLaserCapture):
+        spans = [path_span(one, grid) for one in capture.captures]
+        return min(s[0] for s in spans), max(s[1] for s in spans)
     sx, sy = capture.sensor_x, capture.sensor_y
     x, y = np.asarray(grid.x, dtype=np.float64), np.asarray(grid.y, dtype=np.float64)
-    to_laser = (y[:, None] - laser[1]) ** 2 + (x[None, :] - laser[0]) ** 2
 
     def nearest(axis, wall):
         return np.abs(axis[:, None] - wall[None, :]).min(axis=1) ** 2
@@ -107,6 +116,12 @@ def path_span(capture: Capture, grid: VolumeGrid) -> tuple[float, float]:
         return np.maximum(np.abs(axis - wall.min()), np.abs(axis - wall.max())) ** 2
 
     near, far = float(np.min(grid.z)), float(np.max(grid.z))
+    if capture.confocal:
+        shortest = 2 * np.sqrt(nearest(y, sy)[:, None] + nearest(x, sx)[None, :] + near * near)
+        longest = 2 * np.sqrt(farthest(y, sy)[:, None] + farthest(x, sx)[None, :] + far * far)
+        return float(shortest.min()), float(longest.max())
+    laser = capture.laser
+    to_laser = (y[:, None] - laser[1]) ** 2 + (x[None, :] - laser[0]) ** 2
     shortest = (np.sqrt(to_laser + near * near)
                 + np.sqrt(nearest(y, sy)[:, None] + nearest(x, sx)[None, :] + near * near))
     longest = (np.sqrt(to_laser + far * far)
@@ -115,7 +130,10 @@ def path_span(capture: Capture, grid: VolumeGrid) -> tuple[float, float]:
 
 
 def laser_reach(capture: Capture) -> float:
-    """The largest lateral distance D_l from the laser point to a voxel (a wall corner), m."""
+    """The largest lateral distance D_l from the laser point to a voxel (a wall corner), m;
+    0 for a confocal capture (its laser is at the sensor: no separate illumination path)."""
+    if capture.confocal:
+        return 0.0
     xs, ys = capture.sensor_x, capture.sensor_y
     corners = np.array([(x, y) for x in (xs[0], xs[-1]) for y in (ys[0], ys[-1])])
     return float(np.max(np.hypot(*(corners - capture.laser[:2]).T)))
@@ -160,9 +178,10 @@ def signal_depth(capture: Capture) -> float | None:
 def first_hidden_bins(capture: Capture) -> np.ndarray:
     """Per wall point, the first time bin that can hold hidden-scene light rather than first
     bounce: hidden path (t less the device paths) at least |x_l − x_s| plus the guard (module
-    notes), int ``(Ny · Nx,)``."""
+    notes; confocal: x_l = x_s, the guard alone), int ``(Ny · Nx,)``."""
     xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y)
-    wall_path = np.hypot(xs - capture.laser[0], ys - capture.laser[1])
+    wall_path = (np.zeros_like(xs) if capture.confocal
+                 else np.hypot(xs - capture.laser[0], ys - capture.laser[1]))
     guard = FIRST_BOUNCE_GUARD_DELTAS * capture.delta + 2 * capture.delta_t
     earliest = wall_path + guard + capture.bounce_paths()
     return np.ceil((earliest - capture.t_start) / capture.delta_t).astype(np.int64).reshape(-1)
@@ -322,7 +341,11 @@ def depth_range(capture: Capture, signal: bool = True, auto: bool = False) -> tu
     """Nearest and farthest depth (m) of the default planes (module notes): the depths the time
     window can reach, the near end moved out to where the capture holds signal when ``signal``
     (one pass over H) and H holds any; with ``auto`` both ends from the range of the capture's
-    hidden-scene light (:func:`signal_depth_range`, one pass over H) instead."""
+    hidden-scene light (:func:`signal_depth_range`, one pass over H) instead. A multi-laser
+    capture's is the union of its lasers'."""
+    if isinstance(capture, MultiLaserCapture):
+        ranges = [depth_range(one, signal, auto) for one in capture.captures]
+        return min(r[0] for r in ranges), max(r[1] for r in ranges)
     t_lo, t_hi = hidden_path_range(capture)
     xs, ys = capture.sensor_x, capture.sensor_y
     reach_laser = laser_reach(capture)
@@ -330,6 +353,8 @@ def depth_range(capture: Capture, signal: bool = True, auto: bool = False) -> tu
     floor = capture.delta
 
     def longest(z: float) -> float:
+        if capture.confocal:
+            return 2.0 * np.hypot(z, reach_wall)
         return np.hypot(z, reach_laser) + np.hypot(z, reach_wall)
 
     z_far = t_hi / 2.0

@@ -20,11 +20,12 @@ import numpy as np
 
 from .. import lenses, storage
 from ..budget import Plan, choose
+from ..captures import laser_captures, laser_points
 from ..errors import OptionError
 from ..geometry import PlaneGeometry, next_smooth, plane_batches, sample_offsets, window_offsets
 from ..lenses import Lens
-from ..phasor_field import (Frequencies, dft_table, illumination_paths, read_bins, sensor_phase,
-                            time_chunks)
+from ..phasor_field import (Frequencies, dft_table, read_bins, sensor_phase, time_chunks,
+                            voxel_phases)
 from ..sampling import resample_field
 from ..volumes import VolumeGrid
 from . import PropagationReport
@@ -50,9 +51,15 @@ class NumpyBackend:
         return next_smooth(n)
 
     def phasor_field(self, capture, frequencies: Frequencies, plan: Plan | None = None) -> np.ndarray:
-        """The phasor field of every frequency, complex128 ``(F, Ny, Nx)``, resampled to the
-        plan's propagation lattice when it is not the capture's (the host holds every
-        frequency's field)."""
+        """The phasor field of every laser and frequency, complex128 ``(L · F, Ny, Nx)``,
+        laser-major, resampled to the plan's propagation lattice when it is not the capture's
+        (the host holds every field)."""
+        return np.concatenate([self.laser_field(one, frequencies, plan)
+                               for one in laser_captures(capture)])
+
+    def laser_field(self, capture, frequencies: Frequencies, plan: Plan | None = None) -> np.ndarray:
+        """The phasor field of every frequency of one single-laser or confocal capture,
+        complex128 ``(F, Ny, Nx)`` on the plan's lattice."""
         table = dft_table(capture, frequencies)
         field = np.zeros((len(frequencies), capture.shape[0] * capture.shape[1]), np.complex128)
         for k0, k1 in time_chunks(capture, span=frequencies.bins):
@@ -72,6 +79,8 @@ class NumpyBackend:
         about ``batch_bytes``)."""
         storage.check_storage(storage_mode, lens)
         nf = len(frequencies)
+        lasers = laser_points(capture)
+        fields = nf * (1 if lasers is None else len(lasers))  # one field per laser and frequency
         per_plane = plane_bytes(geometry)
         largest = max(1, (batch_bytes if budget is None else budget) // per_plane)
         bank = storage.bank_bytes(lens, storage_mode, len(grid.z), geometry.bank_kernel(lens),
@@ -79,12 +88,13 @@ class NumpyBackend:
         candidates = []
         for batch in sorted({plane_batches(len(grid.z), size)[0] for size in
                              (largest, largest // 2, largest // 4, 1) if size >= 1}, reverse=True):
-            for group in sorted({nf, 1}, reverse=True):
+            for group in sorted({fields, 1}, reverse=True):
                 buffers = {"kernel bank": bank, "batch work": batch * per_plane,
                            "field spectra": COMPLEX128 * group * geometry.frame_size}
                 batches = -(-len(grid.z) // batch)
                 ffts = batch + 1 if storage_mode in ("asm", "spectral") else 2 * batch + 2
-                passes = batches * nf * ffts + (nf if group == nf else batches * nf)
+                passes = (batches * fields * ffts
+                          + (fields if group == fields else batches * fields))
                 candidates.append(Plan(batch=batch, group=group, fields_on_host=True,
                                        block_bins=0, buffers=buffers, passes=float(passes)))
         what = f"the {lens.label} {storage_mode} reconstruction (NumPy)"
@@ -97,7 +107,7 @@ class NumpyBackend:
                 raise
             plan = choose(candidates, None, memory, memory, "this machine", what)
         plan.settings = dict(lens=lens, storage=storage_mode, geometry=geometry,
-                             frequencies=frequencies, grid=grid, laser=capture.laser)
+                             frequencies=frequencies, grid=grid, lasers=lasers)
         return plan
 
     def propagator(self, plan: Plan) -> "NumpyPropagator":
@@ -109,7 +119,8 @@ COMPLEX128 = 16
 
 
 def plane_bytes(geometry: PlaneGeometry) -> int:
-    """Host work bytes per plane of a batch: its kernel, three FFT frames and a pulse's sum."""
+    """Host work bytes per plane of a batch: its kernel, three FFT frames and the coherent sum
+    of a pulse's frequencies or several lasers' fields."""
     ny, nx = geometry.voxel_shape
     ky, kx = geometry.kernel_shape
     return COMPLEX128 * (ky * kx + 3 * geometry.frame_size + ny * nx)
@@ -158,16 +169,20 @@ def spread_window(window_values: np.ndarray, geometry: PlaneGeometry, lens: Lens
 class NumpyPropagator:
     """Propagation of phasor fields to depth planes with NumPy (float64 lens values, pocketfft),
     as a :class:`~zpnlos_cl.budget.Plan` says: ``batch`` planes at a time; the fields' spectra
-    kept for the whole run (``group`` = all frequencies) or made per batch (``group`` = 1)."""
+    kept for the whole run (``group`` = all fields) or made per batch (``group`` = 1). Field j is
+    laser j // F at frequency j % F."""
 
     def __init__(self, plan: Plan):
         settings = plan.settings
         self.plan = plan
         self.lens, self.storage = settings["lens"], settings["storage"]
         self.geometry, self.frequencies = settings["geometry"], settings["frequencies"]
-        self.grid, self.laser = settings["grid"], settings["laser"]
+        self.grid, self.lasers = settings["grid"], settings["lasers"]
         self.batch, self.batches = plane_batches(len(self.grid.z), plan.batch)
-        self.keep_spectra = plan.group >= len(self.frequencies)
+        self.fields = len(self.frequencies) * (1 if self.lasers is None else len(self.lasers))
+        self.keep_spectra = plan.group >= self.fields
+        # a pulse's frequencies or several lasers are summed as complex fields
+        self.coherent = self.frequencies.is_pulse or self.fields > len(self.frequencies)
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total, allocated_bytes=plan.total)
         self.bank = None
@@ -178,7 +193,7 @@ class NumpyPropagator:
         start = time.perf_counter()
         if self.storage == "spatial":
             self.bank = [spatial_bank(self.lens, self.geometry, self.grid.z, 1.0 / f)
-                         for f in self.frequencies.values]
+                         for f in self.frequencies.kernel_values]
         elif self.storage == "spectral":
             self.bank = [np.concatenate([
                 np.fft.fft2(self.kernels(f_index, p0, p1), s=self.geometry.fft_shape).astype(
@@ -193,7 +208,7 @@ class NumpyPropagator:
             window = self.geometry.bank_window(self.lens)[1]
             values = storage.decode(self.lens, self.bank[f_index], p0, p1, window)
             return spread_window(values, self.geometry, self.lens)
-        wavelength = 1.0 / self.frequencies.values[f_index]
+        wavelength = 1.0 / self.frequencies.kernel_values[f_index]
         return np.stack([kernel_plane(self.lens, self.geometry, z, wavelength)
                          for z in self.grid.z[p0:p1]])
 
@@ -205,7 +220,7 @@ class NumpyPropagator:
         if self.storage == "asm":
             if self.transfer[0] != f_index:  # one frequency's at a time: bounded memory
                 self.transfer = (f_index, lenses.RsdTransfer(
-                    self.geometry, 1.0 / self.frequencies.values[f_index]))
+                    self.geometry, 1.0 / self.frequencies.kernel_values[f_index]))
             return np.stack([self.transfer[1](z) for z in self.grid.z[p0:p1]])
         return np.fft.fft2(self.kernels(f_index, p0, p1), s=self.geometry.fft_shape)
 
@@ -225,14 +240,15 @@ class NumpyPropagator:
         volume = np.empty(self.grid.shape, np.float32) if out is None else out
         shape = self.geometry.fft_shape
         spectra = np.fft.fft2(fields, s=shape) if self.keep_spectra else None
+        nf = len(self.frequencies)
         for p0, p1 in self.batches:
             total = 0
-            for f_index in range(len(self.frequencies)):
-                spectrum = (spectra[f_index] if spectra is not None else
-                            np.fft.fft2(fields[f_index], s=shape))
-                planes = self.plane_fields(spectrum, f_index, p0, p1)
-                if self.frequencies.is_pulse:
-                    planes *= self.pulse_phases(f_index, p0, p1)
+            for j in range(self.fields):
+                spectrum = (spectra[j] if spectra is not None else
+                            np.fft.fft2(fields[j], s=shape))
+                planes = self.plane_fields(spectrum, j % nf, p0, p1)
+                if self.coherent:
+                    planes *= self.phases(j, p0, p1)
                 total = total + planes
             volume[p0:p1] = np.abs(total)
             if progress is not None:
@@ -240,9 +256,10 @@ class NumpyPropagator:
         self.report.propagation_s = time.perf_counter() - start
         return volume
 
-    def pulse_phases(self, f_index: int, p0: int, p1: int) -> np.ndarray:
-        """W(f) · exp(2πi f (z + |x_l − x_v|)) of frequency ``f_index`` for planes p0 … p1 − 1."""
-        z = self.grid.z[p0:p1]
-        path = z[:, None, None] + illumination_paths(self.laser, self.grid.x, self.grid.y, z)
-        f = self.frequencies.values[f_index]
-        return self.frequencies.weights[f_index] * np.exp(2j * np.pi * np.mod(f * path, 1.0))
+    def phases(self, j: int, p0: int, p1: int) -> np.ndarray:
+        """W(f) · exp(2πi (f_k z + f |x_l − x_v|)) of field ``j`` for planes p0 … p1 − 1 (no
+        illumination term for a confocal capture)."""
+        nf = len(self.frequencies)
+        laser = None if self.lasers is None else self.lasers[j // nf]
+        return voxel_phases(self.frequencies, j % nf, laser, self.grid.x, self.grid.y,
+                            self.grid.z[p0:p1])

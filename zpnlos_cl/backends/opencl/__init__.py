@@ -12,6 +12,7 @@ and frequencies), ``sources`` (the generated defines and the ``kernels_cl`` snip
 from __future__ import annotations
 
 from ...budget import Plan, choose
+from ...captures import laser_points
 from ...geometry import next_power_of_two
 from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
@@ -63,7 +64,7 @@ class OpenCLBackend:
         plan = choose(candidates, budget, self.device.global_memory, self.device.max_allocation,
                       self.device.name, f"the {lens.label} {storage_mode} reconstruction")
         plan.settings = dict(lens=lens, storage=storage_mode, geometry=geometry,
-                             frequencies=frequencies, grid=grid, laser=capture.laser,
+                             frequencies=frequencies, grid=grid, lasers=laser_points(capture),
                              fft=self.fft)
         return plan
 
@@ -72,6 +73,6 @@ class OpenCLBackend:
         return OpenCLPropagator(self.device, self.allocator, plan)
 
     def phasor_field(self, capture, frequencies, plan: Plan):
-        """The phasor field ``(F, Ny, Nx)`` complex64: on the device, or on the host when the
-        plan holds a group of frequencies at a time."""
+        """The phasor field ``(L · F, Ny, Nx)`` complex64 (laser-major): on the device, or on
+        the host when the plan holds a group of fields at a time."""
         return phasor_field(self.device, self.allocator, capture, frequencies, plan)

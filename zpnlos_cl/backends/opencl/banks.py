@@ -44,8 +44,9 @@ def spatial_bank(device, allocator, lens: Lens, geometry: PlaneGeometry, zs, pla
 
 def spectral_bank(device, allocator, bank_fft, geometry: PlaneGeometry, zs, frequencies,
                   batches: list[tuple[int, int]], batch: int):
-    """The kernels' spectra of every plane and frequency: a complex64 device array
-    ``(F · P, Fy, Fx)``, frequency-major, written one batch at a time by ``bank_fft``."""
+    """The kernels' spectra of every plane and frequency (at the kernel frequencies, 2f for a
+    confocal capture): a complex64 device array ``(F · P, Fy, Fx)``, frequency-major, written
+    one batch at a time by ``bank_fft``."""
     import pyopencl as cl
 
     fy, fx = geometry.fft_shape
@@ -53,7 +54,7 @@ def spectral_bank(device, allocator, bank_fft, geometry: PlaneGeometry, zs, freq
     bank = allocator.empty((len(frequencies) * planes, fy, fx), np.complex64)
     frame = allocator.empty((batch, fy, fx), np.complex64)
     plane_bytes = fy * fx * 8
-    for f_index, f in enumerate(frequencies.values):
+    for f_index, f in enumerate(frequencies.kernel_values):
         for p0, p1 in batches:
             bank_fft(spectra=frame, zs=zs, p0=np.int32(p0), inv_lam=np.float32(f), inverse=0)
             cl.enqueue_copy(device.queue, bank.data, frame.data,

@@ -18,6 +18,7 @@ import numpy as np
 
 from ... import storage
 from ...budget import Plan
+from ...captures import laser_points
 from ...geometry import PlaneGeometry, plane_batches
 from ...lenses import Lens
 from ...phasor_field import CHUNK_BYTES, Frequencies
@@ -57,20 +58,24 @@ def candidate_groups(frequencies: int) -> list[int]:
 
 def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: Frequencies,
                  grid: VolumeGrid, batch: int, half: int, group: int, block_bins: int,
-                 device_paths: bool, n_bins: int, fft: str = "reikna") -> dict[str, int]:
+                 device_paths: bool, n_bins: int, fft: str = "reikna",
+                 lasers: int = 1) -> dict[str, int]:
     """Every device buffer a reconstruction holds at its peak, in bytes, for one way to run it:
     ``batch`` planes per FFT batch (``half`` forward frames: batch / 2 for paired real lenses),
-    field spectra of ``group`` frequencies at once (the fields wait on the host when that is
-    fewer than all), ``block_bins`` time bins of H on the device at once. VkFFT (``fft``)
-    transforms in place and keeps no temporaries of ours (its own, none for frames up to 4096
-    per axis in single precision, are not counted)."""
+    field spectra of ``group`` fields at once (one field per laser and frequency; they wait on
+    the host when that is fewer than all), ``block_bins`` time bins of H on the device at once.
+    VkFFT (``fft``) transforms in place and keeps no temporaries of ours (its own, none for
+    frames up to 4096 per axis in single precision, are not counted). ``lasers`` > 1 (a
+    multi-laser combination) adds one laser's fields while they are made (when every field
+    stays on the device) and the complex sum of a batch of planes."""
     nf, planes = len(frequencies), len(grid.z)
     sy, sx = geometry.capture_shape  # the capture's sensors: the field is made there
     my, mx = geometry.voxel_shape
     frame = geometry.frame_size * COMPLEX64
+    per_pass = min(group, nf)  # frequencies of one pass over one laser's H
     buffers = {
         "phasor fields": group * sy * sx * COMPLEX64,
-        "DFT table": group * n_bins * COMPLEX64,
+        "DFT table": per_pass * n_bins * COMPLEX64,
         "histogram block": block_bins * sy * sx * FLOAT32,
         "depths": planes * FLOAT32,
         "field spectra": group * frame,
@@ -83,8 +88,10 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
     buffers |= {f"FFT temporary {i + 1}": max(group, batch, half) * frame
                 for i in range(FFT_TEMPORARIES if fft == "reikna" else 0)}
     if device_paths:
-        buffers["device-path phase"] = group * sy * sx * COMPLEX64
-    if frequencies.is_pulse:
+        buffers["device-path phase"] = per_pass * sy * sx * COMPLEX64
+    if lasers > 1 and group >= nf * lasers and not geometry.resampled:
+        buffers["one laser's fields"] = nf * sy * sx * COMPLEX64
+    if frequencies.is_pulse or lasers > 1:
         buffers["pulse sum"] = batch * my * mx * COMPLEX64
         buffers["pulse carriers"] = nf * planes * COMPLEX64
     if storage_mode == "spatial":
@@ -96,28 +103,33 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
 
 
 def frame_passes(storage_mode: str, planes: int, frequencies: int, batch: int, half: int,
-                 group: int) -> float:
+                 group: int, bank_frequencies: int | None = None) -> float:
     """Relative time of a plan: FFT passes over one frame, plus one per FFT launch (small
     batches cost launches). Kernels: forward (``half`` frames) and inverse per plane batch and
-    frequency (``spectral`` storage: inverse only, its bank made once; ``asm``: inverse only); fields: once for all
-    frequencies, or per plane batch when held a group at a time."""
+    field (``frequencies``: one per laser and frequency; ``spectral`` storage: inverse only, its
+    bank of ``bank_frequencies`` (default all) made once; ``asm``: inverse only); fields: once
+    for all, or per plane batch when held a group at a time."""
     batches = -(-planes // batch)
     forward = 0 if storage_mode in ("spectral", "asm") else half
     kernel = batches * frequencies * (forward + batch + (1 if forward else 0) + 1)
     groups = -(-frequencies // group)
     field = frequencies + 1 if group >= frequencies else batches * (frequencies + groups)
-    bank = frequencies * planes + batches * frequencies if storage_mode == "spectral" else 0
+    nb = frequencies if bank_frequencies is None else bank_frequencies
+    bank = nb * planes + batches * nb if storage_mode == "spectral" else 0
     return float(kernel + field + bank)
 
 
 def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: Frequencies,
           grid: VolumeGrid, capture, largest_batch: int, fft: str = "reikna") -> list[Plan]:
     """Every way to run a reconstruction on the OpenCL backend, as :class:`Plan` candidates:
-    each plane batch size, frequency group size and histogram block (the default of about
-    CHUNK_BYTES, or one bin at a time)."""
+    each plane batch size, field group size and histogram block (the default of about
+    CHUNK_BYTES, or one bin at a time). A multi-laser capture has one field per laser and
+    frequency, each propagated on its own: L lasers cost L times the kernel FFTs of one."""
     paired = pairs_planes(lens, geometry)
     ny, nx = geometry.capture_shape
-    nf = len(frequencies)
+    points = laser_points(capture)
+    lasers = 1 if points is None else len(points)
+    nf = len(frequencies) * lasers  # fields
     blocks = sorted({min(capture.n_bins, max(1, CHUNK_BYTES // (FLOAT32 * ny * nx))), 1},
                     reverse=True)
     out = []
@@ -128,9 +140,11 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
                 buffers = plan_buffers(lens, storage_mode, geometry, frequencies, grid, batch,
                                        half, group, block_bins,
                                        capture.t_accounts_first_and_last_bounces, capture.n_bins,
-                                       fft)
-                launches = -(-capture.n_bins // block_bins) * -(-nf // group)
-                passes = frame_passes(storage_mode, len(grid.z), nf, batch, half, group)
+                                       fft, lasers)
+                # one pass over H per group and laser it holds
+                launches = -(-capture.n_bins // block_bins) * (-(-nf // group) + lasers - 1)
+                passes = frame_passes(storage_mode, len(grid.z), nf, batch, half, group,
+                                      len(frequencies))
                 out.append(Plan(batch=batch, group=group, fields_on_host=group < nf,
                                 block_bins=block_bins, buffers=buffers,
                                 passes=passes + DFT_LAUNCH * launches))

@@ -13,30 +13,55 @@ from __future__ import annotations
 import numpy as np
 
 from ...budget import Plan
+from ...captures import laser_captures
 from ...phasor_field import Frequencies, dft_table, read_bins, sensor_phase, time_chunks
 from ...sampling import resample_field
 from .memory import Allocator
 
 
 def phasor_field(device, allocator: Allocator, capture, frequencies: Frequencies, plan: Plan):
-    """The phasor field of every frequency ``(F, Ny, Nx)`` complex64 on the plan's propagation
-    lattice: a device array, or a host array when ``plan.fields_on_host``.
+    """The phasor field of every laser and frequency ``(L · F, Ny, Nx)`` complex64 on the plan's
+    propagation lattice, laser-major (field j: laser j // F, frequency j % F): a device array,
+    or a host array when ``plan.fields_on_host``. Each laser's H is read once per group of
+    fields it is part of.
 
     A field propagated on a lattice other than the capture's is resampled on the host
     (:func:`zpnlos_cl.sampling.resample_field`, float64 FFTs of the F wall fields: small beside
     the propagation's) and sent back."""
-    shape = plan.settings["geometry"].wall_shape
-    if not plan.fields_on_host:
-        field = field_group(device, allocator, capture, frequencies, 0, len(frequencies), plan)
-        if shape == capture.shape:
-            return field
-        return allocator.to_device(resample_field(field.get(), shape).astype(np.complex64))
-    out = np.empty((len(frequencies),) + tuple(shape), np.complex64)
-    for g0 in range(0, len(frequencies), plan.group):
-        g1 = min(len(frequencies), g0 + plan.group)
-        group = field_group(device, allocator, capture, frequencies, g0, g1, plan).get()
-        out[g0:g1] = group if shape == capture.shape else resample_field(group, shape)
-    return out
+    import pyopencl as cl
+
+    shape = tuple(plan.settings["geometry"].wall_shape)
+    captures = laser_captures(capture)
+    nf = len(frequencies)
+    count = nf * len(captures)
+    resampled = shape != tuple(capture.shape)
+
+    def on_lattice(fields):
+        return fields if not resampled else resample_field(fields, shape).astype(np.complex64)
+
+    if not plan.fields_on_host and not resampled:
+        if len(captures) == 1:
+            return field_group(device, allocator, captures[0], frequencies, 0, nf, plan)
+        out = allocator.empty((count,) + shape, np.complex64)
+        for laser, one in enumerate(captures):
+            part = field_group(device, allocator, one, frequencies, 0, nf, plan)
+            cl.enqueue_copy(device.queue, out.data, part.data, byte_count=part.nbytes,
+                            dst_offset=laser * part.nbytes)
+            del part
+        device.queue.finish()
+        return out
+    out = np.empty((count,) + shape, np.complex64)
+    group = count if not plan.fields_on_host else plan.group
+    for g0 in range(0, count, group):
+        g1 = min(count, g0 + group)
+        for j0 in range(g0, g1):
+            if j0 != g0 and j0 % nf:
+                continue  # a piece starts at the group's start or at a laser's first frequency
+            f0 = j0 % nf
+            f1 = min(nf, f0 + g1 - j0)
+            out[j0:j0 + f1 - f0] = on_lattice(field_group(
+                device, allocator, captures[j0 // nf], frequencies, f0, f1, plan).get())
+    return out if plan.fields_on_host else allocator.to_device(out)
 
 
 def field_group(device, allocator: Allocator, capture, frequencies: Frequencies, g0: int, g1: int,

@@ -2,8 +2,10 @@
 
 The same pipeline as the NumPy backend, per batch of planes and per frequency: the kernels'
 spectra times the field's (``forward``, or the stored spectra in ``inverse``), an inverse FFT,
-then ``kernels_cl/accumulate.cl``: the crop to the voxels and |Φ| (single frequency), or the
-weighted, phase-shifted sum over frequencies and its magnitude (pulse). Real lenses (FZP, bZP,
+then ``kernels_cl/accumulate.cl``: the crop to the voxels and |Φ| (one frequency, one laser or
+confocal), or the weighted, phase-shifted sum over frequencies (pulse) and lasers (multi-laser)
+and its magnitude. Fields are laser-major: field j is laser j // F at frequency j % F; the
+lenses work at the kernel frequencies (2f for a confocal capture, :mod:`zpnlos_cl.phasor_field`). Real lenses (FZP, bZP,
 sZP) have real, even kernels, so one forward FFT carries two planes.
 
 It runs a :class:`~zpnlos_cl.budget.Plan` chosen before anything was allocated: ``batch`` planes
@@ -40,13 +42,17 @@ class OpenCLPropagator:
         self.device, self.allocator, self.plan = device, allocator, plan
         self.lens, self.storage = settings["lens"], settings["storage"]
         self.geometry, self.frequencies = settings["geometry"], settings["frequencies"]
-        self.grid, self.laser = settings["grid"], settings["laser"]
+        self.grid, self.lasers = settings["grid"], settings["lasers"]
         storage.check_storage(self.storage, self.lens)
         paired = pairs_planes(self.lens, self.geometry)
         self.batch, self.batches = plane_batches(len(self.grid.z), plan.batch,
                                                  multiple=2 if paired else 1)
         nf = len(self.frequencies)
-        self.groups = [(g0, min(nf, g0 + plan.group)) for g0 in range(0, nf, plan.group)]
+        self.fields = nf * (1 if self.lasers is None else len(self.lasers))
+        # a pulse's frequencies or several lasers are summed as complex fields
+        self.coherent = self.frequencies.is_pulse or self.fields > nf
+        self.groups = [(g0, min(self.fields, g0 + plan.group))
+                       for g0 in range(0, self.fields, plan.group)]
         self.layout = Layout(planes=len(self.grid.z), frequencies=nf, batch=self.batch,
                              half=self.batch // 2 if paired else self.batch, group=plan.group,
                              paired=paired)
@@ -80,7 +86,7 @@ class OpenCLPropagator:
         if self.storage == "spatial":
             self.bank = [banks.spatial_bank(self.device, self.allocator, self.lens, self.geometry,
                                             self.zs, self.layout.planes, 1.0 / f)
-                         for f in self.frequencies.values]
+                         for f in self.frequencies.kernel_values]
         elif self.storage == "spectral":
             self.bank = [banks.spectral_bank(self.device, self.allocator,
                                              self.computations.bank_fft, self.geometry, self.zs,
@@ -93,7 +99,7 @@ class OpenCLPropagator:
     def propagate(self, fields, progress=None, out=None):
         """The volume |Φ| (or the pulse's |Σ_f …|) as float32 ``[z, y, x]`` on the host.
 
-        ``fields``: the phasor fields (F, Ny, Nx) complex64, on the device, or on the host when
+        ``fields``: the phasor fields (L · F, Ny, Nx) complex64, on the device, or on the host when
         the plan holds them a group at a time. ``out``: where the planes go as their batches
         finish (an array or an HDF5 dataset of the volume's shape; default a new array).
         """
@@ -107,7 +113,7 @@ class OpenCLPropagator:
                   self.allocator.empty((self.batch, fy, fx), np.complex64))
         planes = self.allocator.empty((self.batch, ny, nx), np.float32)
         host = np.empty((self.batch, ny, nx), np.float32)
-        loop = self._pulse if self.frequencies.is_pulse else self._single_frequency
+        loop = self._coherent if self.coherent else self._single_frequency
         for p0, p1 in loop(planes, frames, spectra):
             planes.get(ary=host)
             out[p0:p1] = host[:p1 - p0]
@@ -127,28 +133,39 @@ class OpenCLPropagator:
                                          valid=p1 - p0, **self._crop())
             yield p0, p1
 
-    def _pulse(self, planes, frames, spectra):
-        """Each batch's |Σ_f W(f) e^{2πi f (z + |x_l − x_v|)} Φ_f| into ``planes``."""
+    def _coherent(self, planes, frames, spectra):
+        """Each batch's |Σ_l Σ_f W(f) e^{2πi f (z + |x_l − x_v|)} Φ_{l,f}| (confocal:
+        |Σ_f W(f) e^{2πi 2f z} Φ_f|) into ``planes``."""
         ny, nx = self.geometry.voxel_shape
+        nf = len(self.frequencies)
         total = self.allocator.empty((self.batch, ny, nx), np.complex64)
         carriers = self.allocator.to_device(
             pulse_carriers(self.frequencies, self.grid.z).astype(np.complex64))
-        laser = dict(rel_x0=self.grid.x[0] - self.laser[0], rel_y0=self.grid.y[0] - self.laser[1],
-                     sx=self.geometry.spacing[1], sy=self.geometry.spacing[0])
         for p0, p1 in self.batches:
             total.fill(0)
             for g, (g0, g1) in enumerate(self.groups):
                 phat = spectra.group(g)
-                for f_index in range(g0, g1):
-                    frame = self._frame(frames, phat, p0, f_index, f_index - g0)
+                for j in range(g0, g1):
+                    f_index = j % nf
+                    frame = self._frame(frames, phat, p0, f_index, j - g0)
                     self.program.accumulate_frequency(
                         self.batch * ny * nx, acc=total, frame=frame, carrier=carriers,
                         zs=self.zs, f_index=f_index, p0=p0, planes=self.layout.planes,
-                        freq=self.frequencies.values[f_index], batch=self.batch, **laser,
-                        **self._crop())
+                        freq=self.frequencies.values[f_index], batch=self.batch,
+                        **self._illumination(j // nf), **self._crop())
             self.program.batch_magnitude((p1 - p0) * ny * nx, volume=planes, acc=total, p0=0,
                                          valid=p1 - p0, ny=ny, nx=nx)
             yield p0, p1
+
+    def _illumination(self, laser: int) -> dict:
+        """Where laser ``laser`` sits relative to the voxels (``illuminate`` 0: confocal, no
+        illumination term)."""
+        spacing = dict(sx=self.geometry.spacing[1], sy=self.geometry.spacing[0])
+        if self.lasers is None:
+            return dict(rel_x0=0.0, rel_y0=0.0, illuminate=0, **spacing)
+        point = self.lasers[laser]
+        return dict(rel_x0=self.grid.x[0] - point[0], rel_y0=self.grid.y[0] - point[1],
+                    illuminate=1, **spacing)
 
     def _crop(self) -> dict:
         """Where the voxels sit in an inverse-FFT frame: sizes and offset, samples."""
@@ -157,8 +174,8 @@ class OpenCLPropagator:
                     ox=self.geometry.crop[1])
 
     def _frame(self, frames, phat, p0: int, f_index: int, in_group: int):
-        """The inverse-FFT frame of the batch from plane p0 at frequency ``f_index`` (held at
-        ``in_group`` in ``phat``)."""
+        """The inverse-FFT frame of the batch from plane p0 at frequency ``f_index`` for the
+        field held at ``in_group`` in ``phat``."""
         spectra, frame = frames
         c = self.computations
         p0, f, fg = np.int32(p0), np.int32(f_index), np.int32(in_group)
@@ -167,11 +184,11 @@ class OpenCLPropagator:
             return frame
         if self.storage == "asm":
             c.inverse(output=frame, zs=self.zs, phat=phat, p0=p0, fg=fg, inverse=1,
-                      inv_lam=np.float32(self.frequencies.values[f_index]))
+                      inv_lam=np.float32(self.frequencies.kernel_values[f_index]))
             return frame
         if self.storage == "fly":
             c.forward(spectra=spectra, zs=self.zs, p0=p0, phat=phat, f=fg, inverse=0,
-                      inv_lam=np.float32(self.frequencies.values[f_index]))
+                      inv_lam=np.float32(self.frequencies.kernel_values[f_index]))
         else:
             c.forward(spectra=spectra, bank=self.bank[f_index], p0=p0, phat=phat, f=fg, inverse=0)
         c.inverse(output=frame, input=spectra, inverse=1)
