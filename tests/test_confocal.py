@@ -185,3 +185,11 @@ def test_z_auto_finds_a_confocal_point_from_its_light(confocal_32):
     depths = depth_planes(confocal_32, z_auto=True)
     assert depths[0] <= POINT[2] <= depths[-1]
     assert depths[0] > 0.25  # from the first light at 2z, not the wall
+
+
+def test_confocal_auto_sampling_keeps_the_kernels_half_wavelength(confocal_32, device):
+    """The confocal field varies on the wall at 2f: auto sampling may coarsen to λ/4 only."""
+    recon = reconstruct(confocal_32, "rsd", cycles=4, sampling="auto", device=device)
+    band_edge = recon.frequencies.max() * 2  # the kernels' highest frequency
+    assert max(recon.spacing) <= 1 / (2 * band_edge) * (1 + 1e-9)
+    assert np.all(voxel_error(recon, POINT) <= 1)
