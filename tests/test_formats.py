@@ -555,3 +555,62 @@ def test_info_says_what_a_file_holds(tmp_path, capsys):
     info = json.loads(capsys.readouterr().out)
     assert info["confocal"] and info["lasers"] == 0
     assert info["bin_width_ps"] == pytest.approx(32) and info["spacing_m"]["x"] == 0.5
+
+
+# --- confocal and multi-laser files reconstruct their points ------------------------------------
+
+def confocal_files(tmp_path):
+    """(name, path, geometry) of the confocal formats, each holding the analytic capture."""
+    x, y = axes()
+    H = analytic_H(x, y, None)
+    grid = grid_xy3(x, y)
+    listed = grid.transpose(1, 0, 2).reshape(-1, 3)
+    files = [("tal T_Sx_Sy", write_tal(tmp_path / "c.hdf5", H.transpose(0, 2, 1), "T_Sx_Sy",
+                                       grid, grid), {}),
+             ("tal T_Si", write_tal(tmp_path / "l.hdf5", H.reshape(len(H), -1), "T_Si", listed,
+                                    listed), {})]
+    devices_H = analytic_H(x, y, None, DEVICES)
+    for reverse in (False, True):
+        files.append((f"Z-NLOS 5-D {'spatial' if reverse else 'channels'} first",
+                      write_znlos(tmp_path / f"z{reverse}.hdf5", [devices_H], x, y, None,
+                                  devices=DEVICES, reverse=reverse), {}))
+    xf, yf = axes(N, N)
+    square = analytic_H(xf, yf, None)
+    shifts = np.arange(N * N).reshape(N, N) % 5
+    meas = np.zeros((N, N, len(square) + 5), np.float32)
+    for iy in range(N):
+        for ix in range(N):
+            meas[iy, ix, shifts[iy, ix]:shifts[iy, ix] + len(square)] = square[:, iy, ix]
+    for version in MAT_VERSIONS:
+        files.append((f"f-k {version}", save(tmp_path / f"fk{version}.mat", {
+            "meas": meas, "tofgrid": (shifts + 0.5) * DT / C * 1e12}, version),
+            {"wall_size": WALL, "bin_width": DT}))
+    return files
+
+
+def test_every_confocal_format_reconstructs_its_points_at_their_places(tmp_path):
+    for name, path, geometry in confocal_files(tmp_path):
+        capture = read_capture(path, **geometry)
+        assert capture.confocal, name
+        focuses_on_both_points(capture)
+
+
+def test_every_multi_laser_format_reconstructs_its_points_at_their_places(tmp_path):
+    x, y = axes()
+    n_bins = 200
+    lasers = np.array(LASERS).reshape(2, 2, 3)
+    Hs = [analytic_H(x, y, laser, n_bins=n_bins) for laser in lasers.reshape(-1, 3)]
+    laser_grid = lasers.transpose(1, 0, 2)  # [lx, ly] with x along lx
+    H5 = np.stack([np.stack([Hs[2 * j + i].transpose(0, 2, 1) for j in range(2)], 1)
+                   for i in range(2)], 1)
+    listed = grid_xy3(x, y).transpose(1, 0, 2).reshape(-1, 3)
+    H3 = np.stack([H.reshape(n_bins, -1) for H in Hs], 1)
+    device_Hs = [analytic_H(x, y, laser, DEVICES, n_bins=n_bins) for laser in lasers.reshape(-1, 3)]
+    paths = [write_tal(tmp_path / "e.hdf5", H5, "T_Lx_Ly_Sx_Sy", grid_xy3(x, y), laser_grid),
+             write_tal(tmp_path / "l.hdf5", H3, "T_Li_Si", listed, lasers.reshape(-1, 3))]
+    paths += [write_znlos(tmp_path / f"z{r}.hdf5", device_Hs, x, y, lasers, devices=DEVICES,
+                          reverse=r) for r in (False, True)]
+    for path in paths:
+        multi = read_capture(path)
+        assert isinstance(multi, MultiLaserCapture) and len(multi) == 4
+        focuses_on_both_points(multi)

@@ -136,7 +136,7 @@ def first_returns(H, k0: int, k1: int, shape) -> dict:
     for a, b, block in _blocks(H, k0, k1, shape):
         k = np.arange(a, b)[:, None, None]
         before = k < (start - GUARD_BINS)[None]
-        sums += np.where(before, block, 0.0).sum(axis=0)
+        sums += np.where(before, block, np.float32(0)).sum(axis=0, dtype=np.float64)
         counts += before.sum(axis=0)
         level = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
         threshold = level + FALL * (peak - level)
@@ -145,7 +145,7 @@ def first_returns(H, k0: int, k1: int, shape) -> dict:
         end[found] = a + np.argmax(fallen, axis=0)[found]
         open_ &= ~found
         later = (k >= end[None]) & ~open_[None] & lit[None]
-        after += np.where(later, block, 0.0).sum(axis=0)
+        after += np.where(later, block, np.float32(0)).sum(axis=0, dtype=np.float64)
         after_counts += later.sum(axis=0)
     known = counts >= MIN_BINS
     background = None  # no point has bins before its first return: nothing to measure
