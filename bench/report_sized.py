@@ -13,7 +13,8 @@ from .common import clean
 PULSE_GOAL_TAL = 5.0  # × faster per plane than tal.pf_dev
 SINGLE_GOAL = 3.0  # × faster end to end (RSD, auto against native)
 RMSE_GOAL = 0.02
-COLOURS = {"RSD": "black", "sZP": "tab:orange", "bZP": "tab:red", "2-bit PZP": "tab:blue"}
+COLOURS = {"RSD": "black", "sZP": "tab:orange", "bZP": "tab:red", "2-bit PZP": "tab:blue",
+           "RSD (VkFFT)": "tab:purple"}
 
 
 def mib(n) -> str:
@@ -70,15 +71,17 @@ def single_lines(single: dict) -> list[str]:
                    f"{r['fft_shape'][1]}² | {r['timings_s']['total']:.1f} | "
                    f"{r['timings_s']['propagation']:.1f} | {speed} | {r['focus_rmse']:.4f} | "
                    f"{r['volume_rmse']:.4f} |")
-    rsd = next((r for r in single["runs"] if r["name"] == "RSD auto"), None)
-    if rsd is not None and "speedup_total" in rsd:
-        native = next(r for r in single["runs"] if r["name"] == "RSD native")
+    for lens in ("RSD", "RSD (VkFFT)"):
+        rsd = next((r for r in single["runs"] if r["name"] == f"{lens} auto"), None)
+        if rsd is None or "speedup_total" not in rsd:
+            continue
+        native = next(r for r in single["runs"] if r["name"] == f"{lens} native")
         error = rsd["focus_rmse"]
         met = rsd["speedup_total"] >= SINGLE_GOAL and error <= RMSE_GOAL
-        out += ["", f"RSD auto: {rsd['speedup_total']:.2f}× end to end "
-                f"({native['timings_s']['total']:.1f} s → {rsd['timings_s']['total']:.1f} s), "
-                f"focus RMSE {error:.4f} — goal ≥ {SINGLE_GOAL:g}× at ≤ {RMSE_GOAL}: "
-                f"**{'met' if met else 'not met'}**."]
+        out += ["", f"{lens} auto: {rsd['speedup_total']:.2f}× end to end "
+                f"({native['timings_s']['total']:.1f} s → {rsd['timings_s']['total']:.1f} s; "
+                f"propagation {rsd['speedup_propagation']:.2f}×), focus RMSE {error:.4f} — goal "
+                f"≥ {SINGLE_GOAL:g}× at ≤ {RMSE_GOAL}: **{'met' if met else 'not met'}**."]
     return out
 
 

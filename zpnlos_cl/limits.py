@@ -26,6 +26,14 @@ over its peak, and the correlation of the letter's focus plane with its ground-t
   0.13 m (3-bit), 0.07 m (4-bit) on a 2 m wall at 4Δ. The same ρ moves the edge out as λ → 2Δ
   (bZP: 0.85 m at 2Δ), where the point at 0.3 m measured 2.7× (bZP) and 2.2× (2-bit) the artifact
   of its far-plane value, while RSD, sZP and trimmed RSD stay clean down to 2Δ (no warning).
+* **Coarser propagation lattices** (``sampling``, :mod:`zpnlos_cl.sampling`). On a lattice of
+  spacing s the same rule holds with s for Δ: harmonic n aliases where n·sinθ > λ/(2s), so a
+  lattice twice as coarse moves every edge above out (λ/(2nΔ) halves). The fundamental itself
+  aliases nowhere while s ≤ λ/2 (RSD, sZP, trimmed RSD: their limit is the field's). A
+  quantised lens is alias-free on s ≤ λ/(2 n sinθ_max) (:func:`alias_free_spacing`, sinθ_max
+  the largest between a wall sample and a voxel); ``sampling="auto"`` never goes past it, and
+  the warnings below are computed with the propagation spacing, so a coarser lattice given by
+  hand is warned about where it makes the harmonics alias.
 * **FZP everywhere.** FZP = (1 + bZP)/2: its constant half adds the sum of the field over the
   whole wall, one complex number, to every voxel of every plane. Its letter images correlated
   with the ground truth between −0.58 and +0.27 in every sweep; bZP has the same memory.

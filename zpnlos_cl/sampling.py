@@ -75,7 +75,7 @@ def parse_sampling(value) -> str | float:
 
 def lattice(capture, target: float | None, mode: str) -> Sampling:
     """The lattice of spacing at most ``target`` metres (None: the capture's) over the capture's
-    wall: N' = ceil(N·Δ / target) per axis (never more than N·2^k finer, never fewer than 1)."""
+    wall: N' = ceil(N·Δ / target) samples per axis (at least 1), spacing N·Δ / N'."""
     shape, spacing = [], []
     for n, delta in zip(capture.shape, capture.spacing):
         if target is None or n == 1:

@@ -46,9 +46,19 @@ FOCUS_Z = 1.0
 SINGLE_Z = (0.5, 1.5)
 REGION = (-0.5, 0.5)  # m: half of the 2 m wall's width, centred
 SINGLE_LENSES = ({"lens": "rsd"}, {"lens": "szp"}, {"lens": "bzp"}, {"lens": "pzp", "bits": 2})
+VKFFT_LENSES = ({"lens": "rsd", "fft": "vkfft"},)  # the same pair on VkFFT, where installed
 TAL_PYTHON = Path("/tmp/tal-venv/bin/python")
 TAL_HOME = Path("/tmp/tal-home")
 TAL_PLANES = 2
+
+
+def has_vkfft() -> bool:
+    """Whether the optional VkFFT library (``fft="vkfft"``) is installed."""
+    try:
+        import pyvkfft.opencl  # noqa: F401
+    except Exception:  # missing, or built without OpenCL
+        return False
+    return True
 
 
 def has_sized_frequencies() -> bool:
@@ -95,7 +105,8 @@ def record(name: str, recon, reference=None, z: float = FOCUS_Z, **extra) -> dic
     """The numbers of one run."""
     t = recon.timings
     planes = len(recon.z)
-    out = {"name": name, "lens": recon.lens.label, "storage": recon.storage,
+    out = {"name": name, "lens": recon.lens.label + (" (VkFFT)" if recon.fft == "vkfft" else ""),
+           "fft": recon.fft, "storage": recon.storage,
            "sampling": recon.sampling, "spacing_m": list(recon.spacing),
            "field_shape": list(recon.field_shape), "voxels": list(recon.volume.shape),
            "frequencies": len(recon.frequencies), "fft_shape": list(recon.fft_shape),
@@ -121,6 +132,10 @@ def run_pulse(capture, planes: int, tal: bool) -> dict:
                 ("sized frequencies + auto", dict(volume, storage="fly", sampling="auto")),
                 ("sized frequencies + asm", dict(volume, storage="asm")),
                 ("sized frequencies + auto + asm", dict(volume, storage="asm", sampling="auto"))]
+    if has_vkfft():
+        variants += [("sized frequencies + asm, VkFFT", dict(volume, storage="asm", fft="vkfft")),
+                     ("sized frequencies + auto + asm, VkFFT",
+                      dict(volume, storage="asm", sampling="auto", fft="vkfft"))]
     for name, options in variants:
         if not volume and "sized frequencies" in name:
             name = name.replace("sized frequencies", "window frequencies")
@@ -191,11 +206,11 @@ def without_lens(options: dict) -> dict:
 def run_single(capture, planes: int) -> dict:
     depths = np.linspace(*SINGLE_Z, planes)
     runs, reference = [], None
-    for options in SINGLE_LENSES:
+    for options in SINGLE_LENSES + (VKFFT_LENSES if has_vkfft() else ()):
         native = timed(capture, options["lens"], depths, **without_lens(options))
         if reference is None:
             reference = native
-        label = native.lens.label
+        label = native.lens.label + (" (VkFFT)" if options.get("fft") == "vkfft" else "")
         log(f"single: {label} native {native.timings['total']:.1f} s")
         runs.append(record(f"{label} native", native, reference,
                            volume_rmse=volume_rmse(native, reference), model="native"))
