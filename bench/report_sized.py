@@ -137,11 +137,11 @@ def chart_sized(results: dict, out: Path) -> None:
     left.set_title(f"{results['meta']['wall']}², {results['single']['planes']} planes")
     left.legend(fontsize=7)
     pulse = results["pulse"]
-    for r in pulse["runs"]:
-        right.scatter(r["propagation_per_plane_s"], r["focus_rmse"], s=60)
-        right.annotate(f"{r['name']} ({r['storage']}, {r['frequencies']} f)",
-                       (r["propagation_per_plane_s"], r["focus_rmse"]), fontsize=7,
-                       xytext=(4, 4), textcoords="offset points")
+    markers = "osD^v<>PX*"
+    for i, r in enumerate(pulse["runs"]):
+        right.scatter(r["propagation_per_plane_s"], r["focus_rmse"], s=60,
+                      marker=markers[i % len(markers)],
+                      label=f"{r['name']} ({r['storage']}, {r['frequencies']} f)")
     tal = pulse.get("tal", {}).get("per_plane_s")
     if tal:
         right.axvline(tal, color="k", ls="--", label=f"tal.pf_dev {tal:.2f} s")
@@ -151,7 +151,8 @@ def chart_sized(results: dict, out: Path) -> None:
     right.set_ylabel("focus-plane RMSE vs default")
     right.set_title("RSD pulse, 0.8–1.2 m")
     right.set_xlim(left=0)
-    right.legend(fontsize=7)
+    right.set_ylim(bottom=-0.001, top=max(RMSE_GOAL * 1.2, max(r["focus_rmse"] for r in pulse["runs"])))
+    right.legend(fontsize=6, loc="center right")
     figure.tight_layout()
     save(figure, out / "sized_speed_accuracy.png")
 
