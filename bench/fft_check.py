@@ -1,6 +1,6 @@
 """The FFT check: how close each reconstruction comes to the FFT floor of the device at hand.
 
-    python -m bench.fft_check --out DIR [--planes 256] [--pulse-planes 8] [--wall-points 256]
+    python -m bench.fft_check --out DIR [--planes 256] [--pulse-planes 4] [--wall-points 256]
     bench/gpu_check.sh [DIR]              # the same, from a checkout, on the default device
 
 One run, one device (the default: ``PYOPENCL_CTX``, else the first GPU, else PoCL's CPU device):
@@ -9,11 +9,12 @@ One run, one device (the default: ``PYOPENCL_CTX``, else the first GPU, else PoC
    batches as the reconstruction runs them, for reikna and VkFFT (when pyvkfft is installed and
    passes its self-check), and of NumPy's complex128 FFT (the NumPy path's);
 2. single frequency (λ = 4Δ), 256² wall, ``--planes`` planes 0.5–1.5 m: RSD (``fly`` and
-   ``asm``), bZP and the 2-bit phase zone plate (``fly``), each FFT library and the NumPy path:
+   ``asm``), bZP and the 2-bit phase zone plate (``fly``), each FFT library and the NumPy path
+   run back to back (so that a shared machine's load changes little between them), best of two:
    propagation and total time, the FFT floor (the transforms the plan runs × the per-FFT time),
    and the RMSE of each volume against the OpenCL reikna RSD ``fly`` one;
-3. a 6-cycle pulse, same wall, ``--pulse-planes`` planes 0.8–1.2 m, the same lenses and paths:
-   time per plane.
+3. a 6-cycle pulse, same wall, ``--pulse-planes`` planes 0.8–1.2 m, the same lenses and paths
+   (once each): time per plane.
 
 Writes ``fft_check.json`` and ``fft_check.md`` (tables, the ratios of the issue's targets) to
 ``--out`` and prints the tables.
@@ -120,26 +121,34 @@ def measure(planes: int, pulse_planes: int, wall_points: int) -> dict:
     print(f"device: {device.name}")
     capture = point_capture(POINTS, wall_points=wall_points, wall_size=WALL_SIZE_M)
     frame = (next_pow2(2 * wall_points - 1),) * 2
-    ffts = per_fft_seconds(device, frame, batch=max(1, (32 * 2**20) // (frame[0] * frame[1] * 8)))
+    batch = max(1, (32 * 2**20) // (frame[0] * frame[1] * 8))  # the frames of a CPU's batch
+    ffts = per_fft_seconds(device, frame, batch)
     print("per-FFT ms: " + ", ".join(f"{k} {v * 1e3:.2f}" for k, v in ffts.items()))
     rows = []
-    for mode, depths, cycles in (("single", np.linspace(0.5, 1.5, planes), 0.0),
-                                 ("pulse", np.linspace(0.8, 1.2, pulse_planes), CYCLES)):
+    for mode, depths, cycles, repeat in (("single", np.linspace(0.5, 1.5, planes), 0.0, 2),
+                                         ("pulse", np.linspace(0.8, 1.2, pulse_planes), CYCLES, 1)):
         reference = None
-        for label, options in paths(device):
-            for name, storage in CASES:
-                lens = lens_of(name)
-                result = run_case(capture, lens, storage, options, depths, cycles)
+        for name, storage in CASES:  # the paths of one case back to back: the same load
+            lens = lens_of(name)
+            case_ffts = per_fft_seconds(device, frame, batch)  # the floor under the same load
+            for label, options in paths(device):
+                runs = [run_case(capture, lens, storage, options, depths, cycles)
+                        for _ in range(repeat)]
+                result = min(runs, key=lambda r: r["propagation_s"])  # best of `repeat`
                 recon = result.pop("recon")
                 if reference is None:
                     reference = recon.volume  # OpenCL reikna RSD fly comes first
                 count = fft_count(lens, storage, len(depths), result["frequencies"], label)
-                floor = count * ffts[label]
+                floor = count * case_ffts[label]
                 row = {"mode": mode, "path": label, "lens": lens.label, "storage": storage,
-                       "planes": len(depths), **result, "ffts": count, "fft_floor_s": floor,
+                       "planes": len(depths), "repeats": repeat, **result, "ffts": count,
+                       "per_fft_s": case_ffts[label],
+                       "fft_floor_s": floor,
                        "propagation_over_floor": result["propagation_s"] / floor,
                        "per_plane_s": result["propagation_s"] / len(depths),
                        "rmse_vs_rsd_fly": rmse(recon.volume, reference)}
+                for other in runs:
+                    other.pop("recon", None)
                 rows.append(row)
                 print(f"{mode:<7}{label:<8}{lens.label:<11}{storage:<6} "
                       f"propagation {row['propagation_s']:8.2f} s  floor {floor:7.2f} s  "
@@ -183,7 +192,8 @@ def markdown(result: dict) -> str:
              f"{result['frame'][0]}², three point reflectors; single frequency λ = 4Δ and a "
              f"{result['cycles']}-cycle pulse. Times are propagation seconds (the phasor field "
              "and compilation excluded); the floor is the transforms the plan runs times the "
-             "per-FFT time of its library; RMSE against the OpenCL reikna RSD `fly` volume.", "",
+             "per-FFT time of its library, measured again before each case (the paths of a case "
+             "run back to back); RMSE against the OpenCL reikna RSD `fly` volume.", "",
              "Per FFT (one frame): " + ", ".join(
                  f"{k} {v * 1e3:.2f} ms" for k, v in result["per_fft_s"].items())
              + " (NumPy: complex128, one core)", "",
@@ -203,7 +213,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", "-o", required=True, help="folder for fft_check.json and .md")
     parser.add_argument("--planes", type=int, default=256, help="single-frequency planes")
-    parser.add_argument("--pulse-planes", type=int, default=8, help="pulse planes")
+    parser.add_argument("--pulse-planes", type=int, default=4, help="pulse planes")
     parser.add_argument("--wall-points", type=int, default=256)
     args = parser.parse_args(argv)
     start = time.perf_counter()

@@ -5,7 +5,7 @@
 # FFT library and the NumPy path, against the FFT floor. Under 5 minutes on a current GPU, under
 # 20 on a 2-core CPU.
 #
-#   bench/gpu_check.sh [OUT_DIR] [--planes 256] [--pulse-planes 8] [--wall-points 256]
+#   bench/gpu_check.sh [OUT_DIR] [--planes 256] [--pulse-planes 4] [--wall-points 256]
 #
 # OUT_DIR defaults to bench/results/fft-check-<host>/. PYTHON picks the interpreter (default:
 # .venv/bin/python of the checkout if there is one, else python3).

@@ -70,10 +70,11 @@ inline float2 rsd_transfer(int my, int mx, int fy, int fx, int cy, int cx, float
     float qx = (float)(2 * mx < fx ? mx : mx - fx) / ((float)fx * sx);
     float f2 = qx * qx + qy * qy;
     float s2 = inv_lam * inv_lam - f2;
-    float s = sqrt(fmax(s2, 0.0f));
+    if (!(s2 > 0.0f))  // evanescent: most of the frame at lambda = 4 delta, done early
+        return (float2)(0.0f, 0.0f);
+    float s = sqrt(s2);
     float ox = qx * z, oy = qy * z;  // the stationary offset times s: on the lattice or zero
-    if (!(s2 > 0.0f) || ox < -reach.z * s || ox > reach.w * s || oy < -reach.x * s
-        || oy > reach.y * s)
+    if (ox < -reach.z * s || ox > reach.w * s || oy < -reach.x * s || oy > reach.y * s)
         return (float2)(0.0f, 0.0f);
     float turns = z * f2 / (s + inv_lam);
     turns -= floor(turns);

@@ -365,9 +365,9 @@ class RsdTransfer:
         self.where = np.flatnonzero(s2 > 0)
         fy, fx, s2 = fy.reshape(-1)[self.where], fx.reshape(-1)[self.where], s2.reshape(-1)[self.where]
         s32 = np.sqrt(s2)
-        self.abs_fx, self.abs_fy = np.abs(fx), np.abs(fy)
-        self.reach_s_x = np.where(fx < 0, f32(reach_x[0]), f32(reach_x[1])) * s32
-        self.reach_s_y = np.where(fy < 0, f32(reach_y[0]), f32(reach_y[1])) * s32
+        self.fx, self.fy = fx, fy
+        self.low_x, self.high_x = -f32(reach_x[0]) * s32, f32(reach_x[1]) * s32
+        self.low_y, self.high_y = -f32(reach_y[0]) * s32, f32(reach_y[1]) * s32
         fy, fx = fy.astype(np.float64), fx.astype(np.float64)
         inv_lam = 1.0 / wavelength
         f2 = fx * fx + fy * fy
@@ -381,7 +381,9 @@ class RsdTransfer:
     def band(self, z: float) -> np.ndarray:
         """Which of the propagating frequencies plane z keeps (:func:`rsd_band`), boolean."""
         z32 = np.float32(z)
-        return (self.abs_fx * z32 <= self.reach_s_x) & (self.abs_fy * z32 <= self.reach_s_y)
+        ox, oy = self.fx * z32, self.fy * z32
+        return ((ox >= self.low_x) & (ox <= self.high_x) & (oy >= self.low_y)
+                & (oy <= self.high_y))
 
     def __call__(self, z: float) -> np.ndarray:
         keep = self.band(z)
