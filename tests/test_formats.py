@@ -614,3 +614,20 @@ def test_every_multi_laser_format_reconstructs_its_points_at_their_places(tmp_pa
         multi = read_capture(path)
         assert isinstance(multi, MultiLaserCapture) and len(multi) == 4
         focuses_on_both_points(multi)
+
+
+def test_info_piped_into_a_reader_that_stops_early_is_not_a_bug(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import zpnlos_cl
+
+    env = dict(os.environ, PYTHONPATH=str(Path(zpnlos_cl.__file__).resolve().parent.parent))
+    x, y = axes()
+    path = write_tal(tmp_path / "a.hdf5", analytic_H(x, y, (0, 0, 0)).transpose(0, 2, 1),
+                     "T_Sx_Sy", grid_xy3(x, y), np.zeros((1, 1, 3)))
+    run = subprocess.run(f"'{sys.executable}' -m zpnlos_cl info '{path}' | head -c 1",
+                         shell=True, capture_output=True, text=True, env=env, timeout=120)
+    assert "bug" not in run.stderr and "Traceback" not in run.stderr

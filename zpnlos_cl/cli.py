@@ -769,6 +769,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"zpnlos {args.command}: interrupted; no partial output was kept\n")
         return 130
+    except BrokenPipeError:  # the reader of our output went away (zpnlos info FILE | head)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except Exception:  # noqa: BLE001 - a bug: show it and ask for a report
         traceback.print_exc()
         sys.stderr.write(f"zpnlos {args.command}: {BUG_REPORT}\n")
