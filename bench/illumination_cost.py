@@ -13,6 +13,8 @@ default OpenCL device with ``fly`` storage at the same planes:
 * ``L lasers``: L laser points on the wall combined coherently (one propagation per laser), and
   the time and memory of reconstructing laser 0 alone from the same capture.
 
+Each row is printed as soon as it is measured.
+
 Reported per case: the median total seconds over ``--repeats`` (after one warm-up run that
 compiles), the propagation seconds, the time against the single-laser run, and the device bytes
 held at the peak (measured) and planned. Single frequency and a 4-cycle pulse.
@@ -46,11 +48,21 @@ def timed(capture, depths, cycles, repeats, device, **options):
     return {"total_s": statistics.median(r.timings["total"] for r in runs),
             "propagation_s": statistics.median(r.timings["propagation"] for r in runs),
             "allocated_bytes": max(r.allocated_bytes for r in runs),
-            "planned_bytes": runs[0].planned_bytes, "fields": len(r.frequencies) * max(
+            "planned_bytes": runs[0].planned_bytes, "fields": len(runs[0].frequencies) * max(
                 1, len(runs[0].lasers))}
 
 
-def measure(wall: int, planes: int, repeats: int) -> list[dict]:
+HEADER = (f"{'case':<28}{'cycles':>7}{'fields':>7}{'total s':>9}{'prop. s':>9}{'× laser':>9}"
+          f"{'MiB':>8}{'× laser':>9}")
+
+
+def line(r: dict) -> str:
+    return (f"{r['case']:<28}{r['cycles']:>7g}{r['fields']:>7}{r['total_s']:>9.2f}"
+            f"{r['propagation_s']:>9.2f}{r['time_vs_laser']:>9.2f}"
+            f"{r['allocated_bytes'] / 2**20:>8.1f}{r['memory_vs_laser']:>9.2f}")
+
+
+def measure(wall: int, planes: int, repeats: int, pulses=(0, 4), show=None) -> list[dict]:
     import numpy as np
 
     from zpnlos_cl import point_capture
@@ -62,19 +74,27 @@ def measure(wall: int, planes: int, repeats: int) -> list[dict]:
     laser = point_capture([POINT], **options)
     confocal = point_capture([POINT], confocal=True, **options)
     rows = []
-    for cycles in (0, 4):
-        base = timed(laser, depths, cycles, repeats, device)
-        cases = [("laser", base), ("confocal", timed(confocal, depths, cycles, repeats, device))]
+    for cycles in pulses:
+        base = None
+
+        def case(name, capture, **extra):
+            nonlocal base
+            result = timed(capture, depths, cycles, repeats, device, **extra)
+            base = base or result
+            row = {"case": name, "cycles": cycles, "wall": wall, "planes": planes,
+                   "device": device.name, **result,
+                   "time_vs_laser": result["total_s"] / base["total_s"],
+                   "memory_vs_laser": result["allocated_bytes"] / base["allocated_bytes"]}
+            rows.append(row)
+            if show is not None:
+                show(row)
+
+        case("laser", laser)
+        case("confocal", confocal)
         for count, spots in LASER_SETS.items():
             multi = point_capture([POINT], lasers=spots, **options)
-            cases.append((f"{count} lasers", timed(multi, depths, cycles, repeats, device)))
-            cases.append((f"{count} lasers, laser 0 alone",
-                          timed(multi, depths, cycles, repeats, device, laser=0)))
-        for name, result in cases:
-            rows.append({"case": name, "cycles": cycles, "wall": wall, "planes": planes,
-                         "device": device.name, **result,
-                         "time_vs_laser": result["total_s"] / base["total_s"],
-                         "memory_vs_laser": result["allocated_bytes"] / base["allocated_bytes"]})
+            case(f"{count} lasers", multi)
+            case(f"{count} lasers, laser 0 alone", multi, laser=0)
     return rows
 
 
@@ -83,15 +103,13 @@ def main(argv=None) -> int:
     parser.add_argument("--wall", type=int, default=128)
     parser.add_argument("--planes", type=int, default=64)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--cycles", type=float, nargs="+", default=[0, 4],
+                        help="pulse lengths to measure (0: single frequency)")
     parser.add_argument("--json", default=None, help="also write the rows to this file")
     args = parser.parse_args(argv)
-    rows = measure(args.wall, args.planes, args.repeats)
-    print(f"{'case':<28}{'cycles':>7}{'fields':>7}{'total s':>9}{'prop. s':>9}{'× laser':>9}"
-          f"{'MiB':>8}{'× laser':>9}")
-    for r in rows:
-        print(f"{r['case']:<28}{r['cycles']:>7g}{r['fields']:>7}{r['total_s']:>9.2f}"
-              f"{r['propagation_s']:>9.2f}{r['time_vs_laser']:>9.2f}"
-              f"{r['allocated_bytes'] / 2**20:>8.1f}{r['memory_vs_laser']:>9.2f}")
+    print(HEADER, flush=True)
+    rows = measure(args.wall, args.planes, args.repeats, args.cycles,
+                   show=lambda row: print(line(row), flush=True))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
     return 0

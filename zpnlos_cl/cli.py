@@ -405,12 +405,17 @@ def cmd_plan(args) -> int:
     report = {"device": chosen.engine.device_name,
               "budget_bytes": None if budget is None else parse_size(budget),
               "planes": len(chosen.grid.z), "frequencies": len(chosen.frequencies),
+              "confocal": bool(getattr(chosen.capture, "confocal", False)),
+              "lasers": len(getattr(chosen.capture, "captures", [None])),
               "fft_shape": list(chosen.geometry.fft_shape), "rows": rows, "pick": pick}
     if args.json:
         print_json(report)
         return 0 if pick else EXIT_USAGE
     print(f"{capture.shape[1]}x{capture.shape[0]} wall, {report['planes']} planes, "
-          f"{report['frequencies']} frequencies, FFT frame {chosen.geometry.fft_shape[1]}x"
+          f"{report['frequencies']} frequencies"
+          + (", confocal" if report["confocal"] else
+             f" × {report['lasers']} lasers" if report["lasers"] > 1 else "")
+          + f", FFT frame {chosen.geometry.fft_shape[1]}x"
           f"{chosen.geometry.fft_shape[0]}, on {report['device']}"
           + ("" if budget is None else f", budget {human_bytes(report['budget_bytes'])}"))
     print(f"{'lens':<14}{'storage':<10}{'device memory':>15}{'bank':>12}{'batch':>7}"
