@@ -1,6 +1,6 @@
 """What confocal and multi-laser reconstructions cost against a single-laser one of the same wall.
 
-    python bench/illumination_cost.py                      # 128² wall, 64 planes, 3 repeats
+    python bench/illumination_cost.py                      # 128² wall, 32 planes, 1 repeat
     python bench/illumination_cost.py --wall 64 --planes 32 --repeats 3 --json out.json
 
 One point reflector in front of a 2 m wall (point_capture, analytic), reconstructed on the
@@ -101,8 +101,8 @@ def measure(wall: int, planes: int, repeats: int, pulses=(0, 4), show=None) -> l
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--wall", type=int, default=128)
-    parser.add_argument("--planes", type=int, default=64)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--planes", type=int, default=32)
+    parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--cycles", type=float, nargs="+", default=[0, 4],
                         help="pulse lengths to measure (0: single frequency)")
     parser.add_argument("--json", default=None, help="also write the rows to this file")
