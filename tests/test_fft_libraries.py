@@ -123,3 +123,26 @@ def test_cli_refuses_an_unknown_fft_library(tmp_path):
                     "--backend", "numpy", "--quiet")
     assert_user_error(result, "OpenCL backend only")
     assert not (tmp_path / "r.h5").exists()
+
+
+@needs_vkfft
+def test_vkfft_runs_its_own_smooth_frames_with_the_same_volumes(device):
+    """VkFFT takes 2·3·5-smooth frames (80² for a 40-point wall) where reikna takes powers of two
+    (128²): the linear convolution does not depend on the frame, so the volumes agree to float32
+    precision for every kernel storage; ``asm``, whose band limit is sampled on its frame,
+    agrees within its own accuracy against the sampled kernel."""
+    capture = point_capture([(0.1, -0.05, 0.5)], wall_points=40)
+    for lens in (Lens("rsd"), Lens("bzp")):
+        ours = reconstruct(capture, lens, device=device)
+        theirs = reconstruct(capture, lens, device=device, fft="vkfft")
+        assert ours.fft_shape == (128, 128) and theirs.fft_shape == (80, 80)
+        assert np.abs(theirs.volume - ours.volume).max() <= TOLERANCE * ours.volume.max()
+    fly = reconstruct(capture, "rsd", device=device)
+    reikna_asm = reconstruct(capture, "rsd", storage="asm", device=device)
+    vkfft_asm = reconstruct(capture, "rsd", storage="asm", device=device, fft="vkfft")
+    assert reikna_asm.fft_shape == (128, 128) and vkfft_asm.fft_shape == (80, 80)
+    for result in (reikna_asm, vkfft_asm):
+        error = np.abs(result.volume - fly.volume).max() / fly.volume.max()
+        assert error <= 5e-2
+    assert np.unravel_index(vkfft_asm.volume.argmax(), fly.volume.shape) == np.unravel_index(
+        fly.volume.argmax(), fly.volume.shape)

@@ -284,9 +284,14 @@ def choose_laser(capture, laser: int | None):
 
 def frame_size(engine, storage: str):
     """The FFT frame sizes of a reconstruction: the backend's fast sizes, except for ``asm``,
-    whose band-limited transfer function depends on the frame it is sampled on: there every
-    backend takes the same frame (the smallest power of two ≥ 2N − 1), so they agree."""
-    return next_power_of_two if storage == "asm" else engine.fast_fft_size
+    whose band-limited transfer function depends on the frame it is sampled on: there the NumPy
+    and reikna paths take the same frame (the smallest power of two ≥ N + M − 1), so they agree;
+    ``fft="vkfft"`` keeps its own fast (2·3·5-smooth) frame, which is the same power of two
+    wherever that is the smallest smooth size (every 2^k-point wall with M = N) and otherwise
+    differs from the others' ``asm`` by the band limit's sampling (tested)."""
+    if storage == "asm" and getattr(engine, "fft", "reikna") != "vkfft":
+        return next_power_of_two
+    return engine.fast_fft_size
 
 
 def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None,

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ...budget import Plan, choose
 from ...captures import laser_points
-from ...geometry import next_power_of_two
+from ...geometry import next_power_of_two, next_smooth
 from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
 from .propagator import OpenCLPropagator
@@ -49,9 +49,12 @@ class OpenCLBackend:
         self.allocator = Allocator(ocl_api().Thread(device.queue))
 
     def fast_fft_size(self, n: int) -> int:
-        """reikna's fast sizes: powers of two (others use Bluestein, 4–15× slower on PoCL);
-        VkFFT takes the same frames, so that the two libraries compute the same volumes."""
-        return next_power_of_two(n)
+        """The FFT library's fast sizes: for reikna powers of two (others use Bluestein, 4–15×
+        slower on PoCL); for VkFFT 2·3·5-smooth sizes (its radix-3 and -5 kernels: a 384² frame
+        ran about 1.7× faster than 512² here). The linear convolution does not depend on the
+        frame, so ``fly``, ``spatial`` and ``spectral`` volumes are the same with either library;
+        ``asm`` follows its frame (see :func:`zpnlos_cl.reconstruction.frame_size`)."""
+        return next_smooth(n) if self.fft == "vkfft" else next_power_of_two(n)
 
     def plan(self, capture, lens, storage_mode, geometry, frequencies, grid,
              budget: int | None = None, batch_bytes: int | None = None) -> Plan:

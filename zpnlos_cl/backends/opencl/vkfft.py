@@ -25,8 +25,9 @@ from .computations import (BUILD_OPTIONS, Computations, field_fft, identity,
                            types_of)
 
 FFT_LIBRARIES = ("reikna", "vkfft")
-# frames of the self-check: batched, square and not, up to a paper-size frame
-CHECK_SHAPES = ((3, 64, 64), (2, 32, 128), (1, 512, 512))
+# frames of the self-check: batched, square and not, radix 3 and 5 (the smooth frames it is
+# given), up to a paper-size frame
+CHECK_SHAPES = ((3, 64, 64), (2, 32, 128), (2, 48, 80), (1, 384, 384), (1, 512, 512))
 CHECK_TOLERANCE = 1e-5  # largest error over the largest value of NumPy's float64 transform
 INSTALL_HINT = ("pip install '.[vkfft]' (with VKFFT_BACKEND=opencl; it builds against the OpenCL "
                 "headers: apt-get install opencl-headers ocl-icd-opencl-dev)")
