@@ -33,6 +33,7 @@ import numpy as np
 from zpnlos_cl import Lens, point_capture, reconstruct, rmse
 from zpnlos_cl.backends.opencl.vkfft import can_import_pyvkfft, require_vkfft
 from zpnlos_cl.device import get_device
+from zpnlos_cl.geometry import next_power_of_two
 from zpnlos_cl.errors import ZpnlosError
 
 WALL_SIZE_M = 2.0
@@ -120,7 +121,7 @@ def measure(planes: int, pulse_planes: int, wall_points: int) -> dict:
     device = get_device()
     print(f"device: {device.name}")
     capture = point_capture(POINTS, wall_points=wall_points, wall_size=WALL_SIZE_M)
-    frame = (next_pow2(2 * wall_points - 1),) * 2
+    frame = (next_power_of_two(2 * wall_points - 1),) * 2
     batch = max(1, (32 * 2**20) // (frame[0] * frame[1] * 8))  # the frames of a CPU's batch
     ffts = per_fft_seconds(device, frame, batch)
     print("per-FFT ms: " + ", ".join(f"{k} {v * 1e3:.2f}" for k, v in ffts.items()))
@@ -156,10 +157,6 @@ def measure(planes: int, pulse_planes: int, wall_points: int) -> dict:
     return {"device": device.name, "host": platform.node(), "wall_points": wall_points,
             "wall_size_m": WALL_SIZE_M, "frame": list(frame), "per_fft_s": ffts,
             "cycles": CYCLES, "rows": rows, "ratios": ratios(rows)}
-
-
-def next_pow2(n: int) -> int:
-    return 1 << max(0, int(n - 1).bit_length())
 
 
 def ratios(rows: list[dict]) -> dict:

@@ -49,13 +49,6 @@ inline float2 lens_value(int lens, int bits, float dx, float dy, float z, float 
     return code_value(lens, bits, lens_code(lens, bits, zone));
 }
 
-// Whether the sample at integer offset (oy, ox) from the kernel centre is inside the lens's
-// window of (wy, wx) samples (the whole kernel for every lens but the trimmed RSD).
-inline int in_window(int oy, int ox, int wy, int wx)
-{
-    return abs(oy) <= (wy - 1) / 2 && abs(ox) <= (wx - 1) / 2;
-}
-
 // The "asm" storage's transfer function (zpnlos_cl/lenses.py, rsd_transfer): the band-limited
 // angular spectrum of the RSD lens, (i / s) exp(-2 pi i z f^2 / (s + 1/lambda)) / (sy sx) with
 // s = sqrt(1/lambda^2 - f^2), times exp(-2 pi i (my cy / fy + mx cx / fx)) (the kernel centre's

@@ -12,10 +12,10 @@ the non-confocal kernel at λ/2 and no illumination term.
 import numpy as np
 import pytest
 
-from zpnlos_cl import (STORAGES, Capture, Lens, OptionError, depth_planes, peak_position,
+from zpnlos_cl import (Lens, OptionError, depth_planes, peak_position,
                        point_capture, reconstruct)
 from zpnlos_cl.phasor_field import virtual_pulse
-from zpnlos_cl.storage import KERNEL_STORAGES
+from zpnlos_cl.storage import storages_for
 
 POINT = (0.1, -0.05, 0.4)
 LENSES = [Lens("rsd"), Lens("trimmed"), Lens("fzp"), Lens("bzp"), Lens("szp"),
@@ -105,8 +105,8 @@ def test_confocal_fft_convolution_equals_the_direct_sum(device, backend, cycles)
     assert max_error(single_path, direct) > 100 * TOLERANCE
 
 
-@pytest.mark.parametrize("lens, storage", [(lens, storage) for lens in LENSES for storage in STORAGES
-                                           if storage in KERNEL_STORAGES or lens.name == "rsd"],
+@pytest.mark.parametrize("lens, storage", [(lens, storage) for lens in LENSES
+                                           for storage in storages_for(lens)],
                          ids=lambda v: v.label if isinstance(v, Lens) else v)
 def test_confocal_opencl_equals_numpy_for_every_lens_and_storage(confocal_16, device, lens,
                                                                  storage):

@@ -128,8 +128,8 @@ def test_cli_refuses_an_unknown_fft_library(tmp_path):
 @needs_vkfft
 def test_vkfft_runs_its_own_smooth_frames_with_the_same_volumes(device):
     """VkFFT takes 2·3·5-smooth frames (80² for a 40-point wall) where reikna takes powers of two
-    (128²): the linear convolution does not depend on the frame, so the volumes agree to float32
-    precision for every kernel storage; ``asm``, whose band limit is sampled on its frame,
+    (128²): the linear convolution does not depend on the frame, so the ``fly`` volumes of RSD and
+    bZP agree to float32 precision; ``asm``, whose band limit is sampled on its frame,
     agrees within its own accuracy against the sampled kernel."""
     capture = point_capture([(0.1, -0.05, 0.5)], wall_points=40)
     for lens in (Lens("rsd"), Lens("bzp")):

@@ -509,7 +509,8 @@ def test_each_malformed_file_gives_its_one_line_error(tmp_path, name, make, mess
 
 
 def test_a_capture_is_the_same_object_whatever_the_format(tmp_path):
-    """The same single-laser wall through three formats gives equal Captures."""
+    """The same single-laser wall through two formats (tal, Liu's MAT_PHASOR_FIELDS) gives equal
+    Captures: histograms, axes, laser, bins."""
     x, y = axes()
     laser = (0.0, 0.0, 0.0)
     H = analytic_H(x, y, laser)
@@ -522,7 +523,7 @@ def test_a_capture_is_the_same_object_whatever_the_format(tmp_path):
         "cameraOrigin": np.zeros(3)}}, "v5"))
     for capture in (tal, pf):
         assert isinstance(capture, Capture) and capture.shape == (len(y), len(x))
-        assert np.array_equal(np.asarray(capture.H), H)
+        same_capture(capture, H, x, y, laser)
 
 
 # --- zpnlos info --------------------------------------------------------------------------------
@@ -630,4 +631,5 @@ def test_info_piped_into_a_reader_that_stops_early_is_not_a_bug(tmp_path):
                      "T_Sx_Sy", grid_xy3(x, y), np.zeros((1, 1, 3)))
     run = subprocess.run(f"'{sys.executable}' -m zpnlos_cl info '{path}' | head -c 1",
                          shell=True, capture_output=True, text=True, env=env, timeout=120)
+    assert run.stdout == str(path)[:1]  # info ran: its first line is the file's path
     assert "bug" not in run.stderr and "Traceback" not in run.stderr

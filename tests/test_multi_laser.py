@@ -5,11 +5,11 @@ exp(+2πi f |x_l − x_v|), summed before the magnitude (``shared/PHYSICS.md``).
 import numpy as np
 import pytest
 
-from zpnlos_cl import (STORAGES, Lens, MultiLaserCapture, OptionError, point_capture,
+from zpnlos_cl import (Lens, MultiLaserCapture, OptionError, point_capture,
                        reconstruct, setup)
 from zpnlos_cl.metrics import peak_area
 from zpnlos_cl.phasor_field import virtual_pulse
-from zpnlos_cl.storage import KERNEL_STORAGES
+from zpnlos_cl.storage import storages_for
 
 POINT = (0.1, -0.05, 0.5)
 LASERS = [(-0.4, 0.0), (0.4, 0.0)]
@@ -97,7 +97,7 @@ def test_the_combination_equals_the_direct_sum(device, backend, cycles):
 
 @pytest.mark.parametrize("lens, storage", [
     (lens, storage) for lens in (Lens("rsd"), Lens("bzp"), Lens("pzp", bits=2))
-    for storage in STORAGES if storage in KERNEL_STORAGES or lens.name == "rsd"],
+    for storage in storages_for(lens)],
     ids=lambda v: v.label if isinstance(v, Lens) else v)
 def test_combined_opencl_equals_numpy(device, lens, storage):
     capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16, lasers=[(-0.2, 0), (0.2, 0.1)])

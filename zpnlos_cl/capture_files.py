@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .captures import Capture, MultiLaserCapture, bin_ranges, laser_captures
+from .captures import MultiLaserCapture, bin_ranges, laser_captures
 from .errors import CaptureError, OptionError
 
 H_FORMATS = {"UNKNOWN": 0, "T_Sx_Sy": 1, "T_Lx_Ly_Sx_Sy": 2, "T_Si": 3, "T_Li_Si": 4}

@@ -11,8 +11,8 @@ goes at the frame's origin, the kernel at the frame's origin; voxel v is frame s
 circular wrap (the linear result spans 2N + M − 2 samples; sample j + F would alias onto j).
 With M = N and a = 0 this is the wall lattice with its (2N − 1)-sample kernel.
 
-The field may be propagated on a lattice other than the capture's (``capture_shape``,
-``capture_spacing``): :mod:`zpnlos_cl.sampling` resamples it, band-limited, to ``wall_shape``
+The field may be propagated on a lattice other than the capture's (``capture_shape`` samples
+of the capture's spacing): :mod:`zpnlos_cl.sampling` resamples it, band-limited, to ``wall_shape``
 samples of ``spacing`` covering the same wall, and the voxels follow that lattice.
 
 This is plain data shared by every backend; a backend only says which FFT sizes it runs fast.
@@ -37,7 +37,7 @@ class PlaneGeometry:
         fft_shape: ``(Fy, Fx)`` FFT frame, each at least N + M − 1.
         voxel_shape: ``(My, Mx)`` voxels per plane (default: ``wall_shape``).
         voxel_start: ``(ay, ax)`` lattice index of voxel 0 relative to field sample 0.
-        capture_shape, capture_spacing: the capture's own wall sampling (default: the field's).
+        capture_shape: the capture's own wall samples (default: the field's).
     """
 
     wall_shape: tuple[int, int]
@@ -46,11 +46,9 @@ class PlaneGeometry:
     voxel_shape: tuple[int, int] | None = None
     voxel_start: tuple[int, int] = (0, 0)
     capture_shape: tuple[int, int] | None = None
-    capture_spacing: tuple[float, float] | None = None
 
     def __post_init__(self):
-        for name, default in (("voxel_shape", self.wall_shape), ("capture_shape", self.wall_shape),
-                              ("capture_spacing", self.spacing)):
+        for name, default in (("voxel_shape", self.wall_shape), ("capture_shape", self.wall_shape)):
             value = getattr(self, name)
             object.__setattr__(self, name, tuple(default if value is None else value))
         for name in ("wall_shape", "spacing", "fft_shape", "voxel_start"):
@@ -144,14 +142,13 @@ def plane_geometry(wall_shape: tuple[int, int], spacing: tuple[float, float],
                    fast_size: Callable[[int], int] = next_power_of_two,
                    voxel_shape: tuple[int, int] | None = None,
                    voxel_start: tuple[int, int] = (0, 0),
-                   capture_shape: tuple[int, int] | None = None,
-                   capture_spacing: tuple[float, float] | None = None) -> PlaneGeometry:
+                   capture_shape: tuple[int, int] | None = None) -> PlaneGeometry:
     """The geometry with the smallest frame >= N + M − 1 per axis that ``fast_size`` (a backend's
     FFT library) runs fast (voxels default to the field's lattice)."""
     voxels = tuple(wall_shape) if voxel_shape is None else tuple(voxel_shape)
     need = [int(n + m - 1) for n, m in zip(wall_shape, voxels)]
     return PlaneGeometry(tuple(wall_shape), tuple(spacing), (fast_size(need[0]), fast_size(need[1])),
-                         voxels, tuple(int(a) for a in voxel_start), capture_shape, capture_spacing)
+                         voxels, tuple(int(a) for a in voxel_start), capture_shape)
 
 
 def plane_batches(planes: int, largest: int, multiple: int = 1) -> tuple[int, list[tuple[int, int]]]:

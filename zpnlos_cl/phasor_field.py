@@ -97,10 +97,6 @@ class Frequencies:
         """The frequencies of the lenses, cycles per metre: path_factor · f."""
         return self.path_factor * self.values
 
-    @property
-    def kernel_wavelength_m(self) -> float:
-        """The lenses' (central) wavelength λ / path_factor, metres."""
-        return self.wavelength_m / self.path_factor
 
     @property
     def is_pulse(self) -> bool:
@@ -168,15 +164,7 @@ def virtual_pulse(capture: Capture, wavelength: float, cycles: float) -> Frequen
         raise CaptureError(
             f"the capture's time window ({capture.n_bins} bins) holds no DFT frequency of a "
             f"{cycles:g}-cycle pulse at {wavelength:.4g} m; it needs more time bins or more cycles")
-    weights = np.exp(-(sigma * 2 * np.pi * (band - centre)) ** 2 / 2)
-    factor = capture_path_factor(capture)
-    wall_limit, bin_limit = 0.5 / (capture.delta * factor), 0.5 / capture.delta_t
-    keep = (band <= wall_limit * (1 + 1e-9)) & (band < bin_limit)
-    if not keep.all():
-        warnings.warn(trimmed_band_message(band, weights, keep, wavelength, cycles, capture),
-                      ZpnlosWarning, stacklevel=3)
-    return Frequencies(band[keep], weights[keep], float(wavelength), float(cycles),
-                       mode="window", path_factor=factor)
+    return pulse_band(capture, band, wavelength, cycles, mode="window")
 
 
 FREQUENCY_MODES = ("volume", "window")
@@ -274,15 +262,24 @@ def volume_pulse(capture: Capture, wavelength: float, cycles: float, grid) -> Fr
     count = int(np.floor(3 * spread / step))
     band = centre + np.arange(-count, count + 1) * step
     band = band[band > 0]
-    weights = np.exp(-(sigma * 2 * np.pi * (band - centre)) ** 2 / 2)
+    return pulse_band(capture, band, wavelength, cycles, bins=(k0, k1), mode="volume")
+
+
+def pulse_band(capture, band: np.ndarray, wavelength: float, cycles: float,
+               **fields) -> Frequencies:
+    """The pulse's frequencies ``band`` (cycles per metre) with their weights W(f), trimmed —
+    with a :class:`ZpnlosWarning` naming what was lost — where they pass the wall's sampling
+    limit (for the kernels' path factor) or the bins'; ``fields`` go to :class:`Frequencies`."""
+    sigma = cycles * wavelength / 6.0
+    weights = np.exp(-(sigma * 2 * np.pi * (band - 1.0 / wavelength)) ** 2 / 2)
     factor = capture_path_factor(capture)
     wall_limit, bin_limit = 0.5 / (capture.delta * factor), 0.5 / capture.delta_t
     keep = (band <= wall_limit * (1 + 1e-9)) & (band < bin_limit)
     if not keep.all():
         warnings.warn(trimmed_band_message(band, weights, keep, wavelength, cycles, capture),
-                      ZpnlosWarning, stacklevel=3)
+                      ZpnlosWarning, stacklevel=4)
     return Frequencies(band[keep], weights[keep], float(wavelength), float(cycles),
-                       bins=(k0, k1), mode="volume", path_factor=factor)
+                       path_factor=factor, **fields)
 
 
 def trimmed_band_message(band: np.ndarray, weights: np.ndarray, keep: np.ndarray,

@@ -170,8 +170,7 @@ class Reconstruction:
             "bank_bytes": int(self.bank_bytes), "planned_bytes": int(self.planned_bytes),
             "allocated_bytes": int(self.allocated_bytes),
             "fft_shape": list(self.fft_shape), "batch": int(self.batch),
-            "group": int(self.group), "fft": self.fft,
-            "group": int(self.group), "confocal": bool(self.confocal),
+            "group": int(self.group), "fft": self.fft, "confocal": bool(self.confocal),
             "lasers": int(len(self.lasers)),
             "laser": None if self.laser is None else int(self.laser),
         }
@@ -257,7 +256,7 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
         warnings.warn(message, ZpnlosWarning, stacklevel=3)  # each distinct sentence once
     engine = open_backend(backend, device, fft)
     geometry = plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, storage), shape,
-                              start, capture.shape, capture.spacing)
+                              start, capture.shape)
     return Setup(capture, lens, storage, freqs, grid, engine, geometry, lattice, laser)
 
 
@@ -371,6 +370,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
     timings = {"compile": report.compile_s, "phasor_field": phasor_s,
                "generation": report.generation_s, "propagation": report.propagation_s,
                "total": time.perf_counter() - start}
+    points = laser_points(chosen.capture)
     return Reconstruction(
         volume=volume, x=grid.x, y=grid.y, z=grid.z, lens=chosen.lens, storage=storage,
         backend=backend, device=engine.device_name, wavelength_m=freqs.wavelength_m,
@@ -383,5 +383,4 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         group=plan.group, fft=engine.fft, sampling=chosen.sampling.mode,
         spacing=chosen.geometry.spacing, field_shape=chosen.geometry.wall_shape,
         confocal=bool(getattr(chosen.capture, "confocal", False)),
-        lasers=np.zeros((0, 3)) if laser_points(chosen.capture) is None
-        else laser_points(chosen.capture), laser=laser)
+        lasers=np.zeros((0, 3)) if points is None else points, laser=laser)

@@ -12,7 +12,7 @@ import re
 from .errors import OptionError
 
 SPEED_OF_LIGHT = 299_792_458.0  # m/s
-UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6,
+UNITS = {"": 1.0, "m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6,
          "s": SPEED_OF_LIGHT, "ms": SPEED_OF_LIGHT * 1e-3, "us": SPEED_OF_LIGHT * 1e-6,
          "ns": SPEED_OF_LIGHT * 1e-9, "ps": SPEED_OF_LIGHT * 1e-12, "fs": SPEED_OF_LIGHT * 1e-15}
 PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z]*)\s*$")
@@ -25,7 +25,7 @@ def path_length(text, name: str = "value") -> float:
         return float(text)
     match = PATTERN.match(str(text))
     unit = match.group(2).lower() if match else None
-    if match is None or unit not in UNITS and unit != "":
+    if match is None or unit not in UNITS:
         raise OptionError(f"{name} {text!r} is not a length; give metres of path (0.0096, "
                           "9.6mm) or a time (32ps)")
-    return float(match.group(1)) * UNITS.get(unit, 1.0)
+    return float(match.group(1)) * UNITS[unit]

@@ -167,8 +167,14 @@ def signal_depth(capture: Capture) -> float | None:
     first = first_signal_bin(capture)
     if first is None:
         return None
-    t_first = (capture.t_start + (first - 1) * capture.delta_t
-               - float(capture.bounce_paths().max()))
+    return nearest_depth(capture, first, capture.bounce_paths())
+
+
+def nearest_depth(capture: Capture, first: int, paths: np.ndarray) -> float:
+    """The nearest depth (m) whose shortest path reaches bin ``first`` (less one bin and the
+    longest device path in ``paths``, to stay on the safe side): z = (t² − D_l²) / (2t), 0 when
+    t ≤ D_l (module notes)."""
+    t_first = capture.t_start + (first - 1) * capture.delta_t - float(paths.max())
     reach = laser_reach(capture)
     if t_first <= reach:
         return 0.0
@@ -330,11 +336,8 @@ def signal_depth_range(capture: Capture) -> tuple[float, float] | None:
         return None
     paths = capture.bounce_paths()
     margin = AUTO_MARGIN_DELTAS * capture.delta
-    t_first = capture.t_start + (bins.first - 1) * capture.delta_t - float(paths.max())
     t_last = capture.t_start + (bins.last + 1) * capture.delta_t - float(paths.min())
-    reach = laser_reach(capture)
-    near = 0.0 if t_first <= reach else (t_first * t_first - reach * reach) / (2.0 * t_first)
-    return near - margin, t_last / 2.0 + margin
+    return nearest_depth(capture, bins.first, paths) - margin, t_last / 2.0 + margin
 
 
 def depth_range(capture: Capture, signal: bool = True, auto: bool = False) -> tuple[float, float]:
@@ -396,7 +399,7 @@ def depth_planes(capture: Capture, z_min: float | None = None, z_max: float | No
         raise OptionError(f"planes must be a whole number >= 1, got {planes}")
     lo = hi = None
     if z_min is None or z_max is None:
-        lo, hi = depth_range(capture, signal=z_min is None or z_auto, auto=z_auto)
+        lo, hi = depth_range(capture, signal=z_min is None, auto=z_auto)
         if (z_min is None and z_max is not None and lo > z_max) or (
                 z_max is None and z_min is not None and hi < z_min):
             lo, hi = depth_range(capture, signal=False)

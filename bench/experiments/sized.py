@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from zpnlos_cl import ZpnlosWarning, reconstruct, render, setup
+from zpnlos_cl import ZpnlosWarning, reconstruct, render, rmse, setup
 from zpnlos_cl.capture_files import write_capture
 
 from ..common import log, nearest
@@ -91,14 +91,14 @@ def plane_rmse(recon, reference, z: float) -> float:
     ``recon``'s voxels (each plane normalised to its own maximum)."""
     mine = np.asarray(recon.volume[nearest(recon.z, z)], np.float64)
     theirs = on_lattice(reference, recon.x, recon.y, nearest(reference.z, z))
-    return float(np.sqrt(np.mean((mine / mine.max() - theirs / theirs.max()) ** 2)))
+    return rmse(mine, theirs)
 
 
 def volume_rmse(recon, reference) -> float:
     """RMSE of max-normalised volumes on ``recon``'s voxels (same planes)."""
     mine = np.asarray(recon.volume, np.float64)
     theirs = np.stack([on_lattice(reference, recon.x, recon.y, p) for p in range(len(reference.z))])
-    return float(np.sqrt(np.mean((mine / mine.max() - theirs / theirs.max()) ** 2)))
+    return rmse(mine, theirs)
 
 
 def record(name: str, recon, reference=None, z: float = FOCUS_Z, **extra) -> dict:

@@ -101,10 +101,4 @@ def open_backend(name: str, device=None, fft: str | None = None) -> Backend:
     the FFT library ``fft`` (OpenCL: ``reikna``, the default, or ``vkfft``; the NumPy backend
     takes none: it uses pocketfft)."""
     check_backend(name)
-    module = importlib.import_module(f"{__name__}.{name}")
-    if name == "numpy":
-        if fft is not None:
-            raise OptionError(f"fft '{fft}' applies to the OpenCL backend only (the NumPy "
-                              "backend uses NumPy's FFT); leave fft out")
-        return module.open_backend(device)
-    return module.open_backend(device, fft=fft)
+    return importlib.import_module(f"{__name__}.{name}").open_backend(device, fft=fft)

@@ -34,8 +34,11 @@ BATCH_BYTES = 256 * 2**20  # host work bytes of one batch of planes
 DEFAULT_BUDGET = 2**30  # host bytes a reconstruction keeps within when no budget is given
 
 
-def open_backend(device=None) -> "NumpyBackend":
-    """The NumPy backend (``device`` is ignored)."""
+def open_backend(device=None, fft: str | None = None) -> "NumpyBackend":
+    """The NumPy backend (``device`` is ignored; it takes no ``fft``: it uses NumPy's)."""
+    if fft is not None:
+        raise OptionError(f"fft '{fft}' applies to the OpenCL backend only (the NumPy "
+                          "backend uses NumPy's FFT); leave fft out")
     return NumpyBackend()
 
 

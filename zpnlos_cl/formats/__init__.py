@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..captures import laser_captures
 from ..errors import CaptureError
 
 FORMATS = ("HDF5_TAL", "HDF5_ZNLOS", "MAT_PHASOR_FIELDS", "MAT_PHASOR_FIELD_DIFFRACTION",
@@ -107,7 +108,7 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
             from .znlos import read_znlos
 
             capture = read_znlos(f, source)
-            first = capture.first if hasattr(capture, "first") else capture
+            first = laser_captures(capture)[0]
             return CaptureFile(capture, "HDF5_ZNLOS", first.scene_info.get("layout", ""))
         raise CaptureError(f"{source} is neither a tal capture (no 'H' dataset) nor a Z-NLOS "
                            "capture (no 'data' dataset)")

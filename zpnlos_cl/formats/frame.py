@@ -141,13 +141,10 @@ def grid_layout(grid: np.ndarray, source: str):
     """Regular axes of an (A, B, 3) wall-frame sensor grid and the map from H's (k, A, B) to
     (k, ny, nx).
 
-    Returns ``(x, y, arrange)``; raises CaptureError for a wall off z = 0 or a grid that is not a
-    regular lattice aligned with x and y.
+    Returns ``(x, y, arrange)``; raises CaptureError for a grid that is not a regular lattice
+    aligned with x and y (the grid is already in the wall frame, z = 0: :func:`on_wall`).
     """
     extent = float(np.ptp(grid[..., :2])) if grid.size else 0.0
-    if np.max(abs(grid[..., 2])) > 1e-6 * max(1.0, extent) + 1e-9:
-        raise CaptureError(f"{source}: the sensor grid lies at z = {grid[..., 2].min():.4g} .. "
-                           f"{grid[..., 2].max():.4g} m; the relay wall must be the plane z = 0")
     gx, gy = grid[..., 0], grid[..., 1]
     tol = GRID_TOLERANCE + 1e-4 * max(extent, 1e-9) / max(grid.shape[:2])
     if np.allclose(gx, gx[:, :1], atol=tol) and np.allclose(gy, gy[:1, :], atol=tol):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..captures import MultiLaserCapture
+from ..captures import laser_captures, laser_points
 from ..units import SPEED_OF_LIGHT
 
 
@@ -13,9 +13,9 @@ def describe(read) -> dict:
     """A plain dict (JSON-ready) of a :class:`~zpnlos_cl.formats.CaptureFile`. Lengths in metres
     (times as metres of optical path, bin width also in picoseconds)."""
     capture = read.capture
-    first = capture.first if isinstance(capture, MultiLaserCapture) else capture
-    lasers = (capture.lasers if isinstance(capture, MultiLaserCapture)
-              else np.empty((0, 3)) if first.confocal else first.laser.reshape(1, 3))
+    first = laser_captures(capture)[0]
+    points = laser_points(capture)
+    lasers = np.empty((0, 3)) if points is None else points
     dy, dx = first.spacing
     info = {
         "format": read.format,

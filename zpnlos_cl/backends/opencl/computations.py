@@ -68,8 +68,6 @@ def compile_computations(thread, lens: Lens, storage_mode: str, geometry: PlaneG
                          layout: Layout, fft: str = "reikna", queue=None) -> Computations:
     """Build and compile every computation of a propagation on ``thread`` with the FFT library
     ``fft`` (``reikna``, or ``vkfft`` on ``queue``, the thread's command queue)."""
-    from reikna.core import Type
-
     if fft == "vkfft":
         from .vkfft import compile_vkfft_computations
 
