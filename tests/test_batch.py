@@ -177,6 +177,18 @@ def test_a_task_skips_only_a_matching_output(tmp_path, device):
     assert "\n" not in row["error"] and not (tmp_path / "bad.recon.h5").exists()
 
 
+def test_a_task_passes_every_reconstruction_option_on(tmp_path, device):
+    """Region and sampling options reach reconstruct(): the output is the region's volume."""
+    capture = make_captures(tmp_path, 1, wall=32)[0]
+    out = tmp_path / "region.recon.h5"
+    region = dict(OPTIONS, x_range=(-0.3, 0.2), y_range=(-0.1, 0.3), sampling="auto")
+    options = batch.batch_options(**region)
+    row = batch.reconstruct_file(capture, out, options, batch.options_key(options))
+    assert row["status"] == "done", row["error"]
+    assert_same_as_one_process(capture, out, **region)
+    assert read_reconstruction(out).volume.shape[1:] != read_capture(capture).shape
+
+
 # --- a local cluster of 2 worker processes -----------------------------------------------------
 
 def test_two_workers_reconstruct_as_one_process_and_a_rerun_skips(cluster, tmp_path):

@@ -286,14 +286,10 @@ def batch_options(**options) -> dict:
             raise OptionError(f"{name} must be a number, got {value!r}") from None
 
     def value_range(name):
-        value = options.get(name)
-        if value is None:
-            return None
-        try:
-            lo, hi = (float(v) for v in value)
-        except (TypeError, ValueError):
-            raise OptionError(f"{name} must be two numbers A B in metres, got {value!r}") from None
-        return [lo, hi]
+        from .volumes import check_range
+
+        checked = check_range(options.get(name), name)
+        return None if checked is None else list(checked)
 
     planes = number("planes", int)
     if planes is not None and (planes < 1 or planes != options["planes"]):
@@ -418,13 +414,10 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
             try:
                 lens = Lens(options["lens"], bits=options["bits"], window=options["window"],
                             packed=options["packed"])
-                kwargs = {k: options[k] for k in ("storage", "backend", "wavelength_m",
-                                                  "wavelength_delta", "cycles", "frequencies",
-                                                  "depths", "z_min", "z_max", "planes",
-                                                  "memory_budget")}
-                kwargs["fft"] = options.get("fft")
-                kwargs["z_auto"] = bool(options.get("z_auto"))
-                kwargs["laser"] = options.get("laser")
+                # every option but the lens's own goes to reconstruct() as it is
+                kwargs = {k: options.get(k) for k in RECONSTRUCT_OPTIONS
+                          if k not in ("lens", "bits", "window", "packed")}
+                kwargs["z_auto"] = bool(kwargs["z_auto"])
                 with _DEVICE_LOCK:
                     engine = None
                     if options["backend"] == "opencl":
