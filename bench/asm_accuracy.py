@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from zpnlos_cl import point_capture, reconstruct, rmse
-from zpnlos_cl.metrics import plane_rmse
+from zpnlos_cl.analysis.metrics import plane_rmse
 
 POINTS = [(0.25, -0.2, 0.7), (-0.3, 0.1, 1.0), (0.05, 0.3, 1.3)]
 DEPTHS = (0.05, 0.1, 0.2, 0.35, 0.5, 0.8, 1.0, 1.25, 1.5)

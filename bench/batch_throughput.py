@@ -8,10 +8,10 @@ folder, each worker (and the loop) limited to one PoCL CPU thread (``POCL_MAX_PT
 ``POCL_CPU_MAX_CU_NUM`` = 1):
 
 * ``loop``: one process (with the environment a Dask nanny gives its workers) calls
-  :func:`zpnlos_cl.batch.reconstruct_file` for each capture in turn (the task the cluster runs:
+  :func:`zpnlos_cl.reconstruct_file` for each capture in turn (the task the cluster runs:
   hash, skip check, read, reconstruct, write), after one warm-up capture of the same shape (its
   device opened, kernels compiled);
-* ``1 worker`` and ``2 workers``: :func:`zpnlos_cl.batch.run_batch` on an already started local
+* ``1 worker`` and ``2 workers``: :func:`zpnlos_cl.run_batch` on an already started local
   cluster whose workers did the same warm-up (``warm``: the batch's own cost, client, worker
   check, scheduling, summary), and the whole command cold (``cold``: starting the cluster and the
   workers' first capture included).
@@ -56,25 +56,28 @@ def make_captures(folder: Path, count: int, wall: int) -> list[Path]:
 
 def warm(capture: str, scratch: str) -> str:
     """One reconstruction in this process (device opened, kernels compiled), output discarded."""
-    from zpnlos_cl import batch
+    from zpnlos_cl.apps.batch.options import batch_options, options_key
+    from zpnlos_cl.apps.batch.task import reconstruct_file
 
-    options = batch.batch_options()
+    options = batch_options()
     out = Path(scratch) / f"warm-{os.getpid()}.recon.h5"
-    row = batch.reconstruct_file(capture, out, options, batch.options_key(options))
+    row = reconstruct_file(capture, out, options, options_key(options))
     out.unlink(missing_ok=True)
     return row["status"]
 
 
 def loop(captures: list[str], out: str, warmup: str) -> float:
     """Seconds of a plain loop of the batch's task over ``captures`` (after a warm-up)."""
-    from zpnlos_cl import batch
+    from zpnlos_cl.apps.batch.inputs import output_name
+    from zpnlos_cl.apps.batch.options import batch_options, options_key
+    from zpnlos_cl.apps.batch.task import reconstruct_file
 
     warm(warmup, out)
-    options = batch.batch_options()
-    key = batch.options_key(options)
+    options = batch_options()
+    key = options_key(options)
     start = time.perf_counter()
     for capture in captures:
-        row = batch.reconstruct_file(capture, Path(out) / batch.output_name(capture), options,
+        row = reconstruct_file(capture, Path(out) / output_name(capture), options,
                                      key)
         assert row["status"] == "done", row
     return time.perf_counter() - start
@@ -105,10 +108,11 @@ def cluster_runs(captures, work: Path, warmup: Path, workers: int, repeats: int)
     """Warm (cluster started, workers warmed) and cold batches of ``workers`` workers."""
     from distributed import Client
 
-    from zpnlos_cl import batch
+    from zpnlos_cl.apps.batch.cluster import local_cluster
+    from zpnlos_cl.apps.batch.run import run_batch
 
     warm_s, task_s = [], []
-    with batch.local_cluster(workers=workers, cpu_threads=1) as cluster, \
+    with local_cluster(workers=workers, cpu_threads=1) as cluster, \
             Client(cluster, set_as_default=False) as client:
         client.wait_for_workers(workers, timeout=120)
         client.gather([client.submit(warm, str(warmup), str(work), workers=[address],
@@ -116,7 +120,7 @@ def cluster_runs(captures, work: Path, warmup: Path, workers: int, repeats: int)
         for _ in range(repeats):
             out = fresh(work / f"out-{workers}")
             start = time.perf_counter()
-            summary = batch.run_batch(captures, out, scheduler=cluster.scheduler_address)
+            summary = run_batch(captures, out, scheduler=cluster.scheduler_address)
             warm_s.append(time.perf_counter() - start)
             assert summary.counts["done"] == len(captures), summary.failed
             used = {row.worker for row in summary.rows}
@@ -125,7 +129,7 @@ def cluster_runs(captures, work: Path, warmup: Path, workers: int, repeats: int)
     for _ in range(repeats):
         out = fresh(work / f"out-{workers}")
         start = time.perf_counter()
-        summary = batch.run_batch(captures, out, workers=workers, cpu_threads=1)
+        summary = run_batch(captures, out, workers=workers, cpu_threads=1)
         cold_s.append(time.perf_counter() - start)
         assert summary.counts["done"] == len(captures), summary.failed
     return {"warm_s": warm_s, "cold_s": cold_s, "tasks_s": task_s, "workers_used": len(used)}

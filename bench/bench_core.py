@@ -33,8 +33,9 @@ import numpy as np  # noqa: E402
 import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
 from bench.config import CORE_LENSES, STORAGES, generation_lenses, stored_name  # noqa: E402
 from bench.experiments.timing import bank_generation, floor_for  # noqa: E402
-from zpnlos_cl import metrics, point_capture, reconstruct  # noqa: E402
-from zpnlos_cl.device import get_device  # noqa: E402
+from zpnlos_cl.analysis import metrics
+from zpnlos_cl import point_capture, reconstruct  # noqa: E402
+from zpnlos_cl.backends.opencl.device import get_device  # noqa: E402
 
 LENSES = CORE_LENSES  # the name this script exported before the bench package
 

@@ -33,10 +33,10 @@ import numpy as np  # noqa: E402
 
 import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
 
-from zpnlos_cl.captures import wall_axis  # noqa: E402
-from zpnlos_cl.device import get_device  # noqa: E402
-from zpnlos_cl.rendering import laser_side, render, transient_numpy, transient_opencl  # noqa: E402
-from zpnlos_cl.scenes import SurfaceSamples, sample_scene, scene  # noqa: E402
+from zpnlos_cl.capture.model import wall_axis  # noqa: E402
+from zpnlos_cl.backends.opencl.device import get_device  # noqa: E402
+from zpnlos_cl.synth.rendering import laser_side, render, transient_numpy, transient_opencl  # noqa: E402
+from zpnlos_cl.synth.scenes import SurfaceSamples, sample_scene, scene  # noqa: E402
 
 NUMPY_NS_PER_EVAL = 80.0  # rough NumPy cost per sample x wall point, to choose the subset
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from zpnlos_cl import limits
+from zpnlos_cl.physics import limits
 
 from .config import LENS_COLOURS, LETTER_HEIGHT, SCENES, TARGETS
 from .findings import mean_focus

@@ -12,8 +12,8 @@ import numpy as np
 
 import zpnlos_cl
 from zpnlos_cl import ZpnlosWarning, reconstruct
-from zpnlos_cl.capture_files import json_ready as clean  # noqa: F401 (results.json values)
-from zpnlos_cl.scenes import Scene, flat_triangles, letter_outline
+from zpnlos_cl.io.files import json_ready as clean  # noqa: F401 (results.json values)
+from zpnlos_cl.synth.scenes import Scene, flat_triangles, letter_outline
 
 from .config import LETTER_HEIGHT
 

@@ -6,7 +6,8 @@ Everything here is plain data or a pure function of it; nothing runs a reconstru
 from __future__ import annotations
 
 
-from zpnlos_cl import Lens, matched_window, storage
+from zpnlos_cl import Lens, matched_window
+from zpnlos_cl.physics import storage
 
 SCENES = ("R", "nlos", "cube", "chair")
 # Table 1's columns: (column, scene, index into the scene's focus_depths_m or None for all of them)
@@ -165,7 +166,7 @@ def stored_name(lens: Lens) -> str:
 
 def predicted_bank_bytes(lens: Lens, storage_mode: str, wall: int, planes: int,
                          fft_shape) -> int:
-    """The bank bytes ``zpnlos_cl.storage`` predicts (PHYSICS.md: P × (2N − 1)² × bits per value
+    """The bank bytes ``zpnlos_cl.physics.storage`` predicts (PHYSICS.md: P × (2N − 1)² × bits per value
     / 8, trimmed K² values per plane, packed codes rounded up over the whole bank; ``spectral``
     one complex64 FFT frame per plane; ``fly`` none), checked against the bytes of the arrays
     each backend actually holds."""

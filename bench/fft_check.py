@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from zpnlos_cl import Lens, point_capture, reconstruct, rmse
-from zpnlos_cl.backends.opencl.vkfft import can_import_pyvkfft, require_vkfft
-from zpnlos_cl.device import get_device
-from zpnlos_cl.geometry import next_power_of_two
+from zpnlos_cl.backends.opencl.fft.vkfft import can_import_pyvkfft, require_vkfft
+from zpnlos_cl.backends.opencl.device import get_device
+from zpnlos_cl.physics.geometry import next_power_of_two
 from zpnlos_cl.errors import ZpnlosError
 
 WALL_SIZE_M = 2.0
@@ -81,7 +81,7 @@ def per_fft_seconds(device, frame: tuple[int, int], batch: int) -> dict:
     out = {"reikna": time_call(lambda: (reikna_fft(array, array, inverse=0),
                                         device.queue.finish())) / batch}
     if vkfft_usable(device):
-        from zpnlos_cl.backends.opencl.vkfft import vkfft_app
+        from zpnlos_cl.backends.opencl.fft.vkfft import vkfft_app
 
         app = vkfft_app(device.queue, shape)
         plain = cla.to_device(device.queue, data)

@@ -11,7 +11,7 @@ rule that a test can feed a small results structure.
 from __future__ import annotations
 
 import numpy as np
-from zpnlos_cl import limits
+from zpnlos_cl.physics import limits
 
 from .config import COLUMNS, PAPER_ROWS, PAPER_TABLE1, STORAGES, WALL_SIZE_M, paper_window
 

@@ -66,7 +66,7 @@ def measure(wall: int, planes: int, repeats: int, pulses=(0, 4), show=None) -> l
     import numpy as np
 
     from zpnlos_cl import point_capture
-    from zpnlos_cl.device import get_device
+    from zpnlos_cl.backends.opencl.device import get_device
 
     device = get_device()
     depths = np.linspace(0.8, 1.2, planes)

@@ -1,9 +1,10 @@
 """summary.md, section "Where methods fail": tables of the failure sweeps and what
-``zpnlos_cl.limits`` warns about."""
+``zpnlos_cl.physics.limits`` warns about."""
 
 from __future__ import annotations
 
-from zpnlos_cl import Lens, limits
+from zpnlos_cl import Lens
+from zpnlos_cl.physics import limits
 
 from .config import LETTER_HEIGHT, PSLR_EXCLUSION
 
@@ -43,7 +44,7 @@ def sweeps_text(results) -> list[str]:
               + " (the failure depths are set by angles, not by the sampling); " if any(
                r["wall"] != wall for r in s["near"]) else "")
            + "photon noise on " + ", ".join(f"{w}²" for w in sorted({r['wall'] for r in s['photons']}))
-           + ". ⚠ marks the cases where `zpnlos_cl.limits` warns (the thresholds in its docstring "
+           + ". ⚠ marks the cases where `zpnlos_cl.physics.limits` warns (the thresholds in its docstring "
            "come from these sweeps).", ""]
     for name, title, unit in (("near", "Near planes", "depth (m)"),
                               ("offset", f"Wide offsets at z = {s['offset_depth_m']} m",
@@ -97,7 +98,7 @@ def sweeps_text(results) -> list[str]:
 
 
 def warning_lines(results) -> list[str]:
-    """What zpnlos_cl.limits warns about (its thresholds, from these sweeps), and where the
+    """What zpnlos_cl.physics.limits warns about (its thresholds, from these sweeps), and where the
     warnings fired in Table 1's setting."""
     lines = [
         "- Harmonic aliasing of quantised lenses: warn for planes nearer than the depth where the "

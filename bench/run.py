@@ -168,7 +168,7 @@ def main(argv=None) -> int:
 def run(cfg, args, argv, out: Path) -> dict:
     """Every experiment, then the outputs; the results structure."""
     from zpnlos_cl import render
-    from zpnlos_cl.device import get_device
+    from zpnlos_cl.backends.opencl.device import get_device
 
     from bench.experiments import accuracy, budget, focus, sweeps, timing
 
@@ -218,7 +218,7 @@ def run(cfg, args, argv, out: Path) -> dict:
 def run_sized_experiment(cfg, args, out: Path) -> dict:
     """The sized-model experiment (``experiments/sized.py``) at the run's wall and planes
     (``--quick``: 64², 64 planes), its files written to ``out``."""
-    from zpnlos_cl.device import get_device
+    from zpnlos_cl.backends.opencl.device import get_device
 
     from bench.experiments import sized
     from bench.report_sized import write_sized
@@ -233,7 +233,7 @@ def run_sized_experiment(cfg, args, out: Path) -> dict:
 def run_budget_experiment(cfg, args) -> dict:
     """The memory-budget experiment alone, on a fresh render of scene R."""
     from zpnlos_cl import render
-    from zpnlos_cl.device import get_device
+    from zpnlos_cl.backends.opencl.device import get_device
 
     from bench.experiments import budget
 

@@ -13,7 +13,7 @@ import pytest  # noqa: E402
 @pytest.fixture(scope="session")
 def device():
     """The default OpenCL device (PoCL's CPU device on the test machines)."""
-    from zpnlos_cl.device import get_device
+    from zpnlos_cl.backends.opencl.device import get_device
 
     return get_device()
 

@@ -12,9 +12,9 @@ import pytest
 
 from zpnlos_cl import OptionError, point_capture, reconstruct, rmse
 from zpnlos_cl.backends.numpy import kernel_plane
-from zpnlos_cl.geometry import next_power_of_two, plane_geometry
-from zpnlos_cl.lenses import Lens, frame_frequencies, rsd_band, rsd_spectrum, rsd_transfer
-from zpnlos_cl.storage import STORAGES, storages_for
+from zpnlos_cl.physics.geometry import next_power_of_two, plane_geometry
+from zpnlos_cl.physics.lenses import Lens, frame_frequencies, rsd_band, rsd_spectrum, rsd_transfer
+from zpnlos_cl.physics.storage import STORAGES, storages_for
 
 from test_direct_sums import direct_volume, max_error, non_square  # noqa: F401 (fixture)
 
@@ -31,7 +31,7 @@ def point_64():
 def plane_convolutions(capture, z, wavelength, transfer):
     """One plane's field (kernel storage, asm) of a capture's phasor field, complex128."""
     from zpnlos_cl.backends import open_backend
-    from zpnlos_cl.phasor_field import single_frequency
+    from zpnlos_cl.physics.phasor_field import single_frequency
 
     field = open_backend("numpy").phasor_field(capture, single_frequency(capture, wavelength))[0]
     geometry = plane_geometry(capture.shape, capture.spacing, next_power_of_two)
@@ -151,8 +151,8 @@ def test_opencl_asm_equals_numpy_asm(point_32, device, cycles):
 
 def test_opencl_asm_equals_numpy_on_a_non_square_wall_over_batches(non_square, device):  # noqa: F811
     from zpnlos_cl.backends import open_backend
-    from zpnlos_cl.phasor_field import single_frequency
-    from zpnlos_cl.volumes import volume_grid
+    from zpnlos_cl.physics.phasor_field import single_frequency
+    from zpnlos_cl.volume.grid import volume_grid
 
     depths = np.linspace(0.2, 0.6, 5)
     backend = open_backend("opencl", device)

@@ -9,15 +9,16 @@ import numpy as np
 import pytest
 
 import zpnlos_cl.backends as backends
-from zpnlos_cl import Capture, DeviceError, Lens, OptionError, ZpnlosWarning, point_capture, reconstruct
+from zpnlos_cl import (Capture, DeviceError, Lens, OptionError, ZpnlosWarning, point_capture,
+                       reconstruct)
 from zpnlos_cl.backends import BACKENDS, open_backend
 from zpnlos_cl.backends.opencl import memory
 from zpnlos_cl.backends.opencl.sources import header
-from zpnlos_cl.device import Device, kernel_signatures, kernel_source
-from zpnlos_cl.geometry import plane_geometry
-from zpnlos_cl.lenses import LENS_IDS
-from zpnlos_cl.phasor_field import virtual_pulse
-from zpnlos_cl.volumes import volume_grid
+from zpnlos_cl.backends.opencl.device import Device, kernel_signatures, kernel_source
+from zpnlos_cl.physics.geometry import plane_geometry
+from zpnlos_cl.physics.lenses import LENS_IDS
+from zpnlos_cl.physics.phasor_field import virtual_pulse
+from zpnlos_cl.volume.grid import volume_grid
 
 
 def test_every_backend_module_is_registered_and_gives_the_interface(device):

@@ -17,7 +17,12 @@ import numpy as np
 import pytest
 
 import zpnlos_cl
-from zpnlos_cl import batch, point_capture, read_capture, read_reconstruction, reconstruct
+from zpnlos_cl import point_capture, read_capture, read_reconstruction, reconstruct
+from zpnlos_cl.apps.batch.cluster import POCL_THREAD_ENVS, assign_devices, local_cluster
+from zpnlos_cl.apps.batch.inputs import expand_inputs, output_name
+from zpnlos_cl.apps.batch.options import batch_options, options_key
+from zpnlos_cl.apps.batch.run import run_batch
+from zpnlos_cl.apps.batch.task import reconstruct_file
 from zpnlos_cl import write_capture
 from zpnlos_cl.errors import DeviceError, OptionError
 
@@ -67,7 +72,7 @@ def cluster():
     """A local cluster of 2 worker processes (each bound by zpnlos_cl.batch) and a client."""
     from distributed import Client
 
-    local = batch.local_cluster(workers=2)
+    local = local_cluster(workers=2)
     client = Client(local, set_as_default=False)
     client.wait_for_workers(2, timeout=120)
     yield SimpleNamespace(address=local.scheduler_address, client=client, cluster=local)
@@ -82,69 +87,69 @@ def test_inputs_are_files_globs_and_lists(tmp_path):
     (tmp_path / "data" / "frame00.recon.h5").write_text("an output, not a capture")
     listing = tmp_path / "data" / "list.txt"
     listing.write_text("# captures\nframe02.h5\n\nframe00.h5\n")
-    got = batch.expand_inputs([str(tmp_path / "data" / "*.h5"), f"@{listing}", str(b)])
+    got = expand_inputs([str(tmp_path / "data" / "*.h5"), f"@{listing}", str(b)])
     assert got == [a, b, c]  # each once, in order; the .recon.h5 left out
-    assert batch.expand_inputs([f"@{listing}"]) == [c, a]  # relative to the list's folder
+    assert expand_inputs([f"@{listing}"]) == [c, a]  # relative to the list's folder
     missing = tmp_path / "missing.h5"  # a plain path that does not exist becomes a failed row
-    assert batch.expand_inputs([missing]) == [missing]
+    assert expand_inputs([missing]) == [missing]
     with pytest.raises(OptionError, match="no capture matched"):
-        batch.expand_inputs([str(tmp_path / "none" / "*.h5")])
+        expand_inputs([str(tmp_path / "none" / "*.h5")])
     with pytest.raises(OptionError, match="list file"):
-        batch.expand_inputs([f"@{tmp_path / 'nolist.txt'}"])
+        expand_inputs([f"@{tmp_path / 'nolist.txt'}"])
     twin = make_captures(tmp_path / "other", 1, wall=4)[0]
     with pytest.raises(OptionError, match="both write frame00.recon.h5"):
-        batch.expand_inputs([a, twin])
-    assert batch.output_name("x/frame07.hdf5") == "frame07.recon.h5"
+        expand_inputs([a, twin])
+    assert output_name("x/frame07.hdf5") == "frame07.recon.h5"
 
 
 def test_options_are_checked_and_keyed_before_anything_runs(tmp_path):
-    base = batch.batch_options(lens="pzp", planes=4)
+    base = batch_options(lens="pzp", planes=4)
     assert base["bits"] == 2 and base["packed"] is True  # the lens's defaults filled in
-    assert batch.options_key(base) == batch.options_key(batch.batch_options(
+    assert options_key(base) == options_key(batch_options(
         lens="PZP", bits=2, packed=True, planes=4.0))
-    assert batch.options_key(base) != batch.options_key(batch.batch_options(lens="pzp",
+    assert options_key(base) != options_key(batch_options(lens="pzp",
                                                                             planes=5))
     for bad, words in [({"lens": "pzp", "bits": 9}, "bits must be 1 to 8"),
                        ({"planes": 0}, "planes must be"), ({"storage": "disk"}, "storage"),
                        ({"wavelength_m": 0.1, "wavelength_delta": 4}, "not both"),
                        ({"colour": 1}, "unknown reconstruction option")]:
         with pytest.raises(OptionError, match=words):
-            batch.batch_options(**bad)
+            batch_options(**bad)
     with pytest.raises(OptionError, match="parent"):
-        batch.run_batch(["x.h5"], tmp_path / "no" / "out")
+        run_batch(["x.h5"], tmp_path / "no" / "out")
     with pytest.raises(OptionError, match="local cluster"):
-        batch.run_batch(["x.h5"], tmp_path / "out", scheduler="tcp://127.0.0.1:1", workers=2)
+        run_batch(["x.h5"], tmp_path / "out", scheduler="tcp://127.0.0.1:1", workers=2)
 
 
 def test_workers_get_their_own_gpu_or_a_share_of_the_cpu():
     gpus = [(0, 0, True), (0, 1, True), (1, 0, False)]
-    envs = batch.assign_devices(gpus, None)
+    envs = assign_devices(gpus, None)
     assert [e["ZPNLOS_DEVICE"] for e in envs] == ["0:0", "0:1"]  # one worker per GPU
     assert all(e["PYOPENCL_CTX"] == e["ZPNLOS_DEVICE"] for e in envs)
-    assert not any(k in e for e in envs for k in batch.POCL_THREAD_ENVS)
-    assert len(batch.assign_devices(gpus, 1)) == 1
+    assert not any(k in e for e in envs for k in POCL_THREAD_ENVS)
+    assert len(assign_devices(gpus, 1)) == 1
     with pytest.raises(OptionError, match="never share a GPU"):
-        batch.assign_devices(gpus, 3)
+        assign_devices(gpus, 3)
     with pytest.raises(OptionError, match="never share a GPU"):
-        batch.assign_devices(gpus, 2, spec_device=(0, 1, True))
+        assign_devices(gpus, 2, spec_device=(0, 1, True))
     cpu = [(0, 0, False)]
-    envs = batch.assign_devices(cpu, 2, cpu_count=8, environ={})
+    envs = assign_devices(cpu, 2, cpu_count=8, environ={})
     assert [e["ZPNLOS_DEVICE"] for e in envs] == ["0:0", "0:0"]  # PoCL's CPU is shared...
-    assert all(e[k] == "4" for e in envs for k in batch.POCL_THREAD_ENVS)  # ... by threads
-    assert batch.assign_devices(cpu, 3, cpu_count=2, environ={})[0]["POCL_MAX_PTHREAD_COUNT"] == "1"
-    assert batch.assign_devices(cpu, 2, cpu_threads=3, cpu_count=8,
+    assert all(e[k] == "4" for e in envs for k in POCL_THREAD_ENVS)  # ... by threads
+    assert assign_devices(cpu, 3, cpu_count=2, environ={})[0]["POCL_MAX_PTHREAD_COUNT"] == "1"
+    assert assign_devices(cpu, 2, cpu_threads=3, cpu_count=8,
                                 environ={})[1]["POCL_CPU_MAX_CU_NUM"] == "3"
-    assert batch.assign_devices(cpu, 2, cpu_count=8, environ={"POCL_MAX_PTHREAD_COUNT": "2"})[
+    assert assign_devices(cpu, 2, cpu_count=8, environ={"POCL_MAX_PTHREAD_COUNT": "2"})[
         0]["POCL_MAX_PTHREAD_COUNT"] == "2"
     with pytest.raises(DeviceError):
-        batch.assign_devices([], None)
+        assign_devices([], None)
 
 
 def test_pocl_thread_limit_reaches_the_device(tmp_path):
     """The environment variable set per worker limits PoCL's CPU device in a fresh process."""
     code = ("import pyopencl as cl; d = [d for p in cl.get_platforms() for d in p.get_devices()]; "
             "print(min(x.max_compute_units for x in d))")
-    env = dict(ENV, **{k: "1" for k in batch.POCL_THREAD_ENVS})
+    env = dict(ENV, **{k: "1" for k in POCL_THREAD_ENVS})
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                             timeout=60)
     assert result.returncode == 0 and result.stdout.strip() == "1", result.stderr
@@ -153,26 +158,26 @@ def test_pocl_thread_limit_reaches_the_device(tmp_path):
 def test_a_task_skips_only_a_matching_output(tmp_path, device):
     capture = make_captures(tmp_path, 1)[0]
     out = tmp_path / "out.recon.h5"
-    options = batch.batch_options(**OPTIONS)
-    key = batch.options_key(options)
-    first = batch.reconstruct_file(capture, out, options, key)
+    options = batch_options(**OPTIONS)
+    key = options_key(options)
+    first = reconstruct_file(capture, out, options, key)
     assert first["status"] == "done" and first["error"] == "" and first["worker"] == "local"
     assert first["compute_units"] == device.device.max_compute_units
     assert_same_as_one_process(capture, out, **OPTIONS)
     stamp = out.stat().st_mtime_ns
-    again = batch.reconstruct_file(capture, out, options, key)
+    again = reconstruct_file(capture, out, options, key)
     assert again["status"] == "skipped" and out.stat().st_mtime_ns == stamp
     assert again["total_s"] == first["total_s"]  # the timings of the run that made it
-    other = batch.batch_options(**dict(OPTIONS, planes=5))
-    assert batch.reconstruct_file(capture, out, other, batch.options_key(other))[
+    other = batch_options(**dict(OPTIONS, planes=5))
+    assert reconstruct_file(capture, out, other, options_key(other))[
         "status"] == "done"
     assert read_reconstruction(out).volume.shape[0] == 5
     out.write_bytes(out.read_bytes()[:200])  # damaged: redone, not trusted
-    assert batch.reconstruct_file(capture, out, other, batch.options_key(other))[
+    assert reconstruct_file(capture, out, other, options_key(other))[
         "status"] == "done"
     bad = tmp_path / "bad.h5"
     bad.write_text("not a capture")
-    row = batch.reconstruct_file(bad, tmp_path / "bad.recon.h5", options, key)
+    row = reconstruct_file(bad, tmp_path / "bad.recon.h5", options, key)
     assert row["status"] == "failed" and "not an HDF5 file" in row["error"]
     assert "\n" not in row["error"] and not (tmp_path / "bad.recon.h5").exists()
 
@@ -182,8 +187,8 @@ def test_a_task_passes_every_reconstruction_option_on(tmp_path, device):
     capture = make_captures(tmp_path, 1, wall=32)[0]
     out = tmp_path / "region.recon.h5"
     region = dict(OPTIONS, x_range=(-0.3, 0.2), y_range=(-0.1, 0.3), sampling="auto")
-    options = batch.batch_options(**region)
-    row = batch.reconstruct_file(capture, out, options, batch.options_key(options))
+    options = batch_options(**region)
+    row = reconstruct_file(capture, out, options, options_key(options))
     assert row["status"] == "done", row["error"]
     assert_same_as_one_process(capture, out, **region)
     assert read_reconstruction(out).volume.shape[1:] != read_capture(capture).shape
@@ -195,7 +200,7 @@ def test_two_workers_reconstruct_as_one_process_and_a_rerun_skips(cluster, tmp_p
     captures = make_captures(tmp_path / "in", 6)
     out = tmp_path / "out"
     seen = []
-    summary = batch.run_batch([str(tmp_path / "in" / "*.h5")], out, scheduler=cluster.address,
+    summary = run_batch([str(tmp_path / "in" / "*.h5")], out, scheduler=cluster.address,
                               progress=lambda row, done, total: seen.append((done, total)),
                               **OPTIONS)
     assert summary.counts == {"done": 6, "skipped": 0, "failed": 0} and summary.ok
@@ -212,7 +217,7 @@ def test_two_workers_reconstruct_as_one_process_and_a_rerun_skips(cluster, tmp_p
     assert len(table) == 7 and table[0].startswith("capture,output,status,error")
     assert json.loads((out / "summary.json").read_text())["done"] == 6
     stamps = {p.name: p.stat().st_mtime_ns for p in out.glob("*.recon.h5")}
-    again = batch.run_batch([str(tmp_path / "in" / "*.h5")], out, scheduler=cluster.address,
+    again = run_batch([str(tmp_path / "in" / "*.h5")], out, scheduler=cluster.address,
                             **OPTIONS)
     assert [row.status for row in again.rows] == ["skipped"] * 6
     assert {p.name: p.stat().st_mtime_ns for p in out.glob("*.recon.h5")} == stamps
@@ -220,7 +225,7 @@ def test_two_workers_reconstruct_as_one_process_and_a_rerun_skips(cluster, tmp_p
 
 
 def output(capture: Path) -> str:
-    return batch.output_name(capture)
+    return output_name(capture)
 
 
 def executing(dask_worker):
@@ -233,7 +238,7 @@ def test_a_killed_worker_loses_nothing(cluster, tmp_path):
     captures = make_captures(tmp_path / "in", 4)
     out = tmp_path / "out"
     result = {}
-    thread = threading.Thread(target=lambda: result.update(summary=batch.run_batch(
+    thread = threading.Thread(target=lambda: result.update(summary=run_batch(
         captures, out, scheduler=cluster.address, **options)))
     thread.start()
     client, killed = cluster.client, None

@@ -13,7 +13,7 @@ import zpnlos_cl
 from zpnlos_cl import (Capture, CaptureError, OptionError, point_capture, read_capture,
                        read_reconstruction, reconstruct, render, write_capture,
                        write_reconstruction)
-from zpnlos_cl.capture_files import LazyH
+from zpnlos_cl.capture.lazy import LazyH
 
 # What tal writes (tal/enums.py, tal/io/capture_data.py): these are the spec, not our constants.
 TAL_KEYS = {"H", "H_format", "sensor_xyz", "sensor_grid_xyz", "sensor_grid_normals",
@@ -317,7 +317,7 @@ class ExplodingVolume:
 def test_failed_reconstruction_write_leaves_no_file(tmp_path, recon, monkeypatch):
     path = write_reconstruction(tmp_path / "v.h5", recon)
     before = path.read_bytes()
-    monkeypatch.setattr("zpnlos_cl.capture_files.BLOCK_BYTES", 4 * 32 * 32)  # one plane a block
+    monkeypatch.setattr("zpnlos_cl.capture.lazy.BLOCK_BYTES", 4 * 32 * 32)  # one plane a block
     monkeypatch.setattr(recon, "volume", ExplodingVolume(recon.volume))
     with pytest.raises(KeyboardInterrupt):
         write_reconstruction(path, recon)
@@ -339,7 +339,7 @@ def test_reading_a_capture_file_as_a_reconstruction_names_the_missing_volume(tmp
 def test_written_files_get_the_users_normal_permissions(tmp_path, point_32, recon, umask):
     """Capture, reconstruction and figure files are created 0666 & ~umask, like any file a tool
     writes (not 0600, the mode of the temporary file they are written through)."""
-    from zpnlos_cl.figures import show_volume
+    from zpnlos_cl.analysis.figures import show_volume
 
     old = os.umask(umask)
     try:

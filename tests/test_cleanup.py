@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import CaptureError, OptionError, peak_position, reconstruct, render, write_capture
-from zpnlos_cl import capture_files
-from zpnlos_cl.cleanup import clean
-from zpnlos_cl.cli import main
-from zpnlos_cl.scenes import points_scene
+from zpnlos_cl.capture import lazy
+from zpnlos_cl.io.reconstructions import read_reconstruction
+from zpnlos_cl.capture.cleanup import clean
+from zpnlos_cl.apps.cli.main import main
+from zpnlos_cl.synth.scenes import points_scene
 
 OBJECT = (0.15, -0.1, 0.5)  # a small patch of 3 x 3 samples, off-centre
 WALL_POINTS, WALL = 24, 1.0
@@ -104,7 +105,7 @@ def test_clean_up_reads_H_a_block_of_bins_at_a_time(bounced, monkeypatch):
             return np.asarray(bounced.H)[key]
 
     big = clean(bounced, remove_first_bounce=True, subtract_background=True)
-    monkeypatch.setattr(capture_files, "BLOCK_BYTES", 16 * 4 * WALL_POINTS**2)  # 16 bins
+    monkeypatch.setattr(lazy, "BLOCK_BYTES", 16 * 4 * WALL_POINTS**2)  # 16 bins
     small = clean(dataclasses.replace(bounced, H=Counting()), remove_first_bounce=True,
                   subtract_background=True)
     assert reads and max(reads) <= 16 and sum(reads) == 3 * bounced.n_bins  # three passes
@@ -136,7 +137,7 @@ def test_the_command_line_takes_the_clean_up_flags(tmp_path, bounced, capsys):
     assert main(["reconstruct", str(path), "-o", str(out), "--backend", "numpy", "--lens", "rsd",
                  "--remove-first-bounce", "--subtract-background", "--t-range", "0.1", "10",
                  "--z-min", "0.35", "--z-max", "0.65", "--quiet"]) == 0
-    recon = capture_files.read_reconstruction(out)
+    recon = read_reconstruction(out)
     x, y, _ = peak_position(recon.volume, recon.x, recon.y, recon.z)
     assert max(abs(x - OBJECT[0]), abs(y - OBJECT[1])) <= DELTA
     assert main(["reconstruct", str(path), "-o", str(tmp_path / "s.h5"), "--t-range", "1ns",

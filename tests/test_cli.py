@@ -79,7 +79,7 @@ def assert_figure_shows(png, recon, plane):
 
 
 def test_synth_writes_a_capture_that_reconstruct_reads(capture_file):
-    from zpnlos_cl.capture_files import read_capture
+    from zpnlos_cl.io.formats import read_capture
 
     capture = read_capture(capture_file)
     assert capture.shape == (16, 16) and capture.n_bins > 10
@@ -97,7 +97,7 @@ def test_reconstruct_writes_the_volume_a_figure_and_json(capture_file, tmp_path)
     timings = summary["timings_s"]
     assert summary["device"] and timings["generation"] > 0  # a spatial bank was built
     assert timings["total"] >= sum(v for k, v in timings.items() if k != "total")
-    from zpnlos_cl.capture_files import read_reconstruction
+    from zpnlos_cl.io.reconstructions import read_reconstruction
 
     recon = read_reconstruction(out)
     assert recon.volume.shape == (10, 16, 16) and recon.volume.dtype == np.float32
@@ -111,7 +111,7 @@ def test_reconstruct_with_numpy_and_a_pulse(capture_file, tmp_path):
                     "--cycles", "4", "--z-min", "0.5", "--z-max", "1.5", "--planes", "9",
                     "--wavelength-delta", "4", "--quiet")
     assert result.returncode == 0, result.stderr
-    from zpnlos_cl.capture_files import read_reconstruction
+    from zpnlos_cl.io.reconstructions import read_reconstruction
 
     recon = read_reconstruction(out)
     assert np.allclose(recon.z, np.linspace(0.5, 1.5, 9))
@@ -138,7 +138,7 @@ def test_compare_refuses_different_grids(recon_file, capture_file, tmp_path):
 
 
 def test_show_draws_a_reconstruction(recon_file, tmp_path):
-    from zpnlos_cl.capture_files import read_reconstruction
+    from zpnlos_cl.io.reconstructions import read_reconstruction
 
     png = tmp_path / "show.png"
     result = zpnlos("show", recon_file, "-o", png, "--z", "0.75")

@@ -12,10 +12,9 @@ the non-confocal kernel at λ/2 and no illumination term.
 import numpy as np
 import pytest
 
-from zpnlos_cl import (Lens, OptionError, depth_planes, peak_position,
-                       point_capture, reconstruct)
-from zpnlos_cl.phasor_field import virtual_pulse
-from zpnlos_cl.storage import storages_for
+from zpnlos_cl import Lens, OptionError, depth_planes, peak_position, point_capture, reconstruct
+from zpnlos_cl.physics.phasor_field import virtual_pulse
+from zpnlos_cl.physics.storage import storages_for
 
 POINT = (0.1, -0.05, 0.4)
 LENSES = [Lens("rsd"), Lens("trimmed"), Lens("fzp"), Lens("bzp"), Lens("szp"),
@@ -163,7 +162,7 @@ def test_a_confocal_capture_round_trips_in_tals_format(tmp_path, confocal_16):
 
 def test_synth_confocal_renders_a_point_that_reconstructs_at_its_place(tmp_path):
     from zpnlos_cl import read_capture
-    from zpnlos_cl.cli import main
+    from zpnlos_cl.apps.cli.main import main
 
     path = tmp_path / "point.h5"
     assert main(["synth", "point", "-o", str(path), "--confocal", "--wall-points", "24",

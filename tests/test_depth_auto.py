@@ -13,9 +13,9 @@ import pytest
 
 from zpnlos_cl import Capture, point_capture, reconstruct
 from zpnlos_cl.errors import OptionError, ZpnlosWarning
-from zpnlos_cl.rendering import render
-from zpnlos_cl.scenes import scene
-from zpnlos_cl.volumes import depth_planes, depth_range
+from zpnlos_cl.synth.rendering import render
+from zpnlos_cl.synth.scenes import scene
+from zpnlos_cl.volume.depths import depth_planes, depth_range
 
 SCENES = ("R", "nlos", "cube", "chair")
 NOISE = {"clean": {}, "1e5 photons": dict(photons=1e5),
@@ -139,7 +139,7 @@ def test_z_auto_fills_only_the_ends_not_given(point_32):
 
 
 def test_batches_take_z_auto():
-    from zpnlos_cl.batch import batch_options
+    from zpnlos_cl.apps.batch.options import batch_options
 
     assert "z_auto" not in batch_options()  # the options key of earlier batches is unchanged
     assert batch_options(z_auto=True)["z_auto"] is True

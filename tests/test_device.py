@@ -3,7 +3,7 @@
 import pytest
 
 from zpnlos_cl import DeviceError
-from zpnlos_cl import device as devices
+from zpnlos_cl.backends.opencl import device as devices
 
 
 def test_default_device_is_found_and_named():

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import Capture, reconstruct
-from zpnlos_cl.phasor_field import pulse_frequencies
-from zpnlos_cl.storage import KERNEL_STORAGES
-from zpnlos_cl.volumes import volume_grid
+from zpnlos_cl.physics.phasor_field import pulse_frequencies
+from zpnlos_cl.physics.storage import KERNEL_STORAGES
+from zpnlos_cl.volume.grid import volume_grid
 
 TOLERANCE = 1e-4  # of the volume maximum
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import DeviceError, Lens, OptionError, point_capture, reconstruct
-from zpnlos_cl.backends.opencl import vkfft
-from zpnlos_cl.storage import storages_for
+from zpnlos_cl.backends.opencl.fft import vkfft
+from zpnlos_cl.physics.storage import storages_for
 
 from test_cli import assert_user_error, zpnlos
 
@@ -93,9 +93,9 @@ def test_vkfft_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage
     """Two planes per forward FFT for real lenses, the last, odd plane without a partner, over
     several batches: the forward transforms run on half the batch's frames."""
     from zpnlos_cl.backends import open_backend
-    from zpnlos_cl.geometry import plane_geometry
-    from zpnlos_cl.phasor_field import single_frequency
-    from zpnlos_cl.volumes import volume_grid
+    from zpnlos_cl.physics.geometry import plane_geometry
+    from zpnlos_cl.physics.phasor_field import single_frequency
+    from zpnlos_cl.volume.grid import volume_grid
 
     depths = np.linspace(0.3, 0.7, 7)
     backend = open_backend("opencl", device, fft="vkfft")

@@ -4,7 +4,7 @@ each panel is background, and the depth panel colours only the object's pixels."
 import numpy as np
 
 from figure_pixels import image_boxes, region
-from zpnlos_cl.figures import show_volume
+from zpnlos_cl.analysis.figures import show_volume
 
 
 def test_volume_figure_shows_the_object_where_it_is_and_its_depth_only_there(tmp_path):

@@ -14,8 +14,8 @@ import scipy.io
 import h5py
 
 from zpnlos_cl import Capture, CaptureError, MultiLaserCapture, peak_position, reconstruct
-from zpnlos_cl.captures import wall_axis
-from zpnlos_cl.formats import open_capture, read_capture
+from zpnlos_cl.capture.model import wall_axis
+from zpnlos_cl.io.formats import open_capture, read_capture
 
 C = 299_792_458.0
 POINTS = [(-0.12, 0.08, 0.42), (0.15, -0.1, 0.6)]
@@ -531,7 +531,7 @@ def test_a_capture_is_the_same_object_whatever_the_format(tmp_path):
 def test_info_says_what_a_file_holds(tmp_path, capsys):
     import json
 
-    from zpnlos_cl.cli import main
+    from zpnlos_cl.apps.cli.main import main
 
     x, y = axes()
     lasers = np.array(LASERS).reshape(2, 2, 3)

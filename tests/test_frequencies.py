@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import Capture, point_capture, reconstruct
-from zpnlos_cl import phasor_field as pf
-from zpnlos_cl.captures import wall_axis
+from zpnlos_cl.physics import phasor_field as pf
+from zpnlos_cl.capture.model import wall_axis
 from zpnlos_cl.errors import CaptureError, OptionError
-from zpnlos_cl.volumes import path_span, volume_grid
+from zpnlos_cl.volume.depths import path_span
+from zpnlos_cl.volume.grid import volume_grid
 
 
 def max_error(volume, reference):
@@ -161,7 +162,7 @@ def test_bad_frequency_options_are_one_line_errors():
 
 
 def test_batches_take_the_frequencies_option():
-    from zpnlos_cl.batch import batch_options
+    from zpnlos_cl.apps.batch.options import batch_options
 
     assert batch_options(cycles=4)["frequencies"] == "volume"
     assert batch_options(cycles=4, frequencies="window")["frequencies"] == "window"

@@ -1,12 +1,12 @@
-"""Specification of the lenses (zpnlos_cl.lenses, kernels_cl/lens_values.cl)."""
+"""Specification of the lenses (zpnlos_cl.physics.lenses, kernels_cl/lens_values.cl)."""
 
 import numpy as np
 import pytest
 
 from zpnlos_cl import Lens, OptionError, matched_window
 from zpnlos_cl.backends.numpy import kernel_plane
-from zpnlos_cl.geometry import PlaneGeometry
-from zpnlos_cl.lenses import code_values, lens_codes, lens_values, zone_number
+from zpnlos_cl.physics.geometry import PlaneGeometry
+from zpnlos_cl.physics.lenses import code_values, lens_codes, lens_values, zone_number
 
 GEOMETRY = PlaneGeometry((16, 16), (1 / 32, 1 / 32), (32, 32))
 LAM = 4 / 32

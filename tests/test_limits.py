@@ -1,4 +1,4 @@
-"""Where a lens fails: each warning of zpnlos_cl.limits fires in its region and not outside it,
+"""Where a lens fails: each warning of zpnlos_cl.physics.limits fires in its region and not outside it,
 reconstruct() emits each distinct one once, and the command line still works when they fire."""
 
 import os
@@ -13,8 +13,9 @@ import pytest
 import zpnlos_cl
 from zpnlos_cl import Lens, point_capture, reconstruct
 from zpnlos_cl.errors import ZpnlosWarning
-from zpnlos_cl.limits import (HARMONIC_LIMITS, TRIMMED_APERTURE, alias_radius, aliased_fraction,
-                              first_harmonic, harmonic_depth, lens_warnings)
+from zpnlos_cl.physics.limits import (HARMONIC_LIMITS, TRIMMED_APERTURE, alias_radius,
+                                      aliased_fraction, first_harmonic, harmonic_depth,
+                                      lens_warnings)
 
 N = 256
 DELTA = 2.0 / N  # the paper's wall: 2 m, 256² points

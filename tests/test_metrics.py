@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from zpnlos_cl import metrics
+from zpnlos_cl.analysis import metrics
 
 
 def square_mask(n=16, lo=4, hi=10):

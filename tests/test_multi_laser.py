@@ -5,11 +5,10 @@ exp(+2πi f |x_l − x_v|), summed before the magnitude (``shared/PHYSICS.md``).
 import numpy as np
 import pytest
 
-from zpnlos_cl import (Lens, MultiLaserCapture, OptionError, point_capture,
-                       reconstruct, setup)
-from zpnlos_cl.metrics import peak_area
-from zpnlos_cl.phasor_field import virtual_pulse
-from zpnlos_cl.storage import storages_for
+from zpnlos_cl import Lens, MultiLaserCapture, OptionError, point_capture, reconstruct, setup
+from zpnlos_cl.analysis.metrics import peak_area
+from zpnlos_cl.physics.phasor_field import virtual_pulse
+from zpnlos_cl.physics.storage import storages_for
 
 POINT = (0.1, -0.05, 0.5)
 LASERS = [(-0.4, 0.0), (0.4, 0.0)]
@@ -147,7 +146,7 @@ def test_a_multi_laser_capture_round_trips_in_tals_format(tmp_path, two_lasers):
 
 def test_synth_and_reconstruct_a_multi_laser_capture_from_the_command_line(tmp_path):
     from zpnlos_cl import read_reconstruction
-    from zpnlos_cl.cli import main
+    from zpnlos_cl.apps.cli.main import main
 
     capture = tmp_path / "lasers.h5"
     assert main(["synth", "point", "-o", str(capture), "--laser-at=-0.3,0", "--laser-at", "0.3,0",

@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from zpnlos_cl import (Capture, CaptureError, OptionError, depth_planes, point_capture,
-                       reconstruct)
+from zpnlos_cl import Capture, CaptureError, OptionError, depth_planes, point_capture, reconstruct
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import LENS_NAMES, Lens, point_capture, reconstruct
-from zpnlos_cl.storage import KERNEL_STORAGES
+from zpnlos_cl.physics.storage import KERNEL_STORAGES
 from zpnlos_cl.backends import open_backend
 from zpnlos_cl.backends.numpy import spatial_bank
-from zpnlos_cl.geometry import next_power_of_two, next_smooth, plane_geometry
-from zpnlos_cl.lenses import plane_carrier
-from zpnlos_cl.phasor_field import single_frequency
-from zpnlos_cl.storage import spatial_bank_bytes
-from zpnlos_cl.volumes import volume_grid
+from zpnlos_cl.physics.geometry import next_power_of_two, next_smooth, plane_geometry
+from zpnlos_cl.physics.lenses import plane_carrier
+from zpnlos_cl.physics.phasor_field import single_frequency
+from zpnlos_cl.physics.storage import spatial_bank_bytes
+from zpnlos_cl.volume.grid import volume_grid
 
 NUMPY = open_backend("numpy")
 

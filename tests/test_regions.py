@@ -11,9 +11,9 @@ import pytest
 
 from zpnlos_cl import Lens, point_capture, reconstruct, setup
 from zpnlos_cl.errors import OptionError
-from zpnlos_cl.geometry import plane_geometry
-from zpnlos_cl.lenses import plane_carrier
-from zpnlos_cl.storage import KERNEL_STORAGES, bank_bytes
+from zpnlos_cl.physics.geometry import plane_geometry
+from zpnlos_cl.physics.lenses import plane_carrier
+from zpnlos_cl.physics.storage import KERNEL_STORAGES, bank_bytes
 
 TOLERANCE = 1e-4  # of the whole volume's maximum: float32 against float64
 ASM_RMSE = 0.02  # asm against the sampled kernel, max-normalised
@@ -128,7 +128,7 @@ def test_the_fft_convolution_of_m_voxels_equals_the_direct_sum(capture):
 
 
 def test_the_frame_is_the_smallest_fast_size_of_n_plus_m_minus_1():
-    from zpnlos_cl.geometry import next_power_of_two
+    from zpnlos_cl.physics.geometry import next_power_of_two
 
     half = plane_geometry((256, 256), (1.0, 1.0), next_power_of_two, voxel_shape=(128, 128),
                           voxel_start=(64, 64))
@@ -170,8 +170,8 @@ def test_a_bad_range_is_a_one_line_error(capture, bad):
 
 
 def test_a_region_file_is_smaller_and_says_what_was_modelled(tmp_path, capture):
-    from zpnlos_cl.capture_files import write_capture
-    from zpnlos_cl.cli import main
+    from zpnlos_cl.io.formats.tal import write_capture
+    from zpnlos_cl.apps.cli.main import main
 
     path = tmp_path / "capture.h5"
     write_capture(path, capture)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import OptionError, correlation, reconstruct, render
-from zpnlos_cl.scenes import depth_from_info, points_scene, sample_scene, scene, triangle_areas
+from zpnlos_cl.synth.scenes import (depth_from_info, points_scene, sample_scene, scene,
+                                    triangle_areas)
 
 
 def expected_transient(point, normal, area, capture):

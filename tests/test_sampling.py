@@ -10,8 +10,8 @@ import pytest
 
 from zpnlos_cl import Lens, point_capture, reconstruct, setup
 from zpnlos_cl.errors import OptionError
-from zpnlos_cl.limits import alias_free_spacing, first_harmonic
-from zpnlos_cl.sampling import largest_sine, resample_field
+from zpnlos_cl.physics.limits import alias_free_spacing, first_harmonic
+from zpnlos_cl.physics.sampling import largest_sine, resample_field
 
 AUTO_RMSE = 0.02  # of max-normalised volumes at shared voxels (measured 0.005 on 32², 64²)
 
@@ -161,8 +161,8 @@ def test_every_reconstruction_reports_what_it_modelled(capture):
 
 
 def test_the_command_prints_what_it_modelled_on_one_line_unless_quiet(tmp_path, capsys, capture):
-    from zpnlos_cl.capture_files import write_capture
-    from zpnlos_cl.cli import main
+    from zpnlos_cl.io.formats.tal import write_capture
+    from zpnlos_cl.apps.cli.main import main
 
     path = tmp_path / "capture.h5"
     write_capture(path, capture)

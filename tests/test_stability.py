@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import Capture, OptionError, point_capture, reconstruct
-from zpnlos_cl.storage import KERNEL_STORAGES
+from zpnlos_cl.physics.storage import KERNEL_STORAGES
 
 
 @pytest.mark.parametrize("lens", ["rsd", "szp", "bzp", "pzp", "trimmed", "fzp"])

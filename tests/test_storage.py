@@ -1,4 +1,4 @@
-"""Specification of kernel storage (zpnlos_cl.storage): one table of bank formats, exact bytes,
+"""Specification of kernel storage (zpnlos_cl.physics.storage): one table of bank formats, exact bytes,
 encoding that round-trips, and a layout the NumPy and OpenCL banks share."""
 
 import numpy as np
@@ -6,9 +6,9 @@ import pytest
 
 from zpnlos_cl import LENS_NAMES, Lens
 from zpnlos_cl.backends.numpy import kernel_plane, spatial_bank
-from zpnlos_cl.geometry import PlaneGeometry
-from zpnlos_cl.storage import (FORMATS, bank_bytes, bank_format, decode, pack_codes,
-                               spatial_bank_bytes, unpack_codes)
+from zpnlos_cl.physics.geometry import PlaneGeometry
+from zpnlos_cl.physics.storage import (FORMATS, bank_bytes, bank_format, decode, pack_codes,
+                                       spatial_bank_bytes, unpack_codes)
 
 GEOMETRY = PlaneGeometry((8, 8), (1 / 16, 1 / 16), (16, 16))
 

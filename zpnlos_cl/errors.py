@@ -23,4 +23,11 @@ class DeviceError(ZpnlosError, RuntimeError):
 
 class ZpnlosWarning(UserWarning):
     """A lens and geometry in a region where that lens is known to alias or fail
-    (see :mod:`zpnlos_cl.limits`); the reconstruction still runs."""
+    (see :mod:`zpnlos_cl.physics.limits`); the reconstruction still runs."""
+
+
+def first_line(error: BaseException) -> str:
+    """The first line of an error's message (its type's name when it has none): how a failure
+    is reported in one line."""
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__

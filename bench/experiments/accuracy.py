@@ -14,8 +14,9 @@ import time
 
 import numpy as np
 
-from zpnlos_cl import metrics, reconstruct
-from zpnlos_cl.scenes import depth_from_info
+from zpnlos_cl.analysis import metrics
+from zpnlos_cl import reconstruct
+from zpnlos_cl.synth.scenes import depth_from_info
 
 from ..common import log, mean_or_none, nearest, psnr_of, run_recon
 from ..config import GT_TOLERANCE_M, TARGETS, accuracy_lenses, lens_key, lens_label

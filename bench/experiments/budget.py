@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from zpnlos_cl import ZpnlosWarning, metrics, reconstruct
+from zpnlos_cl import ZpnlosWarning, reconstruct
+from zpnlos_cl.analysis import metrics
 
 from ..common import log
 

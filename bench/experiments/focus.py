@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from zpnlos_cl import metrics, point_capture
+from zpnlos_cl.analysis import metrics
+from zpnlos_cl import point_capture
 
 from ..common import log, run_recon
 from ..config import (FOCUS_PLANES, FOCUS_POINT, FOCUS_TOLERANCE_VOXELS, WALL_SIZE_M, lens_key,

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from zpnlos_cl import ZpnlosWarning, reconstruct, render, rmse, setup
-from zpnlos_cl.capture_files import write_capture
+from zpnlos_cl.io.formats.tal import write_capture
 
 from ..common import log, nearest
 

@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from zpnlos_cl import Lens, metrics, point_capture, render
-from zpnlos_cl.scenes import depth_from_info
+from zpnlos_cl import Lens, point_capture, render
+from zpnlos_cl.analysis import metrics
+from zpnlos_cl.synth.scenes import depth_from_info
 
 from ..common import letter_scene, log, nearest, run_recon, spacing
 from ..config import (GT_TOLERANCE_M, LETTER_HEIGHT, PSLR_EXCLUSION, WALL_SIZE_M, lens_key,
@@ -127,8 +128,8 @@ def run_job(cfg, device, job) -> list:
 
 def cluster_job(cfg, job, device_spec=None) -> list:
     """:func:`run_job` as a Dask task, on the worker's own device
-    (:func:`zpnlos_cl.batch.worker_device`: ``device_spec``, else ``$ZPNLOS_DEVICE``...)."""
-    from zpnlos_cl.batch import worker_device
+    (:func:`zpnlos_cl.apps.batch.task.worker_device`: ``device_spec``, else ``$ZPNLOS_DEVICE``...)."""
+    from zpnlos_cl.apps.batch.task import worker_device
 
     return run_job(cfg, worker_device(device_spec), job)
 
@@ -139,7 +140,7 @@ class ClusterError(RuntimeError):
 
 def check_workers(client) -> None:
     """ClusterError naming the workers that cannot import this ``bench`` package."""
-    from zpnlos_cl.batch import can_import
+    from zpnlos_cl.apps.batch.task import can_import
 
     missing = sorted(w for w, ok in client.run(can_import, __name__).items() if not ok)
     if missing:

@@ -14,7 +14,8 @@ import time
 
 import numpy as np
 
-from zpnlos_cl import Lens, metrics, reconstruct
+from zpnlos_cl import Lens, reconstruct
+from zpnlos_cl.analysis import metrics
 
 from ..common import log, run_recon
 from ..config import (STORAGES, WAVELENGTH_DELTA, generation_lenses, lens_key, lens_label,
@@ -48,9 +49,9 @@ def bank_generation(device, capture, depths, lens: Lens) -> dict:
     """*Internals* (each backend's propagator). Seconds to generate a ``spatial`` bank of
     ``depths`` at λ = 4Δ on the device and with NumPy, and its bytes."""
     from zpnlos_cl.backends import open_backend
-    from zpnlos_cl.geometry import plane_geometry
-    from zpnlos_cl.phasor_field import single_frequency
-    from zpnlos_cl.volumes import volume_grid
+    from zpnlos_cl.physics.geometry import plane_geometry
+    from zpnlos_cl.physics.phasor_field import single_frequency
+    from zpnlos_cl.volume.grid import volume_grid
 
     freqs = single_frequency(capture, WAVELENGTH_DELTA * capture.delta)
     grid = volume_grid(capture, depths)

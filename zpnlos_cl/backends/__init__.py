@@ -1,8 +1,8 @@
 """Backends: one implementation each of the two steps that touch the numbers.
 
-A backend receives plain descriptions — the capture, the :class:`~zpnlos_cl.lenses.Lens`, the
-storage mode, the :class:`~zpnlos_cl.geometry.PlaneGeometry`, the
-:class:`~zpnlos_cl.phasor_field.Frequencies` and the :class:`~zpnlos_cl.volumes.VolumeGrid` — and
+A backend receives plain descriptions — the capture, the :class:`~zpnlos_cl.physics.lenses.Lens`, the
+storage mode, the :class:`~zpnlos_cl.physics.geometry.PlaneGeometry`, the
+:class:`~zpnlos_cl.physics.phasor_field.Frequencies` and the :class:`~zpnlos_cl.volume.grid.VolumeGrid` — and
 gives the same small interface (:class:`Backend`, :class:`Propagator`), so that
 :func:`zpnlos_cl.reconstruct` never asks which one it runs:
 
@@ -20,8 +20,8 @@ import importlib
 from dataclasses import dataclass
 from typing import Any, Callable, Protocol
 
-from ..budget import Plan
 from ..errors import OptionError
+from ..budget import Plan
 
 BACKENDS = ("opencl", "numpy")
 

@@ -2,7 +2,7 @@
 
 Lens values in float64 (complex128), pocketfft, on the host. The same pipeline as the device, in
 the plain way: per batch of planes and per frequency, the kernels' FFTs (``asm``: the RSD
-transfer function, :func:`zpnlos_cl.lenses.rsd_transfer`) times the padded field's FFT, an inverse FFT, the crop to the voxels; then |Φ| for a single frequency, or for a pulse the
+transfer function, :func:`zpnlos_cl.physics.lenses.rsd_transfer`) times the padded field's FFT, an inverse FFT, the crop to the voxels; then |Φ| for a single frequency, or for a pulse the
 sum over frequencies of W(f) · exp(2πi f (z + |x_l − x_v|)) · Φ_f (the lens's factored-out plane
 carrier and the illumination path) before the magnitude.
 
@@ -18,17 +18,29 @@ import time
 
 import numpy as np
 
-from .. import lenses, storage
-from ..budget import Plan, choose
-from ..captures import laser_captures, laser_points
+from ..capture.model import laser_captures, laser_points
 from ..errors import OptionError
-from ..geometry import PlaneGeometry, next_smooth, plane_batches, sample_offsets, window_offsets
-from ..lenses import Lens
-from ..phasor_field import (Frequencies, dft_table, read_bins, sensor_phase, time_chunks,
-                            voxel_phases)
-from ..sampling import resample_field
-from ..volumes import VolumeGrid
+from ..physics import lenses, storage
+from ..physics.geometry import (
+    PlaneGeometry,
+    next_smooth,
+    plane_batches,
+    sample_offsets,
+    window_offsets,
+)
+from ..physics.lenses import Lens
+from ..physics.phasor_field import (
+    Frequencies,
+    dft_table,
+    read_bins,
+    sensor_phase,
+    time_chunks,
+    voxel_phases,
+)
+from ..physics.sampling import resample_field
+from ..volume.grid import VolumeGrid
 from . import PropagationReport
+from ..budget import Plan, choose
 
 BATCH_BYTES = 256 * 2**20  # host work bytes of one batch of planes
 DEFAULT_BUDGET = 2**30  # host bytes a reconstruction keeps within when no budget is given
@@ -148,7 +160,7 @@ def kernel_plane(lens: Lens, geometry: PlaneGeometry, z: float, wavelength: floa
 
 def spatial_bank(lens: Lens, geometry: PlaneGeometry, depths: np.ndarray,
                  wavelength: float) -> np.ndarray:
-    """The ``spatial`` bank of one wavelength (m) as :func:`zpnlos_cl.storage.encode` lays it out."""
+    """The ``spatial`` bank of one wavelength (m) as :func:`zpnlos_cl.physics.storage.encode` lays it out."""
     start, window = geometry.bank_window(lens)
     dy, dx = sample_offsets(*window_offsets(start, window), geometry.spacing)
     sample = lenses.lens_codes_at if storage.bank_format(lens).holds_codes else lenses.lens_values

@@ -3,28 +3,31 @@
 One :class:`OpenCLBackend` serves one reconstruction: its phasor field and its propagator share
 one :class:`~.memory.Allocator`, so the report counts every device byte the reconstruction held.
 
-Modules: ``phasor_field`` (the DFT of H on the device), ``memory`` (the plan, checked before
-allocating, and the counting allocator), ``computations`` (the reikna FFTs with the lens fused
-in), ``vkfft`` (VkFFT in reikna's place, its self-check), ``banks`` (``spatial`` and ``spectral`` bank writers), ``propagator`` (the loops over batches
-and frequencies), ``sources`` (the generated defines and the ``kernels_cl`` snippets).
+Modules: ``device`` (device choice, context, building ``kernels_cl`` sources), ``phasor_field``
+(the DFT of H on the device), ``memory`` (the plan, checked before allocating, and the counting
+allocator), ``fft/`` (the FFT library: reikna with the lens fused in, or VkFFT with our snippets
+around it), ``banks`` (``spatial`` and ``spectral`` bank writers), ``propagator`` (the loops
+over batches and frequencies), ``sources`` (the generated defines and the ``kernels_cl``
+snippets).
 """
 
 from __future__ import annotations
 
+from ...capture.model import laser_points
+from ...physics.geometry import next_power_of_two, next_smooth
 from ...budget import Plan, choose
-from ...captures import laser_points
-from ...geometry import next_power_of_two, next_smooth
+from .fft import check_fft
+from .fft.vkfft import require_vkfft
 from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
 from .propagator import OpenCLPropagator
-from .vkfft import check_fft, require_vkfft
 
 
 def open_backend(device=None, fft: str | None = None) -> "OpenCLBackend":
     """The OpenCL backend on ``device`` (a Device, a spec such as ``"0:1"``, or None: default)
     with the FFT library ``fft`` (``reikna``, the default, or ``vkfft``: refused in one line
     unless pyvkfft is installed and passes its self-check on the device)."""
-    from ...device import Device, get_device
+    from .device import Device, get_device
 
     fft = "reikna" if fft is None else str(fft).lower()
     check_fft(fft)
@@ -53,7 +56,7 @@ class OpenCLBackend:
         slower on PoCL); for VkFFT 2·3·5-smooth sizes (its radix-3 and -5 kernels: a 384² frame
         ran about 1.7× faster than 512² here). The linear convolution does not depend on the
         frame, so ``fly``, ``spatial`` and ``spectral`` volumes are the same with either library;
-        ``asm`` follows its frame (see :func:`zpnlos_cl.reconstruction.frame_size`)."""
+        ``asm`` follows its frame (see :func:`zpnlos_cl.pipeline.setup.frame_size`)."""
         return next_smooth(n) if self.fft == "vkfft" else next_power_of_two(n)
 
     def plan(self, capture, lens, storage_mode, geometry, frequencies, grid,

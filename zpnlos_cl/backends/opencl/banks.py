@@ -2,8 +2,8 @@
 (the kernels' FFTs).
 
 A ``spatial`` bank is written by ``kernels_cl/lens_bank.cl`` built for the lens's format
-(:func:`zpnlos_cl.storage.bank_format`), one bank per wavelength, in the layout of
-:mod:`zpnlos_cl.storage` — the NumPy backend's :func:`~zpnlos_cl.backends.numpy.spatial_bank`
+(:func:`zpnlos_cl.physics.storage.bank_format`), one bank per wavelength, in the layout of
+:mod:`zpnlos_cl.physics.storage` — the NumPy backend's :func:`~zpnlos_cl.backends.numpy.spatial_bank`
 writes the same bytes.
 """
 
@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ... import storage
 from ...errors import OptionError
-from ...geometry import PlaneGeometry
-from ...lenses import Lens
+from ...physics import storage
+from ...physics.geometry import PlaneGeometry
+from ...physics.lenses import Lens
 from .sources import header
 
 GROUP = 32  # values per work item in lens_bank.cl

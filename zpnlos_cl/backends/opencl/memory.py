@@ -16,13 +16,13 @@ import weakref
 
 import numpy as np
 
-from ... import storage
+from ...capture.model import laser_points
+from ...physics import storage
+from ...physics.geometry import PlaneGeometry, plane_batches
+from ...physics.lenses import Lens
+from ...physics.phasor_field import CHUNK_BYTES, Frequencies
+from ...volume.grid import VolumeGrid
 from ...budget import Plan
-from ...captures import laser_points
-from ...geometry import PlaneGeometry, plane_batches
-from ...lenses import Lens
-from ...phasor_field import CHUNK_BYTES, Frequencies
-from ...volumes import VolumeGrid
 
 COMPLEX64 = 8
 FLOAT32 = 4

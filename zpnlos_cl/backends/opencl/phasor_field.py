@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...capture.model import laser_captures
+from ...physics.phasor_field import Frequencies, dft_table, read_bins, sensor_phase, time_chunks
+from ...physics.sampling import resample_field
 from ...budget import Plan
-from ...captures import laser_captures
-from ...phasor_field import Frequencies, dft_table, read_bins, sensor_phase, time_chunks
-from ...sampling import resample_field
 from .memory import Allocator
 
 
@@ -26,7 +26,7 @@ def phasor_field(device, allocator: Allocator, capture, frequencies: Frequencies
     fields it is part of.
 
     A field propagated on a lattice other than the capture's is resampled on the host
-    (:func:`zpnlos_cl.sampling.resample_field`, float64 FFTs of the F wall fields: small beside
+    (:func:`zpnlos_cl.physics.sampling.resample_field`, float64 FFTs of the F wall fields: small beside
     the propagation's) and sent back."""
     import pyopencl as cl
 

@@ -5,7 +5,7 @@ spectra times the field's (``forward``, or the stored spectra in ``inverse``), a
 then ``kernels_cl/accumulate.cl``: the crop to the voxels and |Φ| (one frequency, one laser or
 confocal), or the weighted, phase-shifted sum over frequencies (pulse) and lasers (multi-laser)
 and its magnitude. Fields are laser-major: field j is laser j // F at frequency j % F; the
-lenses work at the kernel frequencies (2f for a confocal capture, :mod:`zpnlos_cl.phasor_field`). Real lenses (FZP, bZP,
+lenses work at the kernel frequencies (2f for a confocal capture, :mod:`zpnlos_cl.physics.phasor_field`). Real lenses (FZP, bZP,
 sZP) have real, even kernels, so one forward FFT carries two planes.
 
 It runs a :class:`~zpnlos_cl.budget.Plan` chosen before anything was allocated: ``batch`` planes
@@ -22,15 +22,16 @@ import time
 
 import numpy as np
 
-from ... import storage
-from ...budget import Plan
-from ...device import Device, first_build_error
 from ...errors import DeviceError
-from ...geometry import plane_batches
-from ...phasor_field import pulse_carriers
+from ...physics import storage
+from ...physics.geometry import plane_batches
+from ...physics.phasor_field import pulse_carriers
 from .. import PropagationReport
+from ...budget import Plan
 from . import banks
-from .computations import Layout, compile_computations
+from .device import Device, first_build_error
+from .fft import compile_computations
+from .fft.graph import Layout
 from .memory import Allocator, pairs_planes
 
 

@@ -1,16 +1,16 @@
 """The device sources of the OpenCL backend and the definitions they share with Python.
 
 The numbers that name lenses and bank formats in OpenCL C (``LENS_<NAME>``, ``FORMAT_<NAME>``)
-are generated from the Python tables (:data:`zpnlos_cl.lenses.LENS_KINDS`,
-:data:`zpnlos_cl.storage.FORMATS`) into a header put before every source, so the two sides cannot
+are generated from the Python tables (:data:`zpnlos_cl.physics.lenses.LENS_KINDS`,
+:data:`zpnlos_cl.physics.storage.FORMATS`) into a header put before every source, so the two sides cannot
 drift apart. Reikna transformations are the ``kernels_cl/*.mako`` snippets.
 """
 
 from __future__ import annotations
 
-from ... import storage
-from ...device import kernel_source
-from ...lenses import LENS_IDS
+from ...physics import storage
+from ...physics.lenses import LENS_IDS
+from .device import kernel_source
 
 
 def header(**defines: int) -> str:

@@ -1,0 +1,2 @@
+"""What is made of volumes: metrics against a reference, and figures.
+"""

@@ -1,0 +1,2 @@
+"""The applications built on the library: the ``zpnlos`` command line and batches on Dask.
+"""

@@ -1,0 +1,111 @@
+"""What every command shares: the one-line argument parser, paths in and out, progress bars,
+sizes and JSON on stdout, and reading a capture file with the geometry and clean-up flags.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ...errors import OptionError
+
+EXIT_USAGE = 2
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit with status 2, and that takes no
+    abbreviated options (``--wavelength`` is neither ``--wavelength-delta`` nor ``-m``)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str):  # noqa: D102 - argparse hook
+        sys.stderr.write(f"{self.prog}: error: {message}; see '{self.prog} --help'\n")
+        sys.exit(EXIT_USAGE)
+
+
+def output_path(text: str, suffixes: tuple[str, ...]) -> Path:
+    """Check an output path: its folder exists and its name ends in one of ``suffixes``."""
+    path = Path(text)
+    if not path.parent.exists() or not path.parent.is_dir():
+        raise OptionError(f"output folder '{path.parent}' does not exist; create it first")
+    if path.exists() and path.is_dir():
+        raise OptionError(f"output path '{path}' is a folder; give a file name")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise OptionError(f"output file '{path}' should end in {' or '.join(suffixes)}")
+    return path
+
+
+def input_path(text: str) -> Path:
+    """Check an input file exists."""
+    path = Path(text)
+    if not path.is_file():
+        raise OptionError(f"input file '{path}' does not exist; check the path")
+    return path
+
+
+def progress_bar(total: int | None, description: str, quiet: bool, unit: str = "plane"):
+    """``(update, close)`` of a tqdm bar on stderr; ``update`` is None when quiet or when stderr
+    is not a terminal (then nothing is drawn)."""
+    if quiet or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=description, unit=unit, leave=False, file=sys.stderr)
+    return bar.update, bar.close
+
+
+def human_bytes(count: int) -> str:
+    """``0 B``, ``129 kB``, ``64.0 MB`` (powers of 1000, as the paper's MB)."""
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if count >= size:
+            return f"{count / size:.1f} {unit}"
+    return f"{count} B"
+
+
+def print_json(data) -> None:
+    print(json.dumps(data, indent=1, default=float))
+
+
+def add_read_options(parser) -> None:
+    """The flags of formats that do not store their geometry (Stanford f-k / LCT)."""
+    group = parser.add_argument_group("geometry the file does not hold (Stanford f-k / LCT)")
+    group.add_argument("--wall-size", type=float, default=None, metavar="METRES",
+                       help="side of the square wall, metres (the f-k data: 2)")
+    group.add_argument("--bin-width", default=None, metavar="WIDTH",
+                       help="bin width: a time (32ps) or metres of path (0.0096)")
+    group.add_argument("--tof", default=None, metavar="FILE",
+                       help="tof.mat with the per-point tofgrid calibration (picoseconds)")
+
+
+def add_cleanup_options(parser) -> None:
+    """Raw-data clean-up flags (zpnlos_cl.capture.cleanup), all off by default."""
+    group = parser.add_argument_group("raw-data clean-up (off by default)")
+    group.add_argument("--t-range", nargs=2, default=None, metavar=("A", "B"),
+                       help="keep the bins with A <= t < B (metres of path, or times: 3ns)")
+    group.add_argument("--remove-first-bounce", action="store_true",
+                       help="gate out each wall point's first return (the direct light)")
+    group.add_argument("--subtract-background", action="store_true",
+                       help="subtract each wall point's level before its first return")
+
+
+def load_capture(args, path, cleanup: bool = True):
+    """The capture file ``path`` read with the command line's geometry flags (and clean-up
+    flags, when the command has them); returns ``(CaptureFile, capture)``."""
+    from ...capture.cleanup import clean
+    from ...io.formats import open_capture
+    from ...units import path_length
+
+    bin_width = None if args.bin_width is None else path_length(args.bin_width, "--bin-width")
+    tof = None if args.tof is None else input_path(args.tof)
+    read = open_capture(path, wall_size=args.wall_size, bin_width=bin_width, tof=tof)
+    capture = read.capture
+    if cleanup:
+        t_range = None if args.t_range is None else [path_length(v, "--t-range")
+                                                     for v in args.t_range]
+        capture = clean(capture, t_range=t_range, remove_first_bounce=args.remove_first_bounce,
+                        subtract_background=args.subtract_background)
+    return read, capture

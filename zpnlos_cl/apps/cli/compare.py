@@ -1,0 +1,58 @@
+"""``zpnlos compare`` and ``zpnlos show``: two reconstruction files side by side, one drawn.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ...errors import OptionError
+from .common import input_path, output_path, print_json
+
+
+def comparison(a, b) -> dict:
+    """The paper's metric and more for two reconstructions of the same grid."""
+    import numpy as np
+
+    from ...analysis import metrics
+
+    if a.volume.shape != b.volume.shape or not all(
+            np.allclose(getattr(a, axis), getattr(b, axis)) for axis in ("x", "y", "z")):
+        raise OptionError(
+            f"the reconstructions have different grids ({a.volume.shape} and {b.volume.shape}, or "
+            "other axes); reconstruct both with the same --z-min/--z-max/--planes")
+    return {"rmse": metrics.rmse(a.volume, b.volume), "psnr_db": metrics.psnr(a.volume, b.volume),
+            "correlation": metrics.correlation(a.volume, b.volume),
+            "plane_rmse": metrics.plane_rmse(a.volume, b.volume).tolist(),
+            "z": [float(v) for v in a.z]}
+
+
+def cmd_compare(args) -> int:
+    """Compare two reconstruction files of the same grid."""
+    from ...io.reconstructions import read_reconstruction
+
+    a = read_reconstruction(input_path(args.a))
+    b = read_reconstruction(input_path(args.b))
+    result = comparison(a, b)
+    if args.json:
+        print_json(result)
+        return 0
+    worst = int(max(range(len(result["plane_rmse"])), key=result["plane_rmse"].__getitem__))
+    print(f"RMSE (max-normalised) {result['rmse']:.5f}, PSNR {result['psnr_db']:.2f} dB, "
+          f"correlation {result['correlation']:.4f}; worst plane z = {result['z'][worst]:.3f} m "
+          f"(RMSE {result['plane_rmse'][worst]:.5f})")
+    return 0
+
+
+def cmd_show(args) -> int:
+    """Draw a reconstruction file: maximum projection, one plane, depth map."""
+    from ...analysis.figures import nearest_plane, show_volume
+    from ...io.reconstructions import read_reconstruction
+
+    recon = read_reconstruction(input_path(args.reconstruction))
+    out = output_path(args.out, (".png",))
+    plane = None if args.z is None else nearest_plane(recon.z, args.z)
+    shown = show_volume(recon.volume, recon.x, recon.y, recon.z, out, plane=plane,
+                        title=Path(args.reconstruction).name)
+    if not args.quiet:
+        print(f"wrote {out} (plane z = {recon.z[shown]:.3f} m)")
+    return 0

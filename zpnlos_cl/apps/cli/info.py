@@ -1,0 +1,21 @@
+"""``zpnlos info``: what a capture file holds.
+"""
+
+from __future__ import annotations
+
+from .common import input_path, load_capture, print_json
+
+
+def cmd_info(args) -> int:
+    """What a capture file holds: format, confocal or not, lasers, wall, bins, device paths."""
+    from ...io.formats.info import describe, lines
+
+    read, _ = load_capture(args, input_path(args.capture), cleanup=False)
+    info = describe(read) | {"file": str(args.capture)}
+    if args.json:
+        print_json(info)
+    else:
+        print(f"{args.capture}")
+        for line in lines(info):
+            print("  " + line)
+    return 0

@@ -1,0 +1,289 @@
+"""The OpenCL device: which one runs, its context and queue, and building our kernel sources.
+
+Choice, in order: an explicit ``device`` argument (``--device`` on the command line), else the
+``PYOPENCL_CTX`` environment variable (pyopencl's convention), else the first GPU, else PoCL's CPU
+device (shipped by the ``pocl-binary-distribution`` wheel), else any device.
+
+A device is named as pyopencl does: ``"P"`` or ``"P:D"`` (platform and device indices, as
+``zpnlos devices`` lists them), or a case-insensitive part of the device or platform name.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import DeviceError
+
+# Correctly rounded float32 division and sqrt on every device, so that zone numbers (and the
+# rings of quantised lenses) are the same on PoCL, GPUs and the NumPy reference.
+BUILD_OPTIONS = ["-cl-std=CL1.2", "-cl-fp32-correctly-rounded-divide-sqrt"]
+
+PACKAGE = Path(__file__).resolve().parents[2]  # zpnlos_cl/
+# installed: zpnlos_cl/kernels_cl (pyproject's package-dir); in a checkout: kernels_cl/ beside it
+KERNEL_DIRS = (PACKAGE / "kernels_cl", PACKAGE.parent / "kernels_cl")
+
+
+@dataclass(frozen=True)
+class DeviceChoice:
+    """A device and why it was chosen (``"--device 0:1"``, ``"PYOPENCL_CTX"``, ``"first GPU"``...)."""
+
+    platform_index: int
+    device_index: int
+    device: object  # pyopencl.Device
+    reason: str
+
+    @property
+    def name(self) -> str:
+        """Human-readable ``device name (platform)``."""
+        return f"{self.device.name.strip()} ({self.device.platform.name.strip()})"
+
+
+def list_devices() -> list[tuple[int, int, object]]:
+    """Every OpenCL device as ``(platform index, device index, pyopencl.Device)``."""
+    import pyopencl as cl
+
+    try:
+        platforms = cl.get_platforms()
+    except cl.Error:
+        return []
+    found = []
+    for p_index, platform in enumerate(platforms):
+        try:
+            devices = platform.get_devices()
+        except cl.Error:
+            continue
+        found.extend((p_index, d_index, device) for d_index, device in enumerate(devices))
+    return found
+
+
+def choose_device(spec: str | None = None) -> DeviceChoice:
+    """Pick the OpenCL device by the rule in the module docstring; raise DeviceError if none."""
+    import pyopencl as cl
+
+    devices = list_devices()
+    if not devices:
+        raise DeviceError(
+            "no OpenCL device found; install one (pip install pocl-binary-distribution gives a "
+            "CPU device)")
+    if spec is not None and str(spec).strip():
+        return _match(devices, str(spec).strip(), f"--device {spec}")
+    env = os.environ.get("PYOPENCL_CTX", "").strip()
+    if env:
+        return _match(devices, env, f"PYOPENCL_CTX={env}")
+    for p, d, device in devices:
+        if device.type & cl.device_type.GPU:
+            return DeviceChoice(p, d, device, "first GPU")
+    for p, d, device in devices:
+        if "portable computing language" in device.platform.name.lower() and (
+                device.type & cl.device_type.CPU):
+            return DeviceChoice(p, d, device, "PoCL CPU device (no GPU found)")
+    p, d, device = devices[0]
+    return DeviceChoice(p, d, device, "first device (no GPU or PoCL found)")
+
+
+def _match(devices, spec: str, reason: str) -> DeviceChoice:
+    match = re.fullmatch(r"(\d+)(?::(\d+))?", spec)
+    if match:
+        p, d = int(match.group(1)), int(match.group(2) or 0)
+        for pi, di, device in devices:
+            if (pi, di) == (p, d):
+                return DeviceChoice(pi, di, device, reason)
+        raise DeviceError(f"no OpenCL device {p}:{d} ({reason}); run 'zpnlos devices' to list them")
+    needle = spec.lower()
+    for pi, di, device in devices:
+        if needle in device.name.lower() or needle in device.platform.name.lower():
+            return DeviceChoice(pi, di, device, reason)
+    raise DeviceError(
+        f"no OpenCL device matches '{spec}' ({reason}); run 'zpnlos devices' to list them")
+
+
+def kernel_source(name: str, suffix: str = ".cl") -> str:
+    """The text of device source ``kernels_cl/<name><suffix>`` (inside the installed package):
+    OpenCL C (``.cl``) or a reikna transformation snippet (``.mako``)."""
+    for folder in KERNEL_DIRS:
+        path = folder / f"{name}{suffix}"
+        if path.is_file():
+            return path.read_text()
+    raise DeviceError(f"device source {name}{suffix} is missing; reinstall zpnlos-cl")
+
+
+class Device:
+    """An OpenCL context, queue and reikna thread on one device, with a program cache.
+
+    Create it once per process (``get_device``) and pass it to the OpenCL paths.
+    """
+
+    def __init__(self, choice: DeviceChoice):
+        import pyopencl as cl
+        from reikna.cluda import ocl_api
+
+        self.choice = choice
+        self.device = choice.device
+        try:
+            self.context = cl.Context([choice.device])
+            self.queue = cl.CommandQueue(self.context)
+        except cl.Error as error:
+            raise DeviceError(f"cannot open OpenCL device {choice.name}: {error}") from error
+        self.thread = ocl_api().Thread(self.queue)
+        self._programs: dict[tuple[str, ...], object] = {}
+
+    @property
+    def name(self) -> str:
+        """``device name (platform)``."""
+        return self.choice.name
+
+    @property
+    def global_memory(self) -> int:
+        """Global memory of the device, bytes."""
+        return int(self.device.global_mem_size)
+
+    @property
+    def max_allocation(self) -> int:
+        """Largest single buffer the device allows, bytes."""
+        return int(self.device.max_mem_alloc_size)
+
+    def work_group(self, kernel) -> int:
+        """The preferred 1-D work-group size for ``kernel`` on this device."""
+        import pyopencl as cl
+
+        limit = kernel.get_work_group_info(cl.kernel_work_group_info.WORK_GROUP_SIZE, self.device)
+        multiple = kernel.get_work_group_info(
+            cl.kernel_work_group_info.PREFERRED_WORK_GROUP_SIZE_MULTIPLE, self.device)
+        return int(max(1, min(limit, max(multiple, 64))))
+
+    def program(self, *names: str, header: str = ""):
+        """Build (once) the program made of ``header`` (generated ``#define`` lines) and the
+        ``kernels_cl/<name>.cl`` sources, in that order."""
+        import pyopencl as cl
+
+        key = (header,) + names
+        if key not in self._programs:
+            source = "\n".join([header] + [kernel_source(name) for name in names])
+            try:
+                built = cl.Program(self.context, source).build(options=BUILD_OPTIONS)
+            except cl.Error as error:
+                raise DeviceError(
+                    f"OpenCL build of {', '.join(n + '.cl' for n in names)} failed on "
+                    f"{self.name}: {first_build_error(str(error))}") from error
+            self._programs[key] = Program(self, built, kernel_signatures(source))
+        return self._programs[key]
+
+    def work_size(self, kernel, global_size: int) -> tuple[int, int]:
+        """``(padded global size, work-group size)`` of a 1-D launch over ``global_size`` items."""
+        group = self.work_group(kernel)
+        return -(-global_size // group) * group, group
+
+    def empty(self, shape, dtype):
+        """A device array (reikna / pyopencl) of ``shape`` and ``dtype``."""
+        return self.thread.array(shape, np.dtype(dtype))
+
+    def to_device(self, array: np.ndarray):
+        """Copy a host array to a new device array."""
+        return self.thread.to_device(np.ascontiguousarray(array))
+
+
+# OpenCL C scalar types of kernel arguments and the NumPy type each is passed as.
+SCALAR_TYPES = {"int": np.int32, "uint": np.uint32, "float": np.float32, "long": np.int64,
+                "ulong": np.uint64}
+
+
+def kernel_signatures(source: str) -> dict[str, tuple[tuple[str, str], ...]]:
+    """``{kernel: ((name, type), ...)}`` of every ``__kernel`` in an OpenCL C source, where type
+    is ``buffer`` for a pointer or the scalar's C type."""
+    signatures = {}
+    for match in re.finditer(r"__kernel\s+void\s+(\w+)\s*\(([^)]*)\)", source):
+        params = []
+        for text in match.group(2).split(","):
+            words = text.replace("*", " * ").split()
+            if not words:
+                continue
+            kind = "buffer" if "*" in words else words[-2]
+            params.append((words[-1], kind))
+        signatures[match.group(1)] = tuple(params)
+    return signatures
+
+
+class Program:
+    """A built OpenCL program whose kernels are called by name with named arguments:
+    ``program.kernel_name(global_size, arg=value, ...)``.
+
+    Arguments are checked against the kernel's declaration in the source: every parameter must be
+    given, no other; buffers (device arrays or ``cl.Buffer``) go to pointers, Python or NumPy
+    numbers to scalars, converted to the declared C type.
+    """
+
+    def __init__(self, device: Device, program, signatures: dict):
+        self._device = device
+        self._program = program
+        self._signatures = signatures
+        self._kernels = {}
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if name not in self._signatures:
+            raise AttributeError(f"no kernel '{name}' in this program")
+        if name not in self._kernels:
+            import pyopencl as cl
+
+            self._kernels[name] = NamedKernel(self._device, cl.Kernel(self._program, name), name,
+                                              self._signatures[name])
+        return self._kernels[name]
+
+
+class NamedKernel:
+    """One kernel of a :class:`Program`, launched 1-D with checked, named arguments."""
+
+    def __init__(self, device: Device, kernel, name: str, params: tuple[tuple[str, str], ...]):
+        self.device, self.kernel, self.name, self.params = device, kernel, name, params
+
+    def arguments(self, values: dict) -> list:
+        """The positional argument list for ``values`` (checked against the declaration)."""
+        names = [name for name, _ in self.params]
+        missing = [n for n in names if n not in values]
+        extra = [n for n in values if n not in names]
+        if missing or extra:
+            raise TypeError(f"kernel {self.name}: missing {missing}, unexpected {extra}")
+        out = []
+        for name, kind in self.params:
+            value = values[name]
+            if kind == "buffer":
+                buffer = getattr(value, "data", value)
+                if isinstance(value, (int, float, np.number)):
+                    raise TypeError(f"kernel {self.name}: '{name}' is a buffer, got {value!r}")
+                out.append(buffer)
+            else:
+                if not isinstance(value, (int, float, np.number)) or isinstance(value, bool):
+                    raise TypeError(f"kernel {self.name}: '{name}' is a {kind}, got {value!r}")
+                out.append(SCALAR_TYPES[kind](value))
+        return out
+
+    def __call__(self, global_size: int, **values) -> None:
+        """Enqueue over ``global_size`` work items (rounded up to the work group)."""
+        padded, group = self.device.work_size(self.kernel, global_size)
+        self.kernel(self.device.queue, (padded,), (group,), *self.arguments(values))
+
+
+def first_build_error(log: str) -> str:
+    """The first line of an OpenCL build log that reports an error (or the log's first line)."""
+    lines = [line.strip() for line in log.splitlines() if line.strip()]
+    for line in lines:
+        if "error" in line.lower() and "build" not in line.lower()[:20]:
+            return line
+    return lines[0] if lines else "unknown error"
+
+
+@functools.lru_cache(maxsize=None)
+def _cached_device(spec: str | None, env: str) -> Device:
+    return Device(choose_device(spec))
+
+
+def get_device(spec: str | None = None) -> Device:
+    """The process-wide :class:`Device` for ``spec`` (see the module docstring for the rule)."""
+    return _cached_device(spec, os.environ.get("PYOPENCL_CTX", ""))

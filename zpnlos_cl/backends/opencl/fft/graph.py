@@ -1,0 +1,229 @@
+"""The reikna computations of one OpenCL propagation, with the lens fused into the FFTs.
+
+* ``field_fft``: the padded phasor fields' spectra, a group of frequencies at once
+  (``field_pad.mako`` as its input transformation).
+* ``forward``: the kernels' spectra of a batch of planes — an FFT whose input transformation
+  produces each kernel sample (``lens_fly.mako``: from the lens formula; ``lens_unpack.mako``:
+  decoded from the ``spatial`` bank), whose output transformation splits paired real lenses
+  (``pair_split.mako``) and multiplies by the field's spectrum (``spectrum_multiply.mako``).
+  Called as ``forward(spectra=..., p0=..., f=..., phat=..., <source arguments>)``, ``f`` the
+  frequency's place in the group of field spectra ``phat``.
+* ``bank_fft``: the same FFT without the field product, writing a ``spectral`` bank's frames.
+* ``inverse``: the inverse FFT of a batch, reading the stored kernel spectra times the field's
+  (``bank_multiply.mako``) for ``spectral`` storage: ``f`` the frequency in the bank, ``fg`` its
+  place in ``phat``; for ``asm`` storage the RSD transfer function generated where it is read
+  times the field's (``asm_multiply.mako``): ``zs``, ``p0``, ``inv_lam``, ``fg``, ``phat``.
+
+With reikna (``fft="reikna"``, the default and the reference) every transformation is fused into
+the FFT kernels that read or write it: lens generation, unpacking, pairing and products cost no
+pass of their own. With VkFFT (``fft="vkfft"``, :mod:`.vkfft`) the same transformations are
+built around an identity computation instead of the FFT (:func:`identity`), so each becomes a
+pass of its own before or after VkFFT's in-place transform: the same snippets, the same
+pairing of real lenses, one more pass over the frames per transform they border.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ....physics import storage
+from ....physics.geometry import PlaneGeometry
+from ....physics.lenses import Lens, kernel_reach
+from ..sources import c_float, lens_values_module, transformation
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The sizes the computations are built for.
+
+    Attributes:
+        planes: depth planes P; frequencies: F.
+        batch: planes per FFT batch; half: frames of the forward FFT (batch / 2 when paired).
+        group: frequencies whose field spectra are held at once.
+        paired: two real kernels per forward FFT frame.
+    """
+
+    planes: int
+    frequencies: int
+    batch: int
+    half: int
+    group: int
+    paired: bool
+
+
+@dataclass
+class Computations:
+    """The compiled computations (None where the storage mode needs none)."""
+
+    field_fft: object
+    forward: object | None
+    bank_fft: object | None
+    inverse: object
+
+
+def types_of(geometry: PlaneGeometry, layout: Layout) -> dict:
+    """The array types of a propagation: a batch of frames, the forward FFT's frames (half of
+    them for paired real lenses) and a group of field spectra."""
+    from reikna.core import Type
+
+    fy, fx = geometry.fft_shape
+    return {"frame": Type(np.complex64, shape=(layout.batch, fy, fx)),
+            "input": Type(np.complex64, shape=(layout.half, fy, fx)),
+            "phat": Type(np.complex64, shape=(layout.group, fy, fx))}
+
+
+def reikna_fft(array_t):
+    """reikna's FFT over the last two axes of ``array_t`` (parameters output, input, inverse)."""
+    from reikna.fft import FFT
+
+    return FFT(array_t, axes=(1, 2))
+
+
+def identity(array_t):
+    """A computation that copies ``input`` to ``output`` (both of ``array_t``): the FFT's place
+    for an FFT library that takes no transformations, so that the same transformations, connected
+    to it, run as passes of their own."""
+    from reikna.algorithms import PureParallel
+    from reikna.core import Annotation, Parameter
+
+    return PureParallel([Parameter("output", Annotation(array_t, "o")),
+                         Parameter("input", Annotation(array_t, "i"))],
+                        "${output.store_same}(${input.load_same});", guiding_array="output")
+
+
+def template_values(lens: Lens, geometry: PlaneGeometry, layout: Layout) -> dict:
+    """The values the lens snippets are rendered with."""
+    (wy0, wx0), (wy, wx) = geometry.bank_window(lens)
+    fy, fx = geometry.fft_shape
+    reach = ", ".join(c_float(r) for side in kernel_reach(geometry) for r in side)
+    return dict(reach=reach, planes=layout.planes, cy=geometry.centre[0], cx=geometry.centre[1],
+                ky=geometry.kernel_shape[0], kx=geometry.kernel_shape[1], wy=wy, wx=wx,
+                wy0=wy0, wx0=wx0,
+                lens_id=lens.id, bits=lens.device_bits, sy=c_float(geometry.spacing[0]),
+                sx=c_float(geometry.spacing[1]), fy=fy, fx=fx, paired=layout.paired,
+                half=layout.half, lens_values=lens_values_module())
+
+
+def field_fft(geometry: PlaneGeometry, layout: Layout, phat_t, core=reikna_fft):
+    """FFT (``core``) of a group of phasor fields placed at the origin of the zero-padded
+    frame."""
+    from reikna.core import Annotation, Parameter, Type
+
+    field_t = Type(np.complex64, shape=(layout.group,) + tuple(geometry.wall_shape))
+    pad = transformation("field_pad", [Parameter("output", Annotation(phat_t, "o")),
+                                       Parameter("field", Annotation(field_t, "i"))],
+                         ny=geometry.wall_shape[0], nx=geometry.wall_shape[1])
+    fft = core(phat_t)
+    fft.parameter.input.connect(pad, pad.output, field=pad.field)
+    return fft
+
+
+def lens_source(lens: Lens, storage_mode: str, geometry: PlaneGeometry, layout: Layout, input_t,
+                common: dict):
+    """The forward FFT's input transformation: the lens formula (``fly``, ``spectral``) or the
+    ``spatial`` bank decoded in the lens's format."""
+    from reikna.core import Annotation, Parameter, Type
+
+    p0 = Parameter("p0", Annotation(np.int32))
+    output = Parameter("output", Annotation(input_t, "o"))
+    if storage_mode == "spatial":
+        fmt = storage.bank_format(lens)
+        length = storage.spatial_bank_length(lens, layout.planes, geometry.bank_kernel(lens))
+        bank_t = Type(fmt.dtype, shape=(length,))
+        return transformation(
+            "lens_unpack", [output, Parameter("bank", Annotation(bank_t, "i")), p0],
+            bank_format=fmt.name, code_bits=lens.code_bits,
+            n_bytes=storage.spatial_bank_bytes(lens, layout.planes, geometry.bank_kernel(lens)),
+            **common)
+    zs_t = Type(np.float32, shape=(layout.planes,))
+    return transformation("lens_fly", [output, Parameter("zs", Annotation(zs_t, "i")), p0,
+                                       Parameter("inv_lam", Annotation(np.float32))], **common)
+
+
+def forward_fft(source, types: dict, layout: Layout, common: dict, with_field: bool):
+    """FFT of the kernels from ``source``; its output ``spectra`` (batch frames) split into plane
+    pairs (real lenses) and multiplied by the field spectrum ``phat[f]`` (``with_field``; ``f``
+    counts within the group of field spectra held)."""
+    fft = kernels_in(reikna_fft(types["input"]), source)
+    return spectra_out(fft, types, layout, common, with_field)
+
+
+def kernels_in(computation, source):
+    """``computation`` (an FFT, or :func:`identity`) reading its input from ``source``."""
+    computation.parameter.input.connect(source, source.output, **_inputs_of(source, "output"))
+    return computation
+
+
+def spectra_out(computation, types: dict, layout: Layout, common: dict, with_field: bool):
+    """``computation`` (an FFT of the kernels' frames, or :func:`identity` after one) writing
+    ``spectra``: split into plane pairs (real lenses) and, ``with_field``, times ``phat[f]``."""
+    from reikna.core import Annotation, Parameter
+    from reikna.transformations import copy
+
+    kernels = "kernel_spectra" if with_field else "spectra"  # the kernels' own spectra
+    if layout.paired:
+        split = transformation(
+            "pair_split", [Parameter("spectra", Annotation(types["frame"], "o")),
+                           Parameter("input", Annotation(types["input"], "i"))], **common)
+        computation.parameter.output.connect(split, split.input, **{kernels: split.spectra})
+    else:
+        rename = copy(types["frame"])
+        computation.parameter.output.connect(rename, rename.input, **{kernels: rename.output})
+    if with_field:
+        multiply = transformation(
+            "spectrum_multiply", [Parameter("spectra", Annotation(types["frame"], "o")),
+                                  Parameter("input", Annotation(types["frame"], "i")),
+                                  Parameter("phat", Annotation(types["phat"], "i")),
+                                  Parameter("f", Annotation(np.int32))])
+        computation.parameter.kernel_spectra.connect(
+            multiply, multiply.input, spectra=multiply.spectra, phat=multiply.phat, f=multiply.f)
+    return computation
+
+
+def inverse_fft(types: dict, layout: Layout, storage_mode: str, common: dict, core=reikna_fft):
+    """Inverse FFT (``core``) of a batch; its input is the bank spectrum × field's
+    (``spectral``), the RSD transfer function × field's (``asm``), or the product the forward FFT
+    wrote."""
+    from reikna.core import Annotation, Parameter, Type
+
+    frame_t = types["frame"]
+    fft = core(frame_t)
+    if storage_mode == "asm":
+        from_spectrum = asm_source(types, layout, common)
+        fft.parameter.input.connect(from_spectrum, from_spectrum.output,
+                                    **_inputs_of(from_spectrum, "output"))
+    if storage_mode == "spectral":
+        bank_t = Type(np.complex64, shape=(layout.frequencies * layout.planes,) + frame_t.shape[1:])
+        from_bank = transformation(
+            "bank_multiply", [Parameter("output", Annotation(frame_t, "o")),
+                              Parameter("bank", Annotation(bank_t, "i")),
+                              Parameter("phat", Annotation(types["phat"], "i")),
+                              Parameter("p0", Annotation(np.int32)),
+                              Parameter("f", Annotation(np.int32)),
+                              Parameter("fg", Annotation(np.int32))],
+            planes=layout.planes)
+        fft.parameter.input.connect(from_bank, from_bank.output,
+                                    **_inputs_of(from_bank, "output"))
+    return fft
+
+
+def asm_source(types: dict, layout: Layout, common: dict):
+    """The ``asm`` inverse FFT's input: RSD transfer function of each plane × field spectrum."""
+    from reikna.core import Annotation, Parameter, Type
+
+    zs_t = Type(np.float32, shape=(layout.planes,))
+    return transformation(
+        "asm_multiply", [Parameter("output", Annotation(types["frame"], "o")),
+                         Parameter("zs", Annotation(zs_t, "i")),
+                         Parameter("phat", Annotation(types["phat"], "i")),
+                         Parameter("p0", Annotation(np.int32)),
+                         Parameter("fg", Annotation(np.int32)),
+                         Parameter("inv_lam", Annotation(np.float32))], **common)
+
+
+def _inputs_of(tr, connected: str) -> dict:
+    """Every parameter of transformation ``tr`` but the connected one, by name."""
+    return {p.name: getattr(tr, p.name) for p in tr.signature.parameters.values()
+            if p.name != connected}

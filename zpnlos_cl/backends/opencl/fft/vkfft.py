@@ -1,0 +1,181 @@
+"""VkFFT as the FFT library of the OpenCL backend (``fft="vkfft"``), through pyvkfft's OpenCL
+backend, an optional extra (``pip install ".[vkfft]"``).
+
+reikna stays the default and the reference. VkFFT takes no reikna transformations, so the lens
+generation, the bank unpacking, the pairing of real lenses (two planes per forward FFT, split
+after it) and the spectrum products stay in our snippets, built around an identity computation
+(:func:`~.graph.identity`) and run as passes of their own: per forward transform, one pass
+writing the kernels' frames before it and one splitting and multiplying them after it; per
+inverse transform of ``spectral`` or ``asm`` storage, one pass writing its input. VkFFT then
+transforms in place (out of place for the inverse of ``fly`` and ``spatial``).
+
+VkFFT has been miscompiled by some OpenCL compilers (PoCL versions among them), so before its
+first use on a device it is checked against NumPy's FFT on a few frame sizes, forward and
+inverse, in and out of place (:func:`require_vkfft`), once per process and device; where it
+fails, ``fft="vkfft"`` is refused in one line.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ....errors import DeviceError, OptionError
+from ..device import BUILD_OPTIONS
+from .graph import (
+    Computations,
+    field_fft,
+    identity,
+    inverse_fft,
+    kernels_in,
+    lens_source,
+    spectra_out,
+    template_values,
+    types_of,
+)
+
+# frames of the self-check: batched, square and not, radix 3 and 5 (the smooth frames it is
+# given), up to a paper-size frame
+CHECK_SHAPES = ((3, 64, 64), (2, 32, 128), (2, 48, 80), (1, 384, 384), (1, 512, 512))
+CHECK_TOLERANCE = 1e-5  # largest error over the largest value of NumPy's float64 transform
+INSTALL_HINT = ("pip install '.[vkfft]' (with VKFFT_BACKEND=opencl; it builds against the OpenCL "
+                "headers: apt-get install opencl-headers ocl-icd-opencl-dev)")
+
+_verdicts: dict = {}  # (platform, device) -> None (passed) or the sentence of the failure
+
+
+def can_import_pyvkfft() -> bool:
+    """Whether pyvkfft's OpenCL backend imports here."""
+    try:
+        import pyvkfft.opencl  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def vkfft_app(queue, shape: tuple[int, ...], inplace: bool = True):
+    """A pyvkfft OpenCL plan of 2-D complex64 transforms over the last two axes of ``shape``
+    (the inverse normalised by 1/(Fy Fx), as reikna's and NumPy's)."""
+    try:
+        from pyvkfft.opencl import VkFFTApp
+    except ImportError as error:
+        raise OptionError(f"fft 'vkfft' needs pyvkfft ({error}); {INSTALL_HINT}; or use fft "
+                          "'reikna'") from None
+    return VkFFTApp(tuple(shape), np.complex64, queue=queue, ndim=2, inplace=inplace, norm=1)
+
+
+def self_check_error(queue) -> float:
+    """Largest relative error of VkFFT against NumPy (float64) over CHECK_SHAPES: forward and
+    inverse in place, inverse out of place."""
+    import pyopencl.array as cla
+
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for shape in CHECK_SHAPES:
+        data = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)).astype(np.complex64)
+        spectrum = np.fft.fft2(data.astype(np.complex128))
+        array = cla.to_device(queue, data)
+        app = vkfft_app(queue, shape)
+        app.fft(array)
+        got = array.get()
+        worst = max(worst, np.abs(got - spectrum).max() / np.abs(spectrum).max())
+        out = cla.empty_like(array)
+        vkfft_app(queue, shape, inplace=False).ifft(array, out)
+        worst = max(worst, np.abs(out.get() - data).max() / np.abs(data).max())
+        app.ifft(array)
+        worst = max(worst, np.abs(array.get() - data).max() / np.abs(data).max())
+    return float(worst)
+
+
+def require_vkfft(device) -> None:
+    """Raise (one line) unless pyvkfft is installed and VkFFT passes its self-check on
+    ``device``; the verdict is kept for the process."""
+    key = (device.choice.platform_index, device.choice.device_index)
+    if key not in _verdicts:
+        try:  # pyvkfft's import error, if any, is raised (OptionError) by the first plan
+            error = self_check_error(device.queue)
+        except OptionError:
+            raise
+        except Exception as failure:  # a build or launch failure is a failed check too
+            _verdicts[key] = f"VkFFT does not run on {device.name} ({first_line(failure)})"
+        else:
+            _verdicts[key] = None if error <= CHECK_TOLERANCE else (
+                f"VkFFT fails its self-check on {device.name} (error {error:.1e} of the largest "
+                f"value against NumPy, over {CHECK_TOLERANCE:.0e})")
+    if _verdicts[key] is not None:
+        raise DeviceError(f"{_verdicts[key]}; use fft 'reikna'")
+
+
+def first_line(error: Exception) -> str:
+    text = str(error).strip().splitlines()
+    return text[0] if text else type(error).__name__
+
+
+class VkFFTComputations(Computations):
+    """The computations of :class:`~.graph.Computations`, called the same way, with
+    VkFFT's transforms between our snippets' passes."""
+
+    def __init__(self, thread, queue, lens, storage_mode: str, geometry, layout):
+        types = types_of(geometry, layout)
+        common = template_values(lens, geometry, layout)
+        self.layout, self.storage = layout, storage_mode
+        self.kernel_frames = 0  # frames per forward transform (half a batch: paired real lenses)
+
+        def compile_(computation):
+            return computation.compile(thread, compiler_options=BUILD_OPTIONS)
+
+        self.pad = compile_(field_fft(geometry, layout, types["phat"], core=identity))
+        self.group_fft = vkfft_app(queue, types["phat"].shape)
+        self.generate = self.split = self.inverse_input = None
+        if storage_mode in ("spectral", "asm"):
+            self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
+                                                      core=identity))
+            self.batch_ifft = vkfft_app(queue, types["frame"].shape)
+        else:
+            self.batch_ifft = vkfft_app(queue, types["frame"].shape, inplace=False)
+        if storage_mode != "asm":
+            source = lens_source(lens, storage_mode, geometry, layout, types["input"], common)
+            self.generate = compile_(kernels_in(identity(types["input"]), source))
+            self.half_fft = vkfft_app(queue, types["input"].shape)
+            self.kernel_frames = types["input"].shape[0]
+            self.split = compile_(spectra_out(identity(types["input"]), types, layout, common,
+                                              with_field=storage_mode != "spectral"))
+        spectral = storage_mode == "spectral"
+        super().__init__(field_fft=self._field_fft,
+                         forward=None if storage_mode in ("spectral", "asm") else self._forward,
+                         bank_fft=self._bank_fft if spectral else None, inverse=self._inverse)
+
+    def _kernel_frames(self, spectra):
+        """The first ``half`` frames of ``spectra``: where the kernels are generated and
+        transformed in place before the split writes every frame of the batch."""
+        return spectra if self.layout.half == self.layout.batch else spectra[:self.layout.half]
+
+    def _field_fft(self, output, field, inverse=0):
+        self.pad(output=output, field=field)
+        self.group_fft.fft(output)
+
+    def _forward(self, spectra, phat, f, inverse=0, **source):
+        frames = self._kernel_frames(spectra)
+        self.generate(output=frames, **source)
+        self.half_fft.fft(frames)
+        self.split(spectra=spectra, input=frames, phat=phat, f=f)
+
+    def _bank_fft(self, spectra, inverse=0, **source):
+        frames = self._kernel_frames(spectra)
+        self.generate(output=frames, **source)
+        self.half_fft.fft(frames)
+        self.split(spectra=spectra, input=frames)
+
+    def _inverse(self, output, inverse=1, input=None, **sources):
+        if self.inverse_input is not None:
+            self.inverse_input(output=output, **sources)
+            self.batch_ifft.ifft(output)
+        else:
+            self.batch_ifft.ifft(input, output)
+
+
+def compile_vkfft_computations(thread, queue, lens, storage_mode: str, geometry,
+                               layout) -> Computations:
+    """The computations of a propagation with VkFFT on ``queue`` (the queue of reikna's
+    ``thread``; pyvkfft must be installed and pass its self-check on the device:
+    :func:`require_vkfft`, called by the backend)."""
+    return VkFFTComputations(thread, queue, lens, storage_mode, geometry, layout)

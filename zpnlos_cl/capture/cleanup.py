@@ -1,0 +1,156 @@
+"""Raw-data clean-up: a time window, the first return gated out, the background subtracted.
+
+Each option is off by default and returns a new capture whose H is a lazy view of the old one
+(``clean``): nothing is loaded whole; the analysis reads H a block of bins at a time (three passes
+when the first return is needed) and the view applies the result to each block it is asked for.
+
+* ``t_range = (A, B)``, metres of path: only the bins with A ≤ t_k < B are kept (t_start moves
+  to the first kept bin).
+* The *first return* of a wall point is where its histogram first rises half way from its mean
+  to its peak (``LEVEL``), within the window: in a real capture the direct / first-bounce light,
+  far brighter than the hidden scene's. It ends at the first later bin that falls back below
+  background + ``FALL`` (10⁻³) of the peak above the background, so a bright return's tail goes
+  with it; a hidden return that follows it without a gap goes too.
+* ``remove_first_bounce``: every bin up to the end of that first return is set to 0, per wall
+  point.
+* ``subtract_background``: each wall point's mean over the bins before its first return (less a
+  guard of ``GUARD_BINS`` bins on the rising edge) is subtracted from all its bins: the ambient
+  level of that point. A point with fewer than ``MIN_BINS`` such bins (its "first return" can
+  be a noise spike where the hidden light is weaker than the ambient noise, or the window can
+  start inside it) takes the mean of all its bins outside the first return instead; a capture
+  where no point has them is refused.
+
+A wall point whose histogram is flat (all zeros, say) has no first return and is left as it is.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..errors import CaptureError, OptionError
+from .lazy import LazyH, bin_blocks
+from .model import Capture, MultiLaserCapture
+
+LEVEL = 0.5  # of the way from the mean to the peak: where the first return starts
+FALL = 1e-3  # of the peak above the background: where it has ended
+GUARD_BINS = 2  # bins before the first return's start left out of the background
+MIN_BINS = 8  # fewer bins than this before the first return: the background is the mean
+
+
+def clean(capture, *, t_range=None, remove_first_bounce: bool = False,
+          subtract_background: bool = False):
+    """``capture`` (a Capture or a MultiLaserCapture, each laser cleaned on its own) with the
+    chosen clean-up applied lazily; the same object when no option is given."""
+    if isinstance(capture, MultiLaserCapture):
+        return MultiLaserCapture([clean(c, t_range=t_range,
+                                        remove_first_bounce=remove_first_bounce,
+                                        subtract_background=subtract_background)
+                                  for c in capture])
+    if t_range is None and not remove_first_bounce and not subtract_background:
+        return capture
+    k0, k1 = window(capture, t_range)
+    source, shape = capture.H, (k1 - k0,) + capture.shape
+    record = {"t_range_m": [capture.t_start + k0 * capture.delta_t,
+                            capture.t_start + k1 * capture.delta_t]}
+    background = gate = None
+    if remove_first_bounce or subtract_background:
+        returns = first_returns(source, k0, k1, capture.shape)
+        if subtract_background:
+            background = returns["background"]
+            if background is None:
+                raise CaptureError("no wall point has bins before its first return, so there "
+                                   "is no background to measure; widen --t-range or leave out "
+                                   "--subtract-background")
+            record["background_median"] = float(np.median(background))
+        if remove_first_bounce:
+            gate = returns["end"]
+            record["first_return_end_median_m"] = float(
+                capture.t_start + (k0 + np.median(gate)) * capture.delta_t)
+
+    def read(a: int, b: int) -> np.ndarray:
+        block = np.array(source[k0 + a:k0 + b], dtype=np.float32)
+        if background is not None:
+            block -= background[None]
+        if gate is not None:
+            block[np.arange(a, b)[:, None, None] < gate[None]] = 0.0
+        return block
+
+    info = dict(capture.scene_info, cleanup=record)
+    return dataclasses.replace(capture, H=LazyH(shape, read, getattr(source, "source", ""),
+                                                getattr(source, "file", None)),
+                               t_start=capture.t_start + k0 * capture.delta_t, scene_info=info)
+
+
+def window(capture: Capture, t_range) -> tuple[int, int]:
+    """Bins ``(k0, k1)`` with A ≤ t_k < B (all bins without a range); OptionError if fewer than
+    2 are left."""
+    if t_range is None:
+        return 0, capture.n_bins
+    a, b = (float(v) for v in t_range)
+    if not (np.isfinite(a) and np.isfinite(b) and a < b):
+        raise OptionError(f"--t-range {a:g} {b:g} is not an interval; give A < B in metres of "
+                          "path")
+    k0 = int(np.clip(np.ceil((a - capture.t_start) / capture.delta_t - 1e-9), 0, capture.n_bins))
+    k1 = int(np.clip(np.ceil((b - capture.t_start) / capture.delta_t - 1e-9), 0, capture.n_bins))
+    if k1 - k0 < 2:
+        raise OptionError(f"--t-range {a:g} {b:g} keeps {max(0, k1 - k0)} bins of this capture, "
+                          f"whose bins cover {capture.t_start:g} .. {capture.t_end:g} m; give a "
+                          "range inside it")
+    return k0, k1
+
+
+def _blocks(H, k0: int, k1: int, shape):
+    for a, b in bin_blocks(k1 - k0, 4 * shape[0] * shape[1]):
+        block = np.asarray(H[k0 + a:k0 + b], dtype=np.float32)
+        if not np.all(np.isfinite(block)):
+            raise CaptureError(f"H holds NaN or inf values (bins {k0 + a} to {k0 + b - 1}); "
+                               "clean the capture before reconstructing")
+        yield a, b, block
+
+
+def first_returns(H, k0: int, k1: int, shape) -> dict:
+    """Per wall point (arrays of ``shape``): ``start`` and ``end`` of the first return (bin
+    indices within the window; ``end`` = k1 − k0 when it never falls back) and ``background``
+    (None when no point has bins before its first return),
+    from three block-wise passes over bins k0..k1−1 of H."""
+    n = k1 - k0
+    peak = np.full(shape, -np.inf, np.float32)
+    mean = np.zeros(shape)
+    for _, _, block in _blocks(H, k0, k1, shape):
+        np.maximum(peak, block.max(axis=0), out=peak)
+        mean += block.sum(axis=0, dtype=np.float64) / n
+    lit = peak > mean
+    rise = mean + LEVEL * (peak - mean)
+    start = np.full(shape, n, np.int64)
+    for a, b, block in _blocks(H, k0, k1, shape):
+        crossed = (block >= rise[None]) & lit[None] & (start[None] == n)
+        first = np.argmax(crossed, axis=0)
+        found = crossed.any(axis=0)
+        start[found] = a + first[found]
+    sums, counts = np.zeros(shape), np.zeros(shape, np.int64)  # bins before the return
+    after, after_counts = np.zeros(shape), np.zeros(shape, np.int64)  # bins after it
+    end = np.where(lit, n, 0).astype(np.int64)
+    open_ = lit.copy()
+    for a, b, block in _blocks(H, k0, k1, shape):
+        k = np.arange(a, b)[:, None, None]
+        before = k < (start - GUARD_BINS)[None]
+        sums += np.where(before, block, np.float32(0)).sum(axis=0, dtype=np.float64)
+        counts += before.sum(axis=0)
+        level = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+        threshold = level + FALL * (peak - level)
+        fallen = (k > start[None]) & (block < threshold[None]) & open_[None]
+        found = fallen.any(axis=0)
+        end[found] = a + np.argmax(fallen, axis=0)[found]
+        open_ &= ~found
+        later = (k >= end[None]) & ~open_[None] & lit[None]
+        after += np.where(later, block, np.float32(0)).sum(axis=0, dtype=np.float64)
+        after_counts += later.sum(axis=0)
+    known = counts >= MIN_BINS
+    background = None  # no point has bins before its first return: nothing to measure
+    if known.any():
+        outside = np.where(after_counts + counts > 0, (sums + after) /
+                           np.maximum(after_counts + counts, 1), mean)
+        background = np.where(known, sums / np.maximum(counts, 1), outside).astype(np.float32)
+    return {"start": start, "end": end, "background": background}

@@ -1,0 +1,64 @@
+"""H read lazily from a capture file, a block of time bins at a time: ``capture.H[k0:k1]`` reads
+those bins once and rearranges them (transpose, flips, sums of colour and bounce axes) into
+``[t, y, x]`` float32. Nothing reads H whole.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import CaptureError, first_line
+from .model import bin_ranges
+
+BLOCK_BYTES = 64 * 2**20  # bytes of H read or written per step
+
+
+class LazyH:
+    """H as ``[t, y, x]`` float32, read from a file a block of bins at a time.
+
+    ``view[k0:k1]`` reads bins k0..k1−1 once and rearranges them (transpose, flips, sums of
+    colour/bounce axes); any other index reads the bins it needs the same way.
+    """
+
+    dtype = np.dtype(np.float32)
+    ndim = 3
+
+    def __init__(self, shape: tuple[int, int, int], read, source: str = "", file=None):
+        self.shape = tuple(int(s) for s in shape)
+        self._read = read  # (k0, k1) -> float32 array (k1 - k0, ny, nx)
+        self.source = source
+        self.file = file  # the open h5py.File the blocks come from (kept open while in use)
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __getitem__(self, key):
+        first, rest = (key[0], key[1:]) if isinstance(key, tuple) else (key, ())
+        if isinstance(first, slice) and first.step in (None, 1):
+            k0, k1, _ = first.indices(self.shape[0])
+            block = self.read(k0, max(k0, k1))
+        elif isinstance(first, (int, np.integer)):
+            k = int(first) + (self.shape[0] if first < 0 else 0)
+            if not 0 <= k < self.shape[0]:
+                raise IndexError(f"bin {first} is outside H's {self.shape[0]} bins")
+            block = self.read(k, k + 1)[0]
+        else:
+            block = self.read(0, self.shape[0])[first]
+        return block[rest] if rest else block
+
+    def read(self, k0: int, k1: int) -> np.ndarray:
+        """Bins k0..k1−1 as float32 (k1 − k0, ny, nx); a damaged file gives a CaptureError."""
+        try:
+            return np.ascontiguousarray(self._read(k0, k1), dtype=np.float32)
+        except OSError as error:
+            raise CaptureError(f"cannot read H from {self.source}: {first_line(error)}; the file "
+                               "may be truncated or damaged") from error
+
+    def __array__(self, dtype=None, copy=None):
+        block = self.read(0, self.shape[0])
+        return block if dtype is None else block.astype(dtype)
+
+
+def bin_blocks(n_bins: int, bytes_per_bin: int):
+    """Ranges ``(k0, k1)`` of about BLOCK_BYTES each."""
+    return bin_ranges(n_bins, bytes_per_bin, BLOCK_BYTES)

@@ -1,0 +1,158 @@
+"""MATLAB .mat files, v5 (through ``scipy.io``) and v7.3 (HDF5, through ``h5py``), read the same way.
+
+Every array is given in MATLAB's own index order, whatever the version: scipy returns that order;
+a v7.3 file stores arrays column-major, so h5py sees every shape reversed, and
+:class:`MatlabArray` reverses it back (lazily: a slice reads only its part). Structs are dicts of
+their fields. v5 files are read whole into memory (scipy has no lazy reader); v7.3 arrays stay in
+the file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import CaptureError
+
+HEADER = b"MATLAB "  # the 116-byte text header of v5 and v7.3 files starts so
+
+
+def is_matlab(path) -> bool:
+    """Whether the file starts with a MATLAB v5 / v7.3 text header."""
+    with open(path, "rb") as stream:
+        return stream.read(len(HEADER)) == HEADER
+
+
+class MatlabArray:
+    """A v7.3 (HDF5) dataset in MATLAB index order: ``shape`` reversed, ``a[i, j, k]`` reading
+    ``dataset[k, j, i]``."""
+
+    def __init__(self, dataset):
+        self.dataset = dataset
+        self.shape = tuple(reversed(dataset.shape))
+        self.ndim = len(self.shape)
+        self.dtype = dataset.dtype
+
+    def __getitem__(self, key):
+        key = key if isinstance(key, tuple) else (key,)
+        key = key + (slice(None),) * (self.ndim - len(key))
+        block = np.asarray(self.dataset[tuple(reversed(key))])
+        return block.T if block.ndim > 1 else block
+
+    def __array__(self, dtype=None, copy=None):
+        block = np.asarray(self.dataset[()]).T
+        return block if dtype is None else block.astype(dtype)
+
+
+def _v73(item):
+    import h5py
+
+    if isinstance(item, h5py.Group):
+        return {k: _v73(v) for k, v in item.items() if not k.startswith("#")}
+    if item.shape is None or item.attrs.get("MATLAB_empty", 0):
+        return None
+    return MatlabArray(item)
+
+
+def _v5(value):
+    if isinstance(value, np.ndarray) and value.dtype.names:  # a struct (array of records)
+        if value.size != 1:
+            raise CaptureError(f"a struct array of {value.size} elements is not a capture field")
+        record = value.reshape(-1)[0]
+        return {name: _v5(record[name]) for name in value.dtype.names}
+    if isinstance(value, np.ndarray) and value.dtype == object and value.size == 1:
+        return _v5(value.reshape(-1)[0])
+    return value
+
+
+def load(path, source: str) -> tuple[dict, str, object]:
+    """``(fields, version, handle)``: the file's variables (arrays in MATLAB order, structs as
+    dicts), "v5" or "v7.3", and the open h5py file of a v7.3 file (None for v5)."""
+    import h5py
+
+    if h5py.is_hdf5(path):
+        try:
+            handle = h5py.File(path, "r")
+        except OSError as error:
+            raise CaptureError(f"cannot open {source} as a MATLAB v7.3 file: "
+                               f"{str(error).splitlines()[0] if str(error) else error}") from error
+        return {k: _v73(v) for k, v in handle.items() if not k.startswith("#")}, "v7.3", handle
+    import scipy.io
+
+    try:
+        raw = scipy.io.loadmat(str(Path(path)), squeeze_me=False, struct_as_record=True)
+    except Exception as error:  # scipy raises many kinds for a damaged file
+        text = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise CaptureError(f"cannot read {source} as a MATLAB file: {text}; the file may be "
+                           "truncated or damaged") from error
+    return {k: _v5(v) for k, v in raw.items() if not k.startswith("__")}, "v5", None
+
+
+def field(fields: dict, name: str, source: str, where: str = "", required: bool = True):
+    """A variable (or struct field) as it is stored; CaptureError naming it when missing."""
+    value = fields.get(name)
+    if value is None and required:
+        raise CaptureError(f"{source}: field '{where}{name}' is missing; the file is not a "
+                           "complete capture of its format")
+    return value
+
+
+def numbers(fields: dict, name: str, source: str, where: str = "", required: bool = True):
+    """A small numeric field read into memory as float64 (MATLAB order); None if absent."""
+    value = field(fields, name, source, where, required)
+    if value is None:
+        return None
+    if isinstance(value, dict):
+        raise CaptureError(f"{source}: '{where}{name}' is a struct; it must be numbers")
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise CaptureError(f"{source}: '{where}{name}' is not numeric") from None
+    if not np.all(np.isfinite(array)):
+        raise CaptureError(f"{source}: field '{where}{name}' holds NaN or inf values")
+    return array
+
+
+def scalar(fields: dict, name: str, source: str, where: str = "", required: bool = True):
+    value = numbers(fields, name, source, where, required)
+    if value is None:
+        return None
+    if value.size != 1:
+        raise CaptureError(f"{source}: field '{where}{name}' must be one number, got shape "
+                           f"{value.shape}")
+    return float(value.reshape(-1)[0])
+
+
+def histograms(fields: dict, name: str, source: str, ndim: int, where: str = ""):
+    """A large real array (kept lazy in a v7.3 file), with ``ndim`` axes after dropping
+    trailing singleton axes past ``ndim`` (MATLAB drops them itself)."""
+    value = field(fields, name, source, where)
+    if isinstance(value, dict):
+        raise CaptureError(f"{source}: '{where}{name}' is a struct; it must be an array")
+    value = value if isinstance(value, MatlabArray) else np.asarray(value)
+    if value.dtype.kind not in "fiu":
+        raise CaptureError(f"{source}: '{where}{name}' has dtype {value.dtype}; it must hold "
+                           "real numbers")
+    if len(value.shape) < ndim and isinstance(value, np.ndarray):
+        value = value.reshape(value.shape + (1,) * (ndim - len(value.shape)))
+    if len(value.shape) != ndim:
+        raise CaptureError(f"{source}: '{where}{name}' has shape {value.shape}; it must have "
+                           f"{ndim} axes")
+    if isinstance(value, np.ndarray) and not np.all(np.isfinite(value)):
+        raise CaptureError(f"{source}: '{where}{name}' holds NaN or inf values; clean the "
+                           "capture first")
+    return value
+
+
+def points(value: np.ndarray, count: int | None, name: str, source: str) -> np.ndarray:
+    """Positions stored (n, 3) or (3, n) as (n, 3); ``count`` points expected (None: any)."""
+    value = np.asarray(value, dtype=np.float64)
+    if value.size == 3:
+        value = value.reshape(1, 3)
+    elif value.ndim == 2 and value.shape[0] == 3 and value.shape[1] != 3:
+        value = value.T
+    if value.ndim != 2 or value.shape[1] != 3 or (count is not None and len(value) != count):
+        raise CaptureError(f"{source}: {name} has shape {value.shape}; it must hold "
+                           f"{'' if count is None else count} (x, y, z) points")
+    return value

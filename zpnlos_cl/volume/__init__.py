@@ -1,0 +1,2 @@
+"""The reconstructed volume's grid: voxels in x and y, depth planes in z.
+"""
