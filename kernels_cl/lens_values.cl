@@ -48,31 +48,3 @@ inline float2 lens_value(int lens, int bits, float dx, float dy, float z, float 
         return (float2)(cospi(zone), 0.0f);
     return code_value(lens, bits, lens_code(lens, bits, zone));
 }
-
-// The "asm" storage's transfer function (zpnlos_cl/lenses.py, rsd_transfer): the band-limited
-// angular spectrum of the RSD lens, (i / s) exp(-2 pi i z f^2 / (s + 1/lambda)) / (sy sx) with
-// s = sqrt(1/lambda^2 - f^2), times exp(-2 pi i (my cy / fy + mx cx / fx)) (the kernel centre's
-// place in the frame), at sample (my, mx) of an (fy, fx) frame of samples (sy, sx) metres apart.
-// Zero outside the band -reach_x- s <= f_x z <= reach_x+ s (and so for y; reach: the kernel
-// lattice's negative- and positive-side offsets, metres, as (y-, y+, x-, x+), one side negative
-// for a lattice off offset 0), formed as rsd_band forms it.
-inline float2 rsd_transfer(int my, int mx, int fy, int fx, int cy, int cx, float sy, float sx,
-                           float4 reach, float z, float inv_lam)
-{
-    float qy = (float)(2 * my < fy ? my : my - fy) / ((float)fy * sy);
-    float qx = (float)(2 * mx < fx ? mx : mx - fx) / ((float)fx * sx);
-    float f2 = qx * qx + qy * qy;
-    float s2 = inv_lam * inv_lam - f2;
-    if (!(s2 > 0.0f))  // evanescent: most of the frame at lambda = 4 delta, done early
-        return (float2)(0.0f, 0.0f);
-    float s = sqrt(s2);
-    float ox = qx * z, oy = qy * z;  // the stationary offset times s: on the lattice or zero
-    if (ox < -reach.z * s || ox > reach.w * s || oy < -reach.x * s || oy > reach.y * s)
-        return (float2)(0.0f, 0.0f);
-    float turns = z * f2 / (s + inv_lam);
-    turns -= floor(turns);
-    float shift = (float)((my * cy) % fy) / (float)fy + (float)((mx * cx) % fx) / (float)fx;
-    float half_turns = 0.5f - 2.0f * (turns + shift);  // i = exp(i pi / 2)
-    float amplitude = 1.0f / (s * sy * sx);
-    return (float2)(amplitude * cospi(half_turns), amplitude * sinpi(half_turns));
-}

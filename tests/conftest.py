@@ -1,4 +1,6 @@
-"""Shared test set-up: compiled OpenCL kernels are cached inside the checkout's ignored build area."""
+"""Shared test set-up: compiled OpenCL kernels are cached inside the checkout's ignored build area;
+VkFFT plans keep VkFFT's default launch parameters (measuring them, ``tests/test_fft_tuning.py``,
+would time every test's frame shapes once)."""
 
 import os
 from pathlib import Path
@@ -6,6 +8,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("POCL_CACHE_DIR", str(ROOT / "build" / "pocl-cache"))
 Path(os.environ["POCL_CACHE_DIR"]).mkdir(parents=True, exist_ok=True)
+os.environ.setdefault("ZPNLOS_VKFFT_TUNING", "off")
 
 import pytest  # noqa: E402
 

@@ -41,6 +41,8 @@ class PropagationReport:
             planned host work bytes, which tests bound with tracemalloc).
         fft_shape: FFT frame per plane.
         batch: planes per FFT batch.
+        inverse_ffts: inverse FFT frames transformed (F per plane and laser for the
+            per-frequency sum, one per plane for a confocal pulse's spectral sum).
     """
 
     compile_s: float = 0.0
@@ -51,6 +53,7 @@ class PropagationReport:
     allocated_bytes: int = 0
     fft_shape: tuple[int, int] = (0, 0)
     batch: int = 0
+    inverse_ffts: int = 0
 
 
 class Propagator(Protocol):
@@ -79,9 +82,11 @@ class Backend(Protocol):
         """Smallest FFT length >= n that this backend's FFT library runs fast."""
 
     def plan(self, capture, lens, storage: str, geometry, frequencies, grid,
-             budget: int | None = None) -> Plan:
+             budget: int | None = None, pulse_sum: str = "per-frequency") -> Plan:
         """The fastest :class:`~zpnlos_cl.budget.Plan` within ``budget`` bytes (None: the
-        device's own limits), chosen before anything is allocated; raises when none fits."""
+        device's own limits), chosen before anything is allocated; raises when none fits.
+        ``pulse_sum``: ``per-frequency`` or ``spectral`` (a confocal pulse's frequencies summed
+        before one inverse FFT per plane, :mod:`zpnlos_cl.physics.pulse_sum`)."""
 
     def propagator(self, plan: Plan) -> Propagator:
         """The propagator that runs ``plan``."""

@@ -2,9 +2,12 @@
 
 Lens values in float64 (complex128), pocketfft, on the host. The same pipeline as the device, in
 the plain way: per batch of planes and per frequency, the kernels' FFTs (``asm``: the RSD
-transfer function, :func:`zpnlos_cl.physics.lenses.rsd_transfer`) times the padded field's FFT, an inverse FFT, the crop to the voxels; then |Φ| for a single frequency, or for a pulse the
+transfer function, :func:`zpnlos_cl.physics.lenses.rsd_transfer`) times the padded field's FFT,
+an inverse FFT, the crop to the voxels; then |Φ| for a single frequency, or for a pulse the
 sum over frequencies of W(f) · exp(2πi f (z + |x_l − x_v|)) · Φ_f (the lens's factored-out plane
-carrier and the illumination path) before the magnitude.
+carrier and the illumination path) before the magnitude. A confocal pulse's ``spectral`` sum
+(:mod:`zpnlos_cl.physics.pulse_sum`) adds W(f) e^{2πi (2f) z} K̂_f P̂_f over the frequencies
+before one inverse FFT per plane.
 
 Host memory is bounded by the plan: a batch's work arrays (kernels, three FFT frames and a pulse's
 accumulator per plane) fit in it whatever the number of frequencies, and the fields' spectra are
@@ -33,10 +36,12 @@ from ..physics.phasor_field import (
     Frequencies,
     dft_table,
     read_bins,
+    pulse_carriers,
     sensor_phase,
     time_chunks,
     voxel_phases,
 )
+from ..physics.pulse_sum import check_sum_mode
 from ..physics.sampling import resample_field
 from ..volume.grid import VolumeGrid
 from . import PropagationReport
@@ -89,10 +94,13 @@ class NumpyBackend:
 
     def plan(self, capture, lens: Lens, storage_mode: str, geometry: PlaneGeometry,
              frequencies: Frequencies, grid: VolumeGrid, budget: int | None = None,
-             batch_bytes: int = BATCH_BYTES) -> Plan:
+             batch_bytes: int = BATCH_BYTES, pulse_sum: str = "per-frequency") -> Plan:
         """The fastest plan whose host work memory fits ``budget`` (bytes; None: a batch of
-        about ``batch_bytes``)."""
+        about ``batch_bytes``); ``pulse_sum``: where a pulse's frequencies are summed,
+        ``per-frequency`` or ``spectral`` (a confocal pulse: :mod:`zpnlos_cl.physics.pulse_sum`)."""
         storage.check_storage(storage_mode, lens)
+        check_sum_mode(pulse_sum, frequencies.is_pulse, getattr(capture, "confocal", False))
+        summed = pulse_sum
         nf = len(frequencies)
         lasers = laser_points(capture)
         fields = nf * (1 if lasers is None else len(lasers))  # one field per laser and frequency
@@ -107,8 +115,9 @@ class NumpyBackend:
                 buffers = {"kernel bank": bank, "batch work": batch * per_plane,
                            "field spectra": COMPLEX128 * group * geometry.frame_size}
                 batches = -(-len(grid.z) // batch)
-                ffts = batch + 1 if storage_mode in ("asm", "spectral") else 2 * batch + 2
-                passes = (batches * fields * ffts
+                kernel_ffts = 0 if storage_mode in ("asm", "spectral") else batch + 1
+                inverse = batch if summed == "spectral" else fields * batch
+                passes = (batches * (fields * (kernel_ffts + 1) + inverse)
                           + (fields if group == fields else batches * fields))
                 candidates.append(Plan(batch=batch, group=group, fields_on_host=True,
                                        block_bins=0, buffers=buffers, passes=float(passes)))
@@ -122,7 +131,8 @@ class NumpyBackend:
                 raise
             plan = choose(candidates, None, memory, memory, "this machine", what)
         plan.settings = dict(lens=lens, storage=storage_mode, geometry=geometry,
-                             frequencies=frequencies, grid=grid, lasers=lasers)
+                             frequencies=frequencies, grid=grid, lasers=lasers,
+                             pulse_sum=summed)
         return plan
 
     def propagator(self, plan: Plan) -> "NumpyPropagator":
@@ -198,6 +208,7 @@ class NumpyPropagator:
         self.keep_spectra = plan.group >= self.fields
         # a pulse's frequencies or several lasers are summed as complex fields
         self.coherent = self.frequencies.is_pulse or self.fields > len(self.frequencies)
+        self.pulse_sum = settings.get("pulse_sum", "per-frequency")
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total, allocated_bytes=plan.total)
         self.bank = None
@@ -248,6 +259,21 @@ class NumpyPropagator:
         frame = np.fft.ifft2(self.kernel_spectra(f_index, p0, p1) * field_spectrum[None])
         return frame[:, cy:cy + ny, cx:cx + nx]
 
+    def summed_planes(self, spectra, fields, p0: int, p1: int) -> np.ndarray:
+        """The spectral sum of a confocal pulse over planes p0 … p1 − 1: one inverse FFT of
+        Σ_f W(f) e^{2πi (2f) z} K̂_f(z) P̂_f per plane, cropped to the voxels (complex)."""
+        ny, nx = self.geometry.voxel_shape
+        cy, cx = self.geometry.crop
+        carriers = pulse_carriers(self.frequencies, self.grid.z[p0:p1])
+        total = 0
+        for j in range(self.fields):
+            spectrum = spectra[j] if spectra is not None else np.fft.fft2(
+                fields[j], s=self.geometry.fft_shape)
+            total = total + (self.kernel_spectra(j, p0, p1) * spectrum[None]
+                             * carriers[j][:, None, None])
+        self.report.inverse_ffts += p1 - p0
+        return np.fft.ifft2(total)[:, cy:cy + ny, cx:cx + nx]
+
     def propagate(self, fields: np.ndarray, progress=None, out=None):
         """The volume |Φ| (or the pulse's |Σ_f …|), float32 ``[z, y, x]``, written a batch of
         planes at a time to ``out`` (an array or HDF5 dataset; default a new array)."""
@@ -257,11 +283,17 @@ class NumpyPropagator:
         spectra = np.fft.fft2(fields, s=shape) if self.keep_spectra else None
         nf = len(self.frequencies)
         for p0, p1 in self.batches:
+            if self.pulse_sum == "spectral":
+                volume[p0:p1] = np.abs(self.summed_planes(spectra, fields, p0, p1))
+                if progress is not None:
+                    progress(p1 - p0)
+                continue
             total = 0
             for j in range(self.fields):
                 spectrum = (spectra[j] if spectra is not None else
                             np.fft.fft2(fields[j], s=shape))
                 planes = self.plane_fields(spectrum, j % nf, p0, p1)
+                self.report.inverse_ffts += p1 - p0
                 if self.coherent:
                     planes *= self.phases(j, p0, p1)
                 total = total + planes

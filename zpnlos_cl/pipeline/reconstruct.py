@@ -39,7 +39,8 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                 z_max: float | None = None, planes: int | None = None, z_auto: bool = False,
                 x_range=None, y_range=None, sampling="native", laser: int | None = None,
                 memory_budget: int | str | None = None, out=None,
-                progress=None, fft: str | None = None) -> Reconstruction:
+                progress=None, fft: str | None = None,
+                pulse_sum: str | None = None) -> Reconstruction:
     """Reconstruct a hidden scene from a capture.
 
     Args:
@@ -79,6 +80,11 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
             band-limited; the voxels follow the lattice.
         laser: reconstruct laser K (0-based) of a multi-laser capture alone; None (default)
             combines every laser coherently (one propagation per laser).
+        pulse_sum: where a pulse's frequencies are summed: ``auto`` (None, the default: on the
+            spectra, before one inverse FFT per plane, for a confocal capture, where that is
+            exact; after one inverse FFT per frequency for a laser point, whose illumination
+            phase varies over each plane; :mod:`zpnlos_cl.physics.pulse_sum`) or
+            ``per-frequency`` (the reference). Refused for a single frequency.
         memory_budget: device memory the reconstruction may hold at once (bytes, or text such as
             ``"64MB"``, ``"1.5GiB"``; host work memory for the NumPy backend); None: the
             device's own limits. Every buffer counts, the FFT library's temporaries included;
@@ -92,7 +98,8 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
                    backend=backend, device=device, wavelength_m=wavelength_m,
                    wavelength_delta=wavelength_delta, cycles=cycles, frequencies=frequencies,
                    depths=depths, z_min=z_min, z_max=z_max, planes=planes, z_auto=z_auto,
-                   x_range=x_range, y_range=y_range, sampling=sampling, fft=fft, laser=laser)
+                   x_range=x_range, y_range=y_range, sampling=sampling, fft=fft, laser=laser,
+                   pulse_sum=pulse_sum)
     grid, freqs, engine = chosen.grid, chosen.frequencies, chosen.engine
     plan = chosen.plan(memory_budget)
     if out is not None and tuple(getattr(out, "shape", ())) != grid.shape:
@@ -119,6 +126,7 @@ def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None 
         bank_bytes=report.bank_bytes, planned_bytes=report.planned_bytes,
         allocated_bytes=report.allocated_bytes, fft_shape=report.fft_shape, batch=report.batch,
         group=plan.group, fft=engine.fft, sampling=chosen.sampling.mode,
+        pulse_sum=chosen.pulse_sum, inverse_ffts=report.inverse_ffts,
         spacing=chosen.geometry.spacing, field_shape=chosen.geometry.wall_shape,
         confocal=bool(getattr(chosen.capture, "confocal", False)),
         lasers=np.zeros((0, 3)) if points is None else points, laser=laser)

@@ -53,6 +53,9 @@ class Reconstruction:
         lasers: the laser points whose fields were combined, metres ``(L, 3)`` (empty for a
             confocal capture).
         laser: the laser chosen from a multi-laser capture (``laser=K``), else None.
+        pulse_sum: where the frequencies were summed: ``per-frequency`` (after one inverse FFT
+            each) or ``spectral`` (a confocal pulse: before one inverse FFT per plane).
+        inverse_ffts: inverse FFT frames the propagation transformed.
     """
 
     volume: np.ndarray
@@ -84,6 +87,8 @@ class Reconstruction:
     confocal: bool = False
     lasers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     laser: int | None = None
+    pulse_sum: str = "per-frequency"
+    inverse_ffts: int = 0
 
     @property
     def grid(self) -> VolumeGrid:
@@ -103,7 +108,8 @@ class Reconstruction:
             "spacing_m": [float(v) for v in self.spacing], "sampling": self.sampling,
             "field_shape": [int(v) for v in self.field_shape],
             "frequencies": len(self.frequencies), "fft_shape": [int(v) for v in self.fft_shape],
-            "frequency_mode": self.frequency_mode,
+            "frequency_mode": self.frequency_mode, "pulse_sum": self.pulse_sum,
+            "inverse_ffts_per_plane": self.inverse_ffts / max(1, len(self.z)),
         }
 
     def modelled_line(self) -> str:
@@ -119,7 +125,9 @@ class Reconstruction:
                 f"{m['frequencies']} frequenc{'y' if m['frequencies'] == 1 else 'ies'}"
                 + (f" ({self.frequency_mode}, period {1.0 / self.frequency_step:.3g} m); "
                    if self.frequency_step else "; ")
-                + f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}")
+                + f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}"
+                + (f"; {self.pulse_sum} pulse sum, {m['inverse_ffts_per_plane']:.3g} inverse "
+                   "FFTs per plane" if self.cycles else ""))
 
     def summary(self) -> dict:
         """Everything but the arrays, as plain JSON-ready values (:meth:`modelled` included)."""

@@ -18,6 +18,7 @@ from ..physics import limits
 from ..physics import phasor_field as pf
 from ..physics.geometry import next_power_of_two, plane_geometry
 from ..physics.lenses import Lens
+from ..physics.pulse_sum import check_pulse_sum, resolve_pulse_sum
 from ..physics.sampling import choose_sampling, lateral_extent
 from ..physics.storage import check_storage
 from ..volume.depths import depth_planes
@@ -60,13 +61,15 @@ class Setup:
     geometry: object
     sampling: object = None
     laser: int | None = None
+    pulse_sum: str = "per-frequency"  # what runs: per-frequency or spectral
 
     def plan(self, budget=None, lens: Lens | None = None, storage: str | None = None):
         """The backend's plan within ``budget`` (bytes or text like ``"64MB"``; None: the
         device's limits), for this setup's or another ``lens`` / ``storage``."""
         budget = None if budget is None else parse_size(budget)
         return self.engine.plan(self.capture, lens or self.lens, storage or self.storage,
-                                self.geometry, self.frequencies, self.grid, budget)
+                                self.geometry, self.frequencies, self.grid, budget,
+                                pulse_sum=self.pulse_sum)
 
 
 def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None,
@@ -75,9 +78,11 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
           wavelength_delta: float | None = None, cycles: float = 0.0, frequencies: str = "volume",
           depths=None, z_min: float | None = None, z_max: float | None = None,
           planes: int | None = None, z_auto: bool = False, x_range=None, y_range=None,
-          sampling="native", fft: str | None = None, laser: int | None = None) -> Setup:
+          sampling="native", fft: str | None = None, laser: int | None = None,
+          pulse_sum: str | None = None) -> Setup:
     """Check the options of :func:`reconstruct` (same arguments) and decide what it models;
     warns (:class:`ZpnlosWarning`) where the lens is known to fail."""
+    check_pulse_sum(pulse_sum, bool(cycles))
     capture = choose_laser(capture, laser)
     if isinstance(lens, Lens):
         if (bits, window, packed) != (None, None, None):
@@ -105,7 +110,8 @@ def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None
     engine = open_backend(backend, device, fft)
     geometry = plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, storage), shape,
                               start, capture.shape)
-    return Setup(capture, lens, storage, freqs, grid, engine, geometry, lattice, laser)
+    summed = resolve_pulse_sum(pulse_sum, freqs.is_pulse, bool(getattr(capture, "confocal", False)))
+    return Setup(capture, lens, storage, freqs, grid, engine, geometry, lattice, laser, summed)
 
 
 def choose_laser(capture, laser: int | None):

@@ -11,7 +11,7 @@ from ...errors import OptionError
 RECONSTRUCT_OPTIONS = ("lens", "bits", "window", "packed", "storage", "backend", "wavelength_m",
                        "wavelength_delta", "cycles", "frequencies", "depths", "z_min", "z_max",
                        "planes", "z_auto", "x_range", "y_range", "sampling", "laser",
-                       "memory_budget", "fft")
+                       "memory_budget", "fft", "pulse_sum")
 
 
 def batch_options(**options) -> dict:
@@ -48,6 +48,11 @@ def batch_options(**options) -> dict:
         check_fft(str(fft).lower())
         if backend != "opencl":
             raise OptionError(f"fft '{fft}' applies to the OpenCL backend only; leave fft out")
+    pulse_sum = options.get("pulse_sum")
+    if pulse_sum is not None:
+        from ...physics.pulse_sum import check_pulse_sum
+
+        check_pulse_sum(pulse_sum, bool(options.get("cycles")))
     if options.get("wavelength_m") is not None and options.get("wavelength_delta") is not None:
         raise OptionError("give the wavelength in metres or in units of Δ, not both")
 
@@ -72,9 +77,11 @@ def batch_options(**options) -> dict:
     depths = options.get("depths")
     if depths is not None:
         depths = [float(z) for z in depths]
-    # options added later (fft, z_auto, laser) are absent at their defaults: earlier keys still match
+    # options added later (fft, z_auto, laser, pulse_sum) are absent at their defaults: earlier
+    # keys still match
     extra = ({} if fft is None else {"fft": str(fft).lower()}) | (
-        {"z_auto": True} if options.get("z_auto") else {})
+        {"z_auto": True} if options.get("z_auto") else {}) | (
+        {} if pulse_sum is None else {"pulse_sum": pulse_sum})
     laser = number("laser", int)
     if laser is not None:  # likewise
         if laser < 0 or laser != options["laser"]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from ...errors import OptionError, ZpnlosError
 from .common import EXIT_USAGE, human_bytes, input_path, load_capture, print_json
-from .reconstructing import command_depths, reconstruct_options
+from .reconstructing import check_early, command_depths, reconstruct_options
 
 
 def cmd_plan(args) -> int:
@@ -16,6 +16,7 @@ def cmd_plan(args) -> int:
     from ...physics.lenses import LENS_NAMES, Lens
     from ...pipeline.setup import setup
 
+    check_early(args)
     _, capture = load_capture(args, input_path(args.capture))
     options = reconstruct_options(args)
     budget = options.pop("memory_budget")

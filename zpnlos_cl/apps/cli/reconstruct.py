@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from .common import human_bytes, input_path, load_capture, output_path, print_json
-from .reconstructing import command_depths, run_reconstruction, volume_shape
+from .reconstructing import check_early, command_depths, run_reconstruction, volume_shape
 
 
 def cmd_reconstruct(args) -> int:
@@ -15,6 +15,7 @@ def cmd_reconstruct(args) -> int:
     from ...analysis.figures import show_volume
     from ...io.reconstructions import reconstruction_writer
 
+    check_early(args)
     source = input_path(args.capture)
     out = output_path(args.out, (".h5", ".hdf5"))
     png = output_path(args.png, (".png",)) if args.png else None

@@ -38,6 +38,12 @@ def add_lens_options(parser) -> None:
                         help="a pulse's frequencies: 'volume' (default) steps them by the paths "
                              "the requested depths can receive and sums only those bins of H; "
                              "'window' uses the DFT bins of the capture's whole time window")
+    parser.add_argument("--pulse-sum", default=None, type=str.lower,
+                        choices=("auto", "per-frequency"),
+                        help="where a pulse's frequencies are summed: auto (default: on the "
+                             "spectra, one inverse FFT per plane, for a confocal capture; per "
+                             "frequency for a laser point, whose illumination phase varies over "
+                             "each plane) or per-frequency (the reference); pulses only")
     parser.add_argument("--z-min", type=float, default=None, help="nearest plane, metres")
     parser.add_argument("--z-max", type=float, default=None, help="farthest plane, metres")
     parser.add_argument("--planes", type=int, default=None, help="number of depth planes")
@@ -61,6 +67,14 @@ def add_lens_options(parser) -> None:
     parser.add_argument("--memory-budget", default=None, metavar="SIZE",
                         help="device memory to keep within, e.g. 64MB, 512MiB, 1.5GiB (every "
                              "buffer counts; default: the device's own limits)")
+
+
+def check_early(args) -> None:
+    """The option checks that need no capture, made before the capture is read (one line each):
+    ``--pulse-sum`` needs a pulse."""
+    from ...physics.pulse_sum import check_pulse_sum
+
+    check_pulse_sum(args.pulse_sum, bool(args.cycles))
 
 
 def run_reconstruction(capture, args, lens: str | None = None, storage: str | None = None,
@@ -89,7 +103,7 @@ def reconstruct_options(args) -> dict:
                 wavelength_delta=args.wavelength_delta, cycles=args.cycles,
                 frequencies=args.frequencies, x_range=args.x_range, y_range=args.y_range,
                 sampling=args.sampling, laser=args.laser, memory_budget=args.memory_budget,
-                fft=args.fft)
+                fft=args.fft, pulse_sum=args.pulse_sum)
 
 
 def command_depths(capture, args):

@@ -16,6 +16,7 @@ from __future__ import annotations
 from ...capture.model import laser_points
 from ...physics.geometry import next_power_of_two, next_smooth
 from ...budget import Plan, choose
+from ...physics.pulse_sum import check_sum_mode
 from .fft import check_fft
 from .fft.vkfft import require_vkfft
 from .memory import Allocator, default_batch_bytes, plans
@@ -60,18 +61,22 @@ class OpenCLBackend:
         return next_smooth(n) if self.fft == "vkfft" else next_power_of_two(n)
 
     def plan(self, capture, lens, storage_mode, geometry, frequencies, grid,
-             budget: int | None = None, batch_bytes: int | None = None) -> Plan:
+             budget: int | None = None, batch_bytes: int | None = None,
+             pulse_sum: str = "per-frequency") -> Plan:
         """The fastest plan within ``budget`` (bytes; None: the device's memory) and the
         device's limits, before anything is allocated; ``batch_bytes`` caps a batch's frames
-        (default: what suits the device, see :func:`~.memory.default_batch_bytes`)."""
+        (default: what suits the device, see :func:`~.memory.default_batch_bytes`);
+        ``pulse_sum``: ``per-frequency`` or ``spectral`` (a confocal pulse's frequencies summed
+        before one inverse FFT per plane)."""
+        check_sum_mode(pulse_sum, frequencies.is_pulse, bool(getattr(capture, "confocal", False)))
         largest = (batch_bytes or default_batch_bytes(self.device)) // (geometry.frame_size * 8)
         candidates = plans(lens, storage_mode, geometry, frequencies, grid, capture,
-                           max(1, largest), fft=self.fft)
+                           max(1, largest), fft=self.fft, pulse_sum=pulse_sum)
         plan = choose(candidates, budget, self.device.global_memory, self.device.max_allocation,
                       self.device.name, f"the {lens.label} {storage_mode} reconstruction")
         plan.settings = dict(lens=lens, storage=storage_mode, geometry=geometry,
                              frequencies=frequencies, grid=grid, lasers=laser_points(capture),
-                             fft=self.fft)
+                             fft=self.fft, pulse_sum=pulse_sum)
         return plan
 
     def propagator(self, plan: Plan) -> OpenCLPropagator:

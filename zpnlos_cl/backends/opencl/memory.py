@@ -31,6 +31,8 @@ FLOAT32 = 4
 FFT_TEMPORARIES = 2
 # relative time of one launch of the phasor-field DFT over a block of bins, in FFT-frame passes
 DFT_LAUNCH = 0.1
+# relative time of one frequency's multiply-add (or asm transfer function) over one frame
+MULTIPLY_ADD = 0.25
 
 
 def candidate_batches(planes: int, largest: int, multiple: int) -> list[int]:
@@ -59,7 +61,7 @@ def candidate_groups(frequencies: int) -> list[int]:
 def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: Frequencies,
                  grid: VolumeGrid, batch: int, half: int, group: int, block_bins: int,
                  device_paths: bool, n_bins: int, fft: str = "reikna",
-                 lasers: int = 1) -> dict[str, int]:
+                 lasers: int = 1, pulse_sum: str = "per-frequency") -> dict[str, int]:
     """Every device buffer a reconstruction holds at its peak, in bytes, for one way to run it:
     ``batch`` planes per FFT batch (``half`` forward frames: batch / 2 for paired real lenses),
     field spectra of ``group`` fields at once (one field per laser and frequency; they wait on
@@ -67,7 +69,8 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
     VkFFT (``fft``) transforms in place and keeps no temporaries of ours (its own, none for
     frames up to 4096 per axis in single precision, are not counted). ``lasers`` > 1 (a
     multi-laser combination) adds one laser's fields while they are made (when every field
-    stays on the device) and the complex sum of a batch of planes."""
+    stays on the device) and the complex sum of a batch of planes. A spectral ``pulse_sum``
+    sums in the kernel-spectra frames and needs no complex sum of the planes."""
     nf, planes = len(frequencies), len(grid.z)
     sy, sx = geometry.capture_shape  # the capture's sensors: the field is made there
     my, mx = geometry.voxel_shape
@@ -92,7 +95,8 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
     if lasers > 1 and group >= nf * lasers and not geometry.resampled:
         buffers["one laser's fields"] = nf * sy * sx * COMPLEX64
     if frequencies.is_pulse or lasers > 1:
-        buffers["pulse sum"] = batch * my * mx * COMPLEX64
+        if pulse_sum != "spectral":
+            buffers["pulse sum"] = batch * my * mx * COMPLEX64
         buffers["pulse carriers"] = nf * planes * COMPLEX64
     if storage_mode == "spatial":
         one = storage.spatial_bank_bytes(lens, planes, geometry.bank_kernel(lens))
@@ -103,15 +107,23 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
 
 
 def frame_passes(storage_mode: str, planes: int, frequencies: int, batch: int, half: int,
-                 group: int, bank_frequencies: int | None = None) -> float:
+                 group: int, bank_frequencies: int | None = None,
+                 pulse_sum: str = "per-frequency") -> float:
     """Relative time of a plan: FFT passes over one frame, plus one per FFT launch (small
-    batches cost launches). Kernels: forward (``half`` frames) and inverse per plane batch and
-    field (``frequencies``: one per laser and frequency; ``spectral`` storage: inverse only, its
-    bank of ``bank_frequencies`` (default all) made once; ``asm``: inverse only); fields: once
+    batches cost launches), a multiply-add over a frame MULTIPLY_ADD. Kernels: forward
+    (``half`` frames) and inverse per plane batch and field (``frequencies``: one per laser and
+    frequency; ``spectral`` storage: inverse only, its bank of ``bank_frequencies`` (default
+    all) made once; ``asm``: inverse only, after its transfer functions' pass); a spectral
+    ``pulse_sum``: one inverse per plane batch, after every field's multiply-add; fields: once
     for all, or per plane batch when held a group at a time."""
     batches = -(-planes // batch)
     forward = 0 if storage_mode in ("spectral", "asm") else half
-    kernel = batches * frequencies * (forward + batch + (1 if forward else 0) + 1)
+    products = 0 if forward else batch * MULTIPLY_ADD  # asm, spectral: the product's own pass
+    if pulse_sum == "spectral":
+        kernel = batches * (frequencies * (forward + (1 if forward else 0) + products)
+                            + batch + 1)
+    else:
+        kernel = batches * frequencies * (forward + batch + (1 if forward else 0) + 1 + products)
     groups = -(-frequencies // group)
     field = frequencies + 1 if group >= frequencies else batches * (frequencies + groups)
     nb = frequencies if bank_frequencies is None else bank_frequencies
@@ -120,11 +132,13 @@ def frame_passes(storage_mode: str, planes: int, frequencies: int, batch: int, h
 
 
 def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: Frequencies,
-          grid: VolumeGrid, capture, largest_batch: int, fft: str = "reikna") -> list[Plan]:
+          grid: VolumeGrid, capture, largest_batch: int, fft: str = "reikna",
+          pulse_sum: str = "per-frequency") -> list[Plan]:
     """Every way to run a reconstruction on the OpenCL backend, as :class:`Plan` candidates:
     each plane batch size, field group size and histogram block (the default of about
     CHUNK_BYTES, or one bin at a time). A multi-laser capture has one field per laser and
-    frequency, each propagated on its own: L lasers cost L times the kernel FFTs of one."""
+    frequency, each propagated on its own: L lasers cost L times the kernel FFTs of one.
+    ``pulse_sum``: ``per-frequency`` or ``spectral`` (a confocal pulse)."""
     paired = pairs_planes(lens, geometry)
     ny, nx = geometry.capture_shape
     points = laser_points(capture)
@@ -140,11 +154,11 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
                 buffers = plan_buffers(lens, storage_mode, geometry, frequencies, grid, batch,
                                        half, group, block_bins,
                                        capture.t_accounts_first_and_last_bounces, capture.n_bins,
-                                       fft, lasers)
+                                       fft, lasers, pulse_sum)
                 # one pass over H per group and laser it holds
                 launches = -(-capture.n_bins // block_bins) * (-(-nf // group) + lasers - 1)
                 passes = frame_passes(storage_mode, len(grid.z), nf, batch, half, group,
-                                      len(frequencies))
+                                      len(frequencies), pulse_sum)
                 out.append(Plan(batch=batch, group=group, fields_on_host=group < nf,
                                 block_bins=block_bins, buffers=buffers,
                                 passes=passes + DFT_LAUNCH * launches))

@@ -1,10 +1,11 @@
 """Plane propagation on one OpenCL device (float32): the loops over batches and frequencies.
 
 The same pipeline as the NumPy backend, per batch of planes and per frequency: the kernels'
-spectra times the field's (``forward``, or the stored spectra in ``inverse``), an inverse FFT,
-then ``kernels_cl/accumulate.cl``: the crop to the voxels and |Φ| (one frequency, one laser or
-confocal), or the weighted, phase-shifted sum over frequencies (pulse) and lasers (multi-laser)
-and its magnitude. Fields are laser-major: field j is laser j // F at frequency j % F; the
+spectra times the field's (``forward``, the stored spectra in ``inverse``, or the ``asm`` pass,
+:mod:`.asm`), an inverse FFT, then ``kernels_cl/accumulate.cl``: the crop to the voxels and |Φ|
+(one frequency, one laser or confocal), or the weighted, phase-shifted sum over frequencies
+(pulse) and lasers (multi-laser) and its magnitude. A confocal pulse's spectral sum sums the
+frequencies on the spectra before one inverse FFT per plane (:mod:`.spectral_sum`). Fields are laser-major: field j is laser j // F at frequency j % F; the
 lenses work at the kernel frequencies (2f for a confocal capture, :mod:`zpnlos_cl.physics.phasor_field`). Real lenses (FZP, bZP,
 sZP) have real, even kernels, so one forward FFT carries two planes.
 
@@ -29,10 +30,12 @@ from ...physics.phasor_field import pulse_carriers
 from .. import PropagationReport
 from ...budget import Plan
 from . import banks
+from .asm import AsmSum
 from .device import Device, first_build_error
 from .fft import compile_computations
 from .fft.graph import Layout
 from .memory import Allocator, pairs_planes
+from .spectral_sum import spectral_batches
 
 
 class OpenCLPropagator:
@@ -52,11 +55,12 @@ class OpenCLPropagator:
         self.fields = nf * (1 if self.lasers is None else len(self.lasers))
         # a pulse's frequencies or several lasers are summed as complex fields
         self.coherent = self.frequencies.is_pulse or self.fields > nf
+        self.pulse_sum = settings.get("pulse_sum", "per-frequency")
         self.groups = [(g0, min(self.fields, g0 + plan.group))
                        for g0 in range(0, self.fields, plan.group)]
         self.layout = Layout(planes=len(self.grid.z), frequencies=nf, batch=self.batch,
                              half=self.batch // 2 if paired else self.batch, group=plan.group,
-                             paired=paired)
+                             paired=paired, spectral_sum=self.pulse_sum == "spectral")
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total)
         start = time.perf_counter()
@@ -65,6 +69,8 @@ class OpenCLPropagator:
         self.report.compile_s = time.perf_counter() - start
         self.program = device.program("accumulate")
         self.zs = allocator.to_device(self.grid.z.astype(np.float32))
+        self.asm = AsmSum(device, allocator, self.geometry, self.grid.z, self.zs,
+                          self.frequencies.kernel_values) if self.storage == "asm" else None
         self.bank = None
 
     def _compile(self):
@@ -114,8 +120,12 @@ class OpenCLPropagator:
                   self.allocator.empty((self.batch, fy, fx), np.complex64))
         planes = self.allocator.empty((self.batch, ny, nx), np.float32)
         host = np.empty((self.batch, ny, nx), np.float32)
-        loop = self._coherent if self.coherent else self._single_frequency
-        for p0, p1 in loop(planes, frames, spectra):
+        if self.pulse_sum == "spectral":
+            loop = spectral_batches(self, planes, frames, spectra)
+        else:
+            loop = (self._coherent if self.coherent else self._single_frequency)(
+                planes, frames, spectra)
+        for p0, p1 in loop:
             planes.get(ary=host)
             out[p0:p1] = host[:p1 - p0]
             if progress is not None:
@@ -179,21 +189,26 @@ class OpenCLPropagator:
         field held at ``in_group`` in ``phat``."""
         spectra, frame = frames
         c = self.computations
-        p0, f, fg = np.int32(p0), np.int32(f_index), np.int32(in_group)
+        self.report.inverse_ffts += min(self.batch, self.layout.planes - p0)
         if self.storage == "spectral":
-            c.inverse(output=frame, bank=self.bank[0], phat=phat, p0=p0, f=f, fg=fg, inverse=1)
+            c.inverse(output=frame, bank=self.bank[0], phat=phat, p0=np.int32(p0),
+                      f=np.int32(f_index), fg=np.int32(in_group), inverse=1)
             return frame
         if self.storage == "asm":
-            c.inverse(output=frame, zs=self.zs, phat=phat, p0=p0, fg=fg, inverse=1,
-                      inv_lam=np.float32(self.frequencies.kernel_values[f_index]))
-            return frame
-        if self.storage == "fly":
-            c.forward(spectra=spectra, zs=self.zs, p0=p0, phat=phat, f=fg, inverse=0,
-                      inv_lam=np.float32(self.frequencies.kernel_values[f_index]))
+            self.asm(spectra, phat, p0, self.batch, f0=f_index, fg=in_group)
         else:
-            c.forward(spectra=spectra, bank=self.bank[f_index], p0=p0, phat=phat, f=fg, inverse=0)
+            c.forward(spectra=spectra, phat=phat, f=np.int32(in_group), inverse=0,
+                      **self.kernel_source(f_index, p0))
         c.inverse(output=frame, input=spectra, inverse=1)
         return frame
+
+    def kernel_source(self, f_index: int, p0: int) -> dict:
+        """The lens source's arguments of the forward FFT (``fly``: the lens formula at the
+        kernel frequency; ``spatial``: that frequency's bank) for the batch from plane p0."""
+        if self.storage == "fly":
+            return dict(zs=self.zs, p0=np.int32(p0),
+                        inv_lam=np.float32(self.frequencies.kernel_values[f_index]))
+        return dict(bank=self.bank[f_index], p0=np.int32(p0))
 
 
 class FieldSpectra:

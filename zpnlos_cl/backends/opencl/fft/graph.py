@@ -10,9 +10,16 @@
   frequency's place in the group of field spectra ``phat``.
 * ``bank_fft``: the same FFT without the field product, writing a ``spectral`` bank's frames.
 * ``inverse``: the inverse FFT of a batch, reading the stored kernel spectra times the field's
-  (``bank_multiply.mako``) for ``spectral`` storage: ``f`` the frequency in the bank, ``fg`` its
-  place in ``phat``; for ``asm`` storage the RSD transfer function generated where it is read
-  times the field's (``asm_multiply.mako``): ``zs``, ``p0``, ``inv_lam``, ``fg``, ``phat``.
+  (``bank_multiply.mako``) for ``spectral`` storage and the per-frequency sum: ``f`` the
+  frequency in the bank, ``fg`` its place in ``phat``; else the frames it is given (``asm``:
+  written by ``kernels_cl/asm_sum.cl``, :mod:`..asm`; a spectral sum: the summed spectra).
+* ``bank_sum`` (a confocal pulse's spectral sum with ``spectral`` storage): an identity pass
+  writing Σ_f carrier · bank · field spectrum over a group of frequencies (``bank_sum.mako``).
+
+A confocal pulse's spectral sum (:mod:`zpnlos_cl.physics.pulse_sum`; ``Layout.spectral_sum``)
+with ``fly`` and ``spatial`` storage ends the forward FFT in ``spectrum_accumulate.mako``
+instead of ``spectrum_multiply.mako``: the product times the frequency's carrier, added to the
+sum of the frequencies before it.
 
 With reikna (``fft="reikna"``, the default and the reference) every transformation is fused into
 the FFT kernels that read or write it: lens generation, unpacking, pairing and products cost no
@@ -43,6 +50,8 @@ class Layout:
         batch: planes per FFT batch; half: frames of the forward FFT (batch / 2 when paired).
         group: frequencies whose field spectra are held at once.
         paired: two real kernels per forward FFT frame.
+        spectral_sum: a confocal pulse's frequencies summed on the spectra (one inverse FFT
+            per plane), not after one inverse FFT each.
     """
 
     planes: int
@@ -51,6 +60,7 @@ class Layout:
     half: int
     group: int
     paired: bool
+    spectral_sum: bool = False
 
 
 @dataclass
@@ -61,6 +71,7 @@ class Computations:
     forward: object | None
     bank_fft: object | None
     inverse: object
+    bank_sum: object | None = None
 
 
 def types_of(geometry: PlaneGeometry, layout: Layout) -> dict:
@@ -145,7 +156,8 @@ def lens_source(lens: Lens, storage_mode: str, geometry: PlaneGeometry, layout: 
 def forward_fft(source, types: dict, layout: Layout, common: dict, with_field: bool):
     """FFT of the kernels from ``source``; its output ``spectra`` (batch frames) split into plane
     pairs (real lenses) and multiplied by the field spectrum ``phat[f]`` (``with_field``; ``f``
-    counts within the group of field spectra held)."""
+    counts within the group of field spectra held; a spectral sum: times the carrier and added
+    to ``acc``, :func:`spectra_out`)."""
     fft = kernels_in(reikna_fft(types["input"]), source)
     return spectra_out(fft, types, layout, common, with_field)
 
@@ -158,8 +170,10 @@ def kernels_in(computation, source):
 
 def spectra_out(computation, types: dict, layout: Layout, common: dict, with_field: bool):
     """``computation`` (an FFT of the kernels' frames, or :func:`identity` after one) writing
-    ``spectra``: split into plane pairs (real lenses) and, ``with_field``, times ``phat[f]``."""
-    from reikna.core import Annotation, Parameter
+    ``spectra``: split into plane pairs (real lenses) and, ``with_field``, times ``phat[f]``;
+    with ``layout.spectral_sum`` also times ``carrier[fc, p0 + b]`` and plus ``acc`` (the same
+    frames as ``spectra``) when ``accumulate``."""
+    from reikna.core import Annotation, Parameter, Type
     from reikna.transformations import copy
 
     kernels = "kernel_spectra" if with_field else "spectra"  # the kernels' own spectra
@@ -171,7 +185,22 @@ def spectra_out(computation, types: dict, layout: Layout, common: dict, with_fie
     else:
         rename = copy(types["frame"])
         computation.parameter.output.connect(rename, rename.input, **{kernels: rename.output})
-    if with_field:
+    if with_field and layout.spectral_sum:
+        carrier_t = Type(np.complex64, shape=(layout.frequencies, layout.planes))
+        multiply = transformation(
+            "spectrum_accumulate", [Parameter("spectra", Annotation(types["frame"], "o")),
+                                    Parameter("input", Annotation(types["frame"], "i")),
+                                    Parameter("phat", Annotation(types["phat"], "i")),
+                                    Parameter("f", Annotation(np.int32)),
+                                    Parameter("carrier", Annotation(carrier_t, "i")),
+                                    Parameter("fc", Annotation(np.int32)),
+                                    Parameter("p0", Annotation(np.int32)),
+                                    Parameter("acc", Annotation(types["frame"], "i")),
+                                    Parameter("accumulate", Annotation(np.int32))],
+            planes=layout.planes)
+        computation.parameter.kernel_spectra.connect(
+            multiply, multiply.input, **_inputs_of(multiply, "input"))
+    elif with_field:
         multiply = transformation(
             "spectrum_multiply", [Parameter("spectra", Annotation(types["frame"], "o")),
                                   Parameter("input", Annotation(types["frame"], "i")),
@@ -183,18 +212,14 @@ def spectra_out(computation, types: dict, layout: Layout, common: dict, with_fie
 
 
 def inverse_fft(types: dict, layout: Layout, storage_mode: str, common: dict, core=reikna_fft):
-    """Inverse FFT (``core``) of a batch; its input is the bank spectrum × field's
-    (``spectral``), the RSD transfer function × field's (``asm``), or the product the forward FFT
-    wrote."""
+    """Inverse FFT (``core``) of a batch; its input is the bank spectrum × field's (``spectral``
+    storage, per-frequency sum), or the frames it is given (the product the forward FFT wrote,
+    the asm pass's output, a spectral sum)."""
     from reikna.core import Annotation, Parameter, Type
 
     frame_t = types["frame"]
     fft = core(frame_t)
-    if storage_mode == "asm":
-        from_spectrum = asm_source(types, layout, common)
-        fft.parameter.input.connect(from_spectrum, from_spectrum.output,
-                                    **_inputs_of(from_spectrum, "output"))
-    if storage_mode == "spectral":
+    if storage_mode == "spectral" and not layout.spectral_sum:
         bank_t = Type(np.complex64, shape=(layout.frequencies * layout.planes,) + frame_t.shape[1:])
         from_bank = transformation(
             "bank_multiply", [Parameter("output", Annotation(frame_t, "o")),
@@ -209,18 +234,28 @@ def inverse_fft(types: dict, layout: Layout, storage_mode: str, common: dict, co
     return fft
 
 
-def asm_source(types: dict, layout: Layout, common: dict):
-    """The ``asm`` inverse FFT's input: RSD transfer function of each plane × field spectrum."""
+def bank_sum(types: dict, layout: Layout):
+    """The identity pass of a spectral sum with ``spectral`` storage: ``output`` (a batch's
+    frames) = Σ over ``n`` frequencies from ``f0`` of carrier × bank × ``phat`` (+ ``acc``, the
+    same frames, when ``accumulate``)."""
     from reikna.core import Annotation, Parameter, Type
 
-    zs_t = Type(np.float32, shape=(layout.planes,))
-    return transformation(
-        "asm_multiply", [Parameter("output", Annotation(types["frame"], "o")),
-                         Parameter("zs", Annotation(zs_t, "i")),
-                         Parameter("phat", Annotation(types["phat"], "i")),
-                         Parameter("p0", Annotation(np.int32)),
-                         Parameter("fg", Annotation(np.int32)),
-                         Parameter("inv_lam", Annotation(np.float32))], **common)
+    frame_t = types["frame"]
+    bank_t = Type(np.complex64, shape=(layout.frequencies * layout.planes,) + frame_t.shape[1:])
+    carrier_t = Type(np.complex64, shape=(layout.frequencies, layout.planes))
+    summed = transformation(
+        "bank_sum", [Parameter("output", Annotation(frame_t, "o")),
+                     Parameter("bank", Annotation(bank_t, "i")),
+                     Parameter("phat", Annotation(types["phat"], "i")),
+                     Parameter("carrier", Annotation(carrier_t, "i")),
+                     Parameter("acc", Annotation(frame_t, "i")),
+                     Parameter("p0", Annotation(np.int32)), Parameter("f0", Annotation(np.int32)),
+                     Parameter("n", Annotation(np.int32)),
+                     Parameter("accumulate", Annotation(np.int32))],
+        planes=layout.planes)
+    pass_ = identity(frame_t)
+    pass_.parameter.input.connect(summed, summed.output, **_inputs_of(summed, "output"))
+    return pass_
 
 
 def _inputs_of(tr, connected: str) -> dict:

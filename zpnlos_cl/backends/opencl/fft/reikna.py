@@ -11,6 +11,7 @@ from ..device import BUILD_OPTIONS
 from .graph import (
     Computations,
     Layout,
+    bank_sum,
     field_fft,
     forward_fft,
     inverse_fft,
@@ -29,12 +30,23 @@ def compile_reikna_computations(thread, lens: Lens, storage_mode: str, geometry:
     spectral = storage_mode == "spectral"
     return Computations(
         field_fft=_compile(thread, field_fft(geometry, layout, types["phat"])),
-        forward=None if storage_mode in ("spectral", "asm") else _compile(
-            thread, forward_fft(source, types, layout, common, with_field=True)),
+        forward=None if storage_mode in ("spectral", "asm") else _without_scratch(_compile(
+            thread, forward_fft(source, types, layout, common, with_field=True))),
         bank_fft=_compile(thread, forward_fft(source, types, layout, common,
                                               with_field=False)) if spectral else None,
-        inverse=_compile(thread, inverse_fft(types, layout, storage_mode, common)))
+        inverse=_compile(thread, inverse_fft(types, layout, storage_mode, common)),
+        bank_sum=_compile(thread, bank_sum(types, layout))
+        if spectral and layout.spectral_sum else None)
 
 
 def _compile(thread, computation):
     return computation.compile(thread, compiler_options=BUILD_OPTIONS)
+
+
+def _without_scratch(computation):
+    """``computation`` called with a ``scratch`` keyword it ignores: the frames VkFFT transforms
+    a spectral sum's kernels in (reikna's FFT has temporaries of its own)."""
+    def forward(scratch=None, **arguments):
+        return computation(**arguments)
+
+    return forward

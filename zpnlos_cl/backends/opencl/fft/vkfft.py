@@ -6,13 +6,17 @@ generation, the bank unpacking, the pairing of real lenses (two planes per forwa
 after it) and the spectrum products stay in our snippets, built around an identity computation
 (:func:`~.graph.identity`) and run as passes of their own: per forward transform, one pass
 writing the kernels' frames before it and one splitting and multiplying them after it; per
-inverse transform of ``spectral`` or ``asm`` storage, one pass writing its input. VkFFT then
-transforms in place (out of place for the inverse of ``fly`` and ``spatial``).
+inverse transform of ``spectral`` storage, one pass writing its input (``asm`` writes its own,
+``kernels_cl/asm_sum.cl``). VkFFT then transforms in place (out of place for the inverse of
+``fly``, ``spatial``, ``asm`` and a spectral sum).
 
 VkFFT has been miscompiled by some OpenCL compilers (PoCL versions among them), so before its
 first use on a device it is checked against NumPy's FFT on a few frame sizes, forward and
 inverse, in and out of place (:func:`require_vkfft`), once per process and device; where it
 fails, ``fft="vkfft"`` is refused in one line.
+
+Each plan's launch parameters are measured for the device once per frame shape and kept on disk
+(:mod:`.tuning`, like FFTW_MEASURE); the self-check uses VkFFT's defaults.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from ....errors import DeviceError, OptionError
 from ..device import BUILD_OPTIONS
 from .graph import (
     Computations,
+    bank_sum,
     field_fft,
     identity,
     inverse_fft,
@@ -32,6 +37,7 @@ from .graph import (
     template_values,
     types_of,
 )
+from .tuning import tuned_parameters
 
 # frames of the self-check: batched, square and not, radix 3 and 5 (the smooth frames it is
 # given), up to a paper-size frame
@@ -52,15 +58,19 @@ def can_import_pyvkfft() -> bool:
     return True
 
 
-def vkfft_app(queue, shape: tuple[int, ...], inplace: bool = True):
+def vkfft_app(queue, shape: tuple[int, ...], inplace: bool = True, tuned: bool = True):
     """A pyvkfft OpenCL plan of 2-D complex64 transforms over the last two axes of ``shape``
-    (the inverse normalised by 1/(Fy Fx), as reikna's and NumPy's)."""
+    (the inverse normalised by 1/(Fy Fx), as reikna's and NumPy's), with the launch parameters
+    measured for the device and frame shape (``tuned``, :func:`.tuning.tuned_parameters`) or
+    VkFFT's defaults."""
     try:
         from pyvkfft.opencl import VkFFTApp
     except ImportError as error:
         raise OptionError(f"fft 'vkfft' needs pyvkfft ({error}); {INSTALL_HINT}; or use fft "
                           "'reikna'") from None
-    return VkFFTApp(tuple(shape), np.complex64, queue=queue, ndim=2, inplace=inplace, norm=1)
+    parameters = tuned_parameters(queue, shape, inplace) if tuned else {}
+    return VkFFTApp(tuple(shape), np.complex64, queue=queue, ndim=2, inplace=inplace, norm=1,
+                    **parameters)
 
 
 def self_check_error(queue) -> float:
@@ -74,12 +84,12 @@ def self_check_error(queue) -> float:
         data = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)).astype(np.complex64)
         spectrum = np.fft.fft2(data.astype(np.complex128))
         array = cla.to_device(queue, data)
-        app = vkfft_app(queue, shape)
+        app = vkfft_app(queue, shape, tuned=False)
         app.fft(array)
         got = array.get()
         worst = max(worst, np.abs(got - spectrum).max() / np.abs(spectrum).max())
         out = cla.empty_like(array)
-        vkfft_app(queue, shape, inplace=False).ifft(array, out)
+        vkfft_app(queue, shape, inplace=False, tuned=False).ifft(array, out)
         worst = max(worst, np.abs(out.get() - data).max() / np.abs(data).max())
         app.ifft(array)
         worst = max(worst, np.abs(array.get() - data).max() / np.abs(data).max())
@@ -126,7 +136,8 @@ class VkFFTComputations(Computations):
         self.pad = compile_(field_fft(geometry, layout, types["phat"], core=identity))
         self.group_fft = vkfft_app(queue, types["phat"].shape)
         self.generate = self.split = self.inverse_input = None
-        if storage_mode in ("spectral", "asm"):
+        spectral = storage_mode == "spectral"
+        if spectral and not layout.spectral_sum:
             self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
                                                       core=identity))
             self.batch_ifft = vkfft_app(queue, types["frame"].shape)
@@ -139,10 +150,11 @@ class VkFFTComputations(Computations):
             self.kernel_frames = types["input"].shape[0]
             self.split = compile_(spectra_out(identity(types["input"]), types, layout, common,
                                               with_field=storage_mode != "spectral"))
-        spectral = storage_mode == "spectral"
+        summed = compile_(bank_sum(types, layout)) if spectral and layout.spectral_sum else None
         super().__init__(field_fft=self._field_fft,
                          forward=None if storage_mode in ("spectral", "asm") else self._forward,
-                         bank_fft=self._bank_fft if spectral else None, inverse=self._inverse)
+                         bank_fft=self._bank_fft if spectral else None, inverse=self._inverse,
+                         bank_sum=summed)
 
     def _kernel_frames(self, spectra):
         """The first ``half`` frames of ``spectra``: where the kernels are generated and
@@ -153,11 +165,15 @@ class VkFFTComputations(Computations):
         self.pad(output=output, field=field)
         self.group_fft.fft(output)
 
-    def _forward(self, spectra, phat, f, inverse=0, **source):
-        frames = self._kernel_frames(spectra)
+    def _forward(self, spectra, phat, f, inverse=0, scratch=None, **source):
+        frames = self._kernel_frames(spectra if scratch is None else scratch)
+        summed = {name: source.pop(name) for name in ("carrier", "fc", "acc", "accumulate")
+                  if name in source}
+        if summed:  # a spectral sum: the split writes the sum's frames (acc), not the kernels'
+            summed["p0"] = source["p0"]
         self.generate(output=frames, **source)
         self.half_fft.fft(frames)
-        self.split(spectra=spectra, input=frames, phat=phat, f=f)
+        self.split(spectra=spectra, input=frames, phat=phat, f=f, **summed)
 
     def _bank_fft(self, spectra, inverse=0, **source):
         frames = self._kernel_frames(spectra)

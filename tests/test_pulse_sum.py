@@ -1,0 +1,155 @@
+"""Specification of where a pulse's frequencies are summed (``pulse_sum``) and of the stepped
+``asm`` transfer function.
+
+A confocal pulse's weighted sum over frequencies is linear in the spectra, so it is done before
+one inverse FFT per plane (``auto``), and equals the reference (``per-frequency``, one inverse
+FFT per plane and frequency) to float32 precision, on both backends, for every storage and FFT
+library. A laser point's illumination phase varies over each plane, so its pulse keeps the
+per-frequency sum. On evenly spaced planes the ``asm`` transfer function is stepped from plane to
+plane by a multiplication; it equals its direct evaluation to float32 precision.
+"""
+
+import numpy as np
+import pytest
+
+from zpnlos_cl import OptionError, point_capture, reconstruct
+from zpnlos_cl.physics.pulse_sum import ANCHOR_PLANES, even_step, resolve_pulse_sum
+
+from test_cli import assert_user_error, zpnlos
+
+SUM_TOLERANCE = 1e-5  # of the volume maximum: two orders of float32 summation
+NUMPY_TOLERANCE = 1e-4  # OpenCL (float32) against NumPy (float64), of the volume maximum
+
+
+@pytest.fixture(scope="module")
+def confocal_16():
+    """A point 0.3 m in front of a 1 m, 16 × 16 confocal wall."""
+    return point_capture([(0.05, -0.1, 0.3)], wall_points=16, confocal=True)
+
+
+def max_error(volume, reference) -> float:
+    return float(np.abs(np.asarray(volume, np.float64) - reference).max() / reference.max())
+
+
+def test_auto_sums_a_confocal_pulse_on_the_spectra_and_a_laser_points_per_frequency():
+    assert resolve_pulse_sum(None, is_pulse=True, confocal=True) == "spectral"
+    assert resolve_pulse_sum("auto", is_pulse=True, confocal=True) == "spectral"
+    assert resolve_pulse_sum("per-frequency", is_pulse=True, confocal=True) == "per-frequency"
+    assert resolve_pulse_sum("auto", is_pulse=True, confocal=False) == "per-frequency"
+    assert resolve_pulse_sum(None, is_pulse=False, confocal=True) == "per-frequency"
+
+
+@pytest.mark.parametrize("backend", ["opencl", "numpy"])
+def test_a_confocal_pulse_needs_one_inverse_fft_per_plane(confocal_16, device, backend):
+    options = dict(storage="asm", cycles=4, backend=backend,
+                   device=device if backend == "opencl" else None)
+    summed = reconstruct(confocal_16, "rsd", **options)
+    reference = reconstruct(confocal_16, "rsd", pulse_sum="per-frequency", **options)
+    planes, frequencies = len(summed.z), len(summed.frequencies)
+    assert frequencies > 4
+    assert summed.pulse_sum == "spectral" and summed.inverse_ffts == planes
+    assert reference.pulse_sum == "per-frequency"
+    assert reference.inverse_ffts == planes * frequencies
+    assert summed.modelled()["inverse_ffts_per_plane"] == 1
+    assert "spectral pulse sum, 1 inverse FFTs per plane" in summed.modelled_line()
+
+
+@pytest.mark.parametrize("fft", ["reikna", "vkfft"])
+@pytest.mark.parametrize("lens, storage", [("rsd", "asm"), ("rsd", "fly"), ("rsd", "spectral"),
+                                           ("bzp", "fly"), ("pzp", "spatial"),
+                                           ("szp", "spectral")])
+def test_spectral_sum_equals_the_per_frequency_sum(confocal_16, device, lens, storage, fft):
+    options = dict(storage=storage, cycles=4, device=device, fft=fft)
+    summed = reconstruct(confocal_16, lens, **options)
+    reference = reconstruct(confocal_16, lens, pulse_sum="per-frequency", **options)
+    numpy = reconstruct(confocal_16, lens, storage=storage, cycles=4, backend="numpy",
+                        pulse_sum="per-frequency").volume
+    assert summed.pulse_sum == "spectral"
+    assert max_error(summed.volume, reference.volume) <= SUM_TOLERANCE
+    assert max_error(summed.volume, numpy) <= NUMPY_TOLERANCE
+
+
+@pytest.mark.parametrize("storage", ["asm", "fly", "spectral"])
+def test_numpy_spectral_sum_equals_its_per_frequency_sum(confocal_16, storage):
+    summed = reconstruct(confocal_16, "rsd", storage=storage, cycles=4, backend="numpy")
+    reference = reconstruct(confocal_16, "rsd", storage=storage, cycles=4, backend="numpy",
+                            pulse_sum="per-frequency")
+    assert summed.pulse_sum == "spectral"
+    assert max_error(summed.volume, reference.volume) <= 1e-6  # float64, stored as float32
+
+
+@pytest.mark.parametrize("storage", ["asm", "fly", "spectral"])
+def test_spectral_sum_over_groups_of_field_spectra_equals_the_whole_sum(confocal_16, device,
+                                                                         storage):
+    """The plan that holds a group of field spectra at a time (the fields waiting on the host,
+    as a small memory budget asks) sums every group into the same frames before the inverse."""
+    from zpnlos_cl import setup
+    from zpnlos_cl.backends.opencl.memory import plans
+
+    whole = reconstruct(confocal_16, "rsd", storage=storage, cycles=4, device=device)
+    chosen = setup(confocal_16, "rsd", storage=storage, cycles=4, device=device)
+    plan = chosen.plan()
+    nf = len(chosen.frequencies)
+    candidates = plans(chosen.lens, storage, chosen.geometry, chosen.frequencies, chosen.grid,
+                       confocal_16, plan.batch, pulse_sum="spectral")
+    grouped = min((p for p in candidates if p.batch == plan.batch and 1 < p.group < nf),
+                  key=lambda p: abs(p.group - nf // 2))
+    assert grouped.fields_on_host and nf // grouped.group >= 2  # several groups
+    grouped.settings = plan.settings
+    engine = chosen.engine
+    propagator = engine.propagator(grouped)
+    propagator.generate()
+    volume = propagator.propagate(engine.phasor_field(confocal_16, chosen.frequencies, grouped))
+    assert max_error(volume, whole.volume) <= SUM_TOLERANCE
+
+
+def test_a_laser_points_pulse_keeps_one_inverse_fft_per_frequency(point_32, device):
+    recon = reconstruct(point_32, "rsd", storage="asm", cycles=4, device=device,
+                        depths=[0.45, 0.5, 0.55])
+    assert recon.pulse_sum == "per-frequency"
+    assert recon.inverse_ffts == 3 * len(recon.frequencies)
+    from zpnlos_cl import setup
+
+    chosen = setup(point_32, "rsd", storage="asm", cycles=4, device=device, depths=[0.5])
+    with pytest.raises(OptionError, match="confocal pulse only"):
+        chosen.engine.plan(point_32, chosen.lens, "asm", chosen.geometry, chosen.frequencies,
+                           chosen.grid, pulse_sum="spectral")
+
+
+def test_pulse_sum_is_refused_for_a_single_frequency_and_unknown_values(confocal_16):
+    with pytest.raises(OptionError, match="virtual pulse only"):
+        reconstruct(confocal_16, "rsd", pulse_sum="auto")
+    with pytest.raises(OptionError, match="unknown pulse sum"):
+        reconstruct(confocal_16, "rsd", cycles=4, pulse_sum="spectral-ish")
+
+
+def test_cli_refuses_pulse_sum_for_a_single_frequency_in_one_line(tmp_path):
+    missing = tmp_path / "absent.h5"  # refused before the capture is even opened
+    out = tmp_path / "out.h5"
+    result = zpnlos("reconstruct", missing, "-o", out, "--lens", "rsd", "--pulse-sum",
+                    "per-frequency")
+    assert_user_error(result, "virtual pulse only")
+    assert not out.exists()
+    result = zpnlos("plan", missing, "--pulse-sum", "auto")
+    assert_user_error(result, "virtual pulse only")
+
+
+def test_even_steps_are_recognised_and_uneven_ones_are_not():
+    assert even_step(np.linspace(0.5, 1.5, 101)) == pytest.approx(0.01)
+    assert even_step([0.7]) == 0.0
+    assert even_step([0.5, 0.6, 0.8]) is None
+
+
+def test_stepped_asm_transfer_function_equals_its_direct_evaluation(device):
+    """Over more planes than one anchor span, in one batch: stepped (even planes) against the
+    same planes nudged by 1e-5 of a step (evaluated directly), and against NumPy."""
+    capture = point_capture([(0.1, -0.05, 0.5)], wall_points=16)
+    depths = np.linspace(0.3, 0.9, 3 * ANCHOR_PLANES + 5)
+    nudged = depths + 1e-5 * (depths[1] - depths[0]) * (np.arange(len(depths)) % 2)
+    assert even_step(depths) is not None and even_step(nudged) is None
+    stepped = reconstruct(capture, "rsd", storage="asm", depths=depths, device=device)
+    direct = reconstruct(capture, "rsd", storage="asm", depths=nudged, device=device)
+    numpy = reconstruct(capture, "rsd", storage="asm", depths=depths, backend="numpy").volume
+    assert stepped.batch >= 2 * ANCHOR_PLANES
+    assert max_error(stepped.volume, direct.volume) <= SUM_TOLERANCE
+    assert max_error(stepped.volume, numpy) <= NUMPY_TOLERANCE

@@ -1,0 +1,165 @@
+"""VkFFT's launch parameters measured for the device, like FFTW_MEASURE, and kept on disk.
+
+The first time a VkFFT plan of a frame shape (Fy, Fx, in place or not) is made on a device,
+pyvkfft's tuner (``pyvkfft.tune.tune_vkfft``) builds the transform with each parameter set of
+:data:`TUNE_GRID` — VkFFT's default among them —, times forward + inverse transforms of a batch
+of up to :data:`TUNE_FRAMES` frames (best of three runs each) and keeps the fastest. The winner
+is checked against NumPy's FFT on that batch (a parameter set that miscomputes is never kept:
+VkFFT's tuning is experimental) and stored, with every set's time and the gain over the default,
+in one JSON file per device (its platform, name and driver, and the pyvkfft and VkFFT versions)
+in :func:`cache_folder`. Every later plan of that frame shape, in any process, uses the stored
+parameters without measuring again.
+
+Where the file goes: ``$ZPNLOS_CACHE_DIR/fft-tuning/`` when that is set; else beside PoCL's
+compiled kernels, ``<parent of $POCL_CACHE_DIR>/fft-tuning/`` when ``POCL_CACHE_DIR`` is set (a
+checkout's ``build/`` folder in the tests, the benchmark and CI); else the user's cache,
+``$XDG_CACHE_HOME/zpnlos-cl/fft-tuning/`` (default ``~/.cache``). ``ZPNLOS_VKFFT_TUNING=off``
+turns measuring off (VkFFT's defaults, stored results ignored); deleting the file measures again.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import os
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+# parameter sets tried (-1: VkFFT's own choice); measured on PoCL's CPU device, the launch
+# width (aimThreads) is what moves the time there
+TUNE_GRID = {"aimThreads": [-1, 32, 64, 128, 256]}
+TUNE_FRAMES = 8  # frames of the batch measured (the parameters are kept per frame shape)
+ACCURACY = 1e-5  # largest error of the winner over the largest value, against NumPy
+
+
+def tuning_enabled() -> bool:
+    """Whether VkFFT plans are measured and their stored parameters used
+    (``ZPNLOS_VKFFT_TUNING`` unset or anything but ``off``/``0``/``no``)."""
+    return os.environ.get("ZPNLOS_VKFFT_TUNING", "").strip().lower() not in ("off", "0", "no")
+
+
+def cache_folder() -> Path:
+    """Where the tuning files go (module notes)."""
+    if os.environ.get("ZPNLOS_CACHE_DIR"):
+        return Path(os.environ["ZPNLOS_CACHE_DIR"]) / "fft-tuning"
+    if os.environ.get("POCL_CACHE_DIR"):
+        return Path(os.environ["POCL_CACHE_DIR"]).resolve().parent / "fft-tuning"
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "zpnlos-cl" / "fft-tuning"
+
+
+def device_identity(device) -> dict:
+    """What a tuning result holds for: the device, its driver and the FFT library's versions."""
+    import pyvkfft.version
+    from pyvkfft.opencl import vkfft_version
+
+    return {"platform": device.platform.name.strip(), "device": device.name.strip(),
+            "driver": str(device.driver_version).strip(), "pyvkfft": pyvkfft.version.__version__,
+            "vkfft": str(vkfft_version())}
+
+
+def cache_file(device) -> Path:
+    """The tuning file of ``device`` (a pyopencl Device)."""
+    identity = device_identity(device)
+    digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:12]
+    slug = re.sub(r"[^A-Za-z0-9]+", "-", identity["device"]).strip("-")[:40].lower()
+    return cache_folder() / f"vkfft-{slug}-{digest}.json"
+
+
+def frame_key(shape, inplace: bool) -> str:
+    """The key of a frame shape: ``"512x512 in place"`` (the batch is not part of it)."""
+    return f"{shape[-2]}x{shape[-1]} {'in place' if inplace else 'out of place'}"
+
+
+def read_cache(path: Path) -> dict:
+    """The stored results (``{"identity": ..., "frames": {key: entry}}``), empty when absent or
+    unreadable."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {"frames": {}}
+    return data if isinstance(data.get("frames"), dict) else {"frames": {}}
+
+
+def write_entry(path: Path, identity: dict, key: str, entry: dict) -> None:
+    """Add ``entry`` under ``key`` to the file (read again first: another process may have added
+    others), written whole under a temporary name and renamed."""
+    from ....io.files import atomic_path
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = read_cache(path)
+    data["identity"] = identity
+    data["frames"][key] = entry
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(json.dumps(data, indent=1, sort_keys=True))
+
+
+def tuned_parameters(queue, shape, inplace: bool) -> dict:
+    """VkFFT's launch parameters for 2-D transforms of frames ``shape[-2:]`` on ``queue``'s
+    device: stored ones, else measured now and stored (module notes); {} when tuning is off."""
+    if not tuning_enabled():
+        return {}
+    path = cache_file(queue.device)
+    key = frame_key(shape, inplace)
+    entry = read_cache(path)["frames"].get(key)
+    if entry is None:
+        entry = measure(queue, shape, inplace)
+        with contextlib.suppress(Exception):  # an unwritable cache only costs measuring again
+            write_entry(path, device_identity(queue.device), key, entry)
+    return dict(entry.get("parameters", {}))
+
+
+def measure(queue, shape, inplace: bool) -> dict:
+    """Time every parameter set of TUNE_GRID on a batch of up to TUNE_FRAMES frames of
+    ``shape``; the entry stored for it: the winner's parameters (those that differ from
+    VkFFT's own choice), milliseconds per frame transform of each set, the gain of the winner
+    over the default and the seconds spent."""
+    from pyvkfft.tune import tune_vkfft
+
+    frames = (min(int(np.prod(shape[:-2], dtype=np.int64)) or 1, TUNE_FRAMES),) + tuple(shape[-2:])
+    start = time.perf_counter()
+    with contextlib.redirect_stdout(io.StringIO()):  # the tuner prints its own failures
+        best, results = tune_vkfft(dict(backend="pyopencl", **TUNE_GRID), frames, np.complex64,
+                                   ndim=2, inplace=inplace, queue=queue, norm=1)
+    iterations = max(1, int(1e8 // (np.prod(frames) * 8)))
+    per_frame = {json.dumps(kw, sort_keys=True): 1e3 * dt / (2 * iterations * frames[0])
+                 for kw, _, dt in results}
+    chosen = {k: v for k, v in best.items() if v != -1} if results else {}
+    if chosen and not accurate(queue, frames, inplace, chosen):
+        chosen = {}
+    default = per_frame.get(json.dumps({k: -1 for k in TUNE_GRID}, sort_keys=True))
+    tuned = per_frame.get(json.dumps({k: best.get(k, -1) for k in TUNE_GRID}, sort_keys=True))
+    return {"parameters": chosen, "frames_measured": list(frames), "ms_per_frame": per_frame,
+            "default_ms": default, "tuned_ms": tuned if chosen else default,
+            "gain": (default / tuned) if chosen and default and tuned else 1.0,
+            "tuning_s": time.perf_counter() - start}
+
+
+def accurate(queue, frames, inplace: bool, parameters: dict) -> bool:
+    """Whether VkFFT with ``parameters`` transforms a random batch of ``frames`` as NumPy does
+    (forward and inverse, within ACCURACY of the largest value)."""
+    import pyopencl.array as cla
+    from pyvkfft.opencl import VkFFTApp
+
+    rng = np.random.default_rng(2)
+    data = (rng.standard_normal(frames) + 1j * rng.standard_normal(frames)).astype(np.complex64)
+    try:
+        app = VkFFTApp(frames, np.complex64, queue=queue, ndim=2, inplace=inplace, norm=1,
+                       **parameters)
+        src = cla.to_device(queue, data)
+        dst = src if inplace else cla.empty_like(src)
+        app.fft(src, None if inplace else dst)
+        spectrum = dst.get()
+        back = src if inplace else cla.empty_like(src)
+        app.ifft(dst, None if inplace else back)
+        restored = back.get()
+    except Exception:  # noqa: BLE001 - a set that fails to build or run is not kept
+        return False
+    expected = np.fft.fft2(data.astype(np.complex128))
+    return bool(np.abs(spectrum - expected).max() <= ACCURACY * np.abs(expected).max()
+                and np.abs(restored - data).max() <= ACCURACY * np.abs(data).max())
