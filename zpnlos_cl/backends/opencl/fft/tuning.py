@@ -3,7 +3,8 @@
 The first time a VkFFT plan of a frame shape (Fy, Fx, in place or not) is made on a device,
 pyvkfft's tuner (``pyvkfft.tune.tune_vkfft``) builds the transform with each parameter set of
 :data:`TUNE_GRID` — VkFFT's default among them —, times forward + inverse transforms of a batch
-of up to :data:`TUNE_FRAMES` frames (best of three runs each) and keeps the fastest. The winner
+of about :data:`TUNE_BYTES` of frames (best of three runs each; a batch that size keeps small
+frames from timing launches alone) and keeps the fastest. The winner
 is checked against NumPy's FFT on that batch (a parameter set that miscomputes is never kept:
 VkFFT's tuning is experimental) and stored, with every set's time and the gain over the default,
 in one JSON file per device (its platform, name and driver, and the pyvkfft and VkFFT versions)
@@ -33,7 +34,7 @@ import numpy as np
 # parameter sets tried (-1: VkFFT's own choice); measured on PoCL's CPU device, the launch
 # width (aimThreads) is what moves the time there
 TUNE_GRID = {"aimThreads": [-1, 32, 64, 128, 256]}
-TUNE_FRAMES = 8  # frames of the batch measured (the parameters are kept per frame shape)
+TUNE_BYTES = 16 * 2**20  # bytes of the batch measured (the parameters are kept per frame shape)
 ACCURACY = 1e-5  # largest error of the winner over the largest value, against NumPy
 
 
@@ -115,13 +116,13 @@ def tuned_parameters(queue, shape, inplace: bool) -> dict:
 
 
 def measure(queue, shape, inplace: bool) -> dict:
-    """Time every parameter set of TUNE_GRID on a batch of up to TUNE_FRAMES frames of
+    """Time every parameter set of TUNE_GRID on a batch of about TUNE_BYTES of frames of
     ``shape``; the entry stored for it: the winner's parameters (those that differ from
     VkFFT's own choice), milliseconds per frame transform of each set, the gain of the winner
     over the default and the seconds spent."""
     from pyvkfft.tune import tune_vkfft
 
-    frames = (min(int(np.prod(shape[:-2], dtype=np.int64)) or 1, TUNE_FRAMES),) + tuple(shape[-2:])
+    frames = (max(1, TUNE_BYTES // (8 * int(shape[-2]) * int(shape[-1]))),) + tuple(shape[-2:])
     start = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):  # the tuner prints its own failures
         best, results = tune_vkfft(dict(backend="pyopencl", **TUNE_GRID), frames, np.complex64,

@@ -1,0 +1,82 @@
+"""VkFFT's launch parameters measured once per device and frame shape and kept on disk.
+
+The first plan of a frame shape measures (pyvkfft's tuner over TUNE_GRID, the default among
+them) and stores the winner; every later plan of that shape reads it and measures nothing; a
+winner that miscomputes is never kept; reconstructions with the stored parameters equal NumPy's.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyvkfft.opencl")
+
+from zpnlos_cl import reconstruct  # noqa: E402
+from zpnlos_cl.backends.opencl.fft import tuning  # noqa: E402
+from zpnlos_cl.backends.opencl.fft.vkfft import vkfft_app  # noqa: E402
+
+
+@pytest.fixture()
+def tuning_cache(tmp_path, monkeypatch):
+    """Tuning on, its files in a fresh folder, measured on 1 MiB batches (quick)."""
+    monkeypatch.setattr(tuning, "TUNE_BYTES", 2**20)
+    monkeypatch.setenv("ZPNLOS_VKFFT_TUNING", "on")
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))
+    return tmp_path / "fft-tuning"
+
+
+def test_the_cache_goes_beside_the_compiled_kernels_or_to_the_users_cache(tmp_path,
+                                                                         monkeypatch):
+    monkeypatch.delenv("ZPNLOS_CACHE_DIR", raising=False)
+    monkeypatch.setenv("POCL_CACHE_DIR", str(tmp_path / "build" / "pocl-cache"))
+    assert tuning.cache_folder() == tmp_path / "build" / "fft-tuning"
+    monkeypatch.delenv("POCL_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    assert tuning.cache_folder() == tmp_path / "cache" / "zpnlos-cl" / "fft-tuning"
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path / "mine"))
+    assert tuning.cache_folder() == tmp_path / "mine" / "fft-tuning"
+
+
+def test_a_frame_shape_is_measured_once_and_the_result_is_reused(device, tuning_cache,
+                                                                  monkeypatch):
+    vkfft_app(device.queue, (3, 32, 32))
+    files = list(tuning_cache.glob("vkfft-*.json"))
+    assert len(files) == 1
+    stored = json.loads(files[0].read_text())
+    entry = stored["frames"]["32x32 in place"]
+    assert stored["identity"]["device"] == device.device.name.strip()
+    assert len(entry["ms_per_frame"]) == len(tuning.TUNE_GRID["aimThreads"])
+    assert entry["frames_measured"][1:] == [32, 32] and entry["gain"] >= 1.0
+    assert set(entry["parameters"]) <= set(tuning.TUNE_GRID)
+
+    def measure_again(*args, **kwargs):
+        raise AssertionError("a stored frame shape was measured again")
+
+    monkeypatch.setattr(tuning, "measure", measure_again)
+    assert tuning.tuned_parameters(device.queue, (5, 32, 32), True) == entry["parameters"]
+    with pytest.raises(AssertionError, match="measured again"):
+        tuning.tuned_parameters(device.queue, (3, 32, 32), False)  # out of place: another plan
+
+
+def test_a_winner_that_miscomputes_is_not_kept(device, tuning_cache, monkeypatch):
+    monkeypatch.setattr(tuning, "accurate", lambda *args: False)
+    monkeypatch.setattr(tuning, "TUNE_GRID", {"aimThreads": [32, 64]})  # no default: a winner
+    entry = tuning.measure(device.queue, (2, 16, 16), True)
+    assert entry["parameters"] == {} and entry["gain"] == 1.0
+
+
+def test_tuning_off_keeps_vkffts_defaults(device, tmp_path, monkeypatch):
+    monkeypatch.setenv("ZPNLOS_VKFFT_TUNING", "off")
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))
+    assert tuning.tuned_parameters(device.queue, (2, 16, 16), True) == {}
+    assert not (tmp_path / "fft-tuning").exists()
+
+
+def test_reconstructions_with_measured_parameters_equal_numpy(point_32, device, tuning_cache):
+    tuned = reconstruct(point_32, "rsd", storage="asm", fft="vkfft", device=device,
+                        depths=[0.45, 0.5, 0.55])
+    assert list(tuning_cache.glob("vkfft-*.json"))
+    reference = reconstruct(point_32, "rsd", storage="asm", backend="numpy",
+                            depths=[0.45, 0.5, 0.55]).volume
+    assert np.abs(tuned.volume - reference).max() <= 1e-4 * reference.max()
