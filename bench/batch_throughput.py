@@ -56,12 +56,12 @@ def make_captures(folder: Path, count: int, wall: int) -> list[Path]:
 
 def warm(capture: str, scratch: str) -> str:
     """One reconstruction in this process (device opened, kernels compiled), output discarded."""
-    from zpnlos_cl.apps.batch.options import batch_options, options_key
+    from zpnlos_cl.pipeline.options import Options
     from zpnlos_cl.apps.batch.task import reconstruct_file
 
-    options = batch_options()
+    options = Options()
     out = Path(scratch) / f"warm-{os.getpid()}.recon.h5"
-    row = reconstruct_file(capture, out, options, options_key(options))
+    row = reconstruct_file(capture, out, options, options.key())
     out.unlink(missing_ok=True)
     return row["status"]
 
@@ -69,12 +69,12 @@ def warm(capture: str, scratch: str) -> str:
 def loop(captures: list[str], out: str, warmup: str) -> float:
     """Seconds of a plain loop of the batch's task over ``captures`` (after a warm-up)."""
     from zpnlos_cl.apps.batch.inputs import output_name
-    from zpnlos_cl.apps.batch.options import batch_options, options_key
+    from zpnlos_cl.pipeline.options import Options
     from zpnlos_cl.apps.batch.task import reconstruct_file
 
     warm(warmup, out)
-    options = batch_options()
-    key = options_key(options)
+    options = Options()
+    key = options.key()
     start = time.perf_counter()
     for capture in captures:
         row = reconstruct_file(capture, Path(out) / output_name(capture), options,

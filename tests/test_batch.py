@@ -20,7 +20,7 @@ import zpnlos_cl
 from zpnlos_cl import point_capture, read_capture, read_reconstruction, reconstruct
 from zpnlos_cl.apps.batch.cluster import POCL_THREAD_ENVS, assign_devices, local_cluster
 from zpnlos_cl.apps.batch.inputs import expand_inputs, output_name
-from zpnlos_cl.apps.batch.options import batch_options, options_key
+from zpnlos_cl.pipeline.options import Options
 from zpnlos_cl.apps.batch.run import run_batch
 from zpnlos_cl.apps.batch.task import reconstruct_file
 from zpnlos_cl import write_capture
@@ -103,18 +103,16 @@ def test_inputs_are_files_globs_and_lists(tmp_path):
 
 
 def test_options_are_checked_and_keyed_before_anything_runs(tmp_path):
-    base = batch_options(lens="pzp", planes=4)
-    assert base["bits"] == 2 and base["packed"] is True  # the lens's defaults filled in
-    assert options_key(base) == options_key(batch_options(
-        lens="PZP", bits=2, packed=True, planes=4.0))
-    assert options_key(base) != options_key(batch_options(lens="pzp",
-                                                                            planes=5))
+    base = Options.build(lens="pzp", planes=4)
+    assert base.resolved_lens.bits == 2 and base.resolved_lens.packed is True  # lens defaults
+    assert base.key() == Options.build(lens="PZP", bits=2, packed=True, planes=4.0).key()
+    assert base.key() != Options.build(lens="pzp", planes=5).key()
     for bad, words in [({"lens": "pzp", "bits": 9}, "bits must be 1 to 8"),
                        ({"planes": 0}, "planes must be"), ({"storage": "disk"}, "storage"),
                        ({"wavelength_m": 0.1, "wavelength_delta": 4}, "not both"),
                        ({"colour": 1}, "unknown reconstruction option")]:
         with pytest.raises(OptionError, match=words):
-            batch_options(**bad)
+            Options.build(**bad)
     with pytest.raises(OptionError, match="parent"):
         run_batch(["x.h5"], tmp_path / "no" / "out")
     with pytest.raises(OptionError, match="local cluster"):
@@ -158,8 +156,8 @@ def test_pocl_thread_limit_reaches_the_device(tmp_path):
 def test_a_task_skips_only_a_matching_output(tmp_path, device):
     capture = make_captures(tmp_path, 1)[0]
     out = tmp_path / "out.recon.h5"
-    options = batch_options(**OPTIONS)
-    key = options_key(options)
+    options = Options.build(**OPTIONS)
+    key = options.key()
     first = reconstruct_file(capture, out, options, key)
     assert first["status"] == "done" and first["error"] == "" and first["worker"] == "local"
     assert first["compute_units"] == device.device.max_compute_units
@@ -168,12 +166,12 @@ def test_a_task_skips_only_a_matching_output(tmp_path, device):
     again = reconstruct_file(capture, out, options, key)
     assert again["status"] == "skipped" and out.stat().st_mtime_ns == stamp
     assert again["total_s"] == first["total_s"]  # the timings of the run that made it
-    other = batch_options(**dict(OPTIONS, planes=5))
-    assert reconstruct_file(capture, out, other, options_key(other))[
+    other = Options.build(**dict(OPTIONS, planes=5))
+    assert reconstruct_file(capture, out, other, other.key())[
         "status"] == "done"
     assert read_reconstruction(out).volume.shape[0] == 5
     out.write_bytes(out.read_bytes()[:200])  # damaged: redone, not trusted
-    assert reconstruct_file(capture, out, other, options_key(other))[
+    assert reconstruct_file(capture, out, other, other.key())[
         "status"] == "done"
     bad = tmp_path / "bad.h5"
     bad.write_text("not a capture")
@@ -187,8 +185,8 @@ def test_a_task_passes_every_reconstruction_option_on(tmp_path, device):
     capture = make_captures(tmp_path, 1, wall=32)[0]
     out = tmp_path / "region.recon.h5"
     region = dict(OPTIONS, x_range=(-0.3, 0.2), y_range=(-0.1, 0.3), sampling="auto")
-    options = batch_options(**region)
-    row = reconstruct_file(capture, out, options, options_key(options))
+    options = Options.build(**region)
+    row = reconstruct_file(capture, out, options, options.key())
     assert row["status"] == "done", row["error"]
     assert_same_as_one_process(capture, out, **region)
     assert read_reconstruction(out).volume.shape[1:] != read_capture(capture).shape

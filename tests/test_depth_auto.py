@@ -139,7 +139,7 @@ def test_z_auto_fills_only_the_ends_not_given(point_32):
 
 
 def test_batches_take_z_auto():
-    from zpnlos_cl.apps.batch.options import batch_options
+    from zpnlos_cl.pipeline.options import Options
 
-    assert "z_auto" not in batch_options()  # the options key of earlier batches is unchanged
-    assert batch_options(z_auto=True)["z_auto"] is True
+    assert "z_auto" not in Options.build().changed()  # earlier batches' keys are unchanged
+    assert Options.build(z_auto=True).changed()["z_auto"] is True

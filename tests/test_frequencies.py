@@ -162,9 +162,9 @@ def test_bad_frequency_options_are_one_line_errors():
 
 
 def test_batches_take_the_frequencies_option():
-    from zpnlos_cl.apps.batch.options import batch_options
+    from zpnlos_cl.pipeline.options import Options
 
-    assert batch_options(cycles=4)["frequencies"] == "volume"
-    assert batch_options(cycles=4, frequencies="window")["frequencies"] == "window"
+    assert Options.build(cycles=4).frequencies == "volume"
+    assert Options.build(cycles=4, frequencies="window").changed()["frequencies"] == "window"
     with pytest.raises(OptionError, match="unknown frequencies"):
-        batch_options(frequencies="all")
+        Options.build(frequencies="all")

@@ -122,3 +122,91 @@ def test_default_depths_start_where_the_capture_holds_signal(laser, nearest):
     # a given z_min reads no bin of H
     counting.reads[:] = 0
     assert depth_planes(wrapped, z_min=0.2)[0] == 0.2 and not counting.reads.any()
+
+
+# --- the options object ----------------------------------------------------------------------
+
+def test_the_key_hashes_the_options_that_differ_from_their_defaults():
+    import hashlib
+    import json
+
+    from zpnlos_cl import Options
+
+    def expected(changed):  # the documented rule, written out here
+        text = json.dumps(changed, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    assert Options().key() == expected({})
+    assert Options.build(lens="bzp", storage="fly", cycles=0.0, planes=None).key() == expected({})
+    assert Options.build(lens="PZP", bits=2, planes=4).key() == expected({"lens": "pzp",
+                                                                          "planes": 4})
+    assert Options.build(lens="pzp", bits=3, x_range=(-0.5, 0.5), memory_budget="1MB").key() == \
+        expected({"bits": 3, "lens": "pzp", "memory_budget": 1_000_000, "x_range": [-0.5, 0.5]})
+    assert Options.build(sampling="AUTO").key() == expected({"sampling": "auto"})
+
+
+def test_options_round_trip_through_plain_values():
+    from zpnlos_cl import Lens, Options
+
+    options = Options.build(Lens("pzp", bits=4), cycles=4, depths=[0.3, 0.5], sampling=0.02,
+                            y_range=[0.1, -0.0 + 0.4], memory_budget="64MiB", laser=1)
+    assert Options.from_dict(options.as_dict()) == options
+    assert Options.from_dict(options.changed()) == options
+    assert options.depths == (0.3, 0.5) and options.memory_budget == 64 * 2**20
+    assert options.resolved_lens == Lens("pzp", bits=4)
+
+
+def command_line_for_every_option():
+    """(argv, values): a non-default value for every option that has a flag."""
+    values = dict(lens="pzp", bits=3, packed=False, storage="spatial", backend="numpy",
+                  wavelength_delta=5.0, cycles=3.0, frequencies="window", z_min=0.2, z_max=0.9,
+                  planes=7, z_auto=True, x_range=(-0.4, 0.3), y_range=(-0.2, 0.1),
+                  sampling="auto", laser=1, memory_budget=5 * 10**6)
+    argv = ["--lens", "pzp", "--bits", "3", "--unpacked", "--storage", "spatial", "--backend",
+            "numpy", "--wavelength-delta", "5", "--cycles", "3", "--frequencies", "window",
+            "--z-min", "0.2", "--z-max", "0.9", "--planes", "7", "--z-auto", "--x-range", "-0.4",
+            "0.3", "--y-range", "-0.2", "0.1", "--sampling", "auto", "--laser", "1",
+            "--memory-budget", "5MB"]
+    return argv, values
+
+
+@pytest.mark.parametrize("command", ["reconstruct", "plan", "batch"])
+def test_the_commands_flags_are_the_options_fields(command):
+    from zpnlos_cl import Options
+    from zpnlos_cl.apps.cli.main import build_parser
+    from zpnlos_cl.pipeline.options import option_fields
+
+    argv, values = command_line_for_every_option()
+    positional = {"reconstruct": ["c.h5", "-o", "r.h5"], "plan": ["c.h5"],
+                  "batch": ["c.h5", "-o", "out"]}[command]
+    args = build_parser().parse_args([command, *positional, *argv])
+    assert Options.from_args(args) == Options.build(**values)
+    flagged = {f.name for f in option_fields() if f.metadata["flag"] is not None}
+    # not given above: the other of the wavelength pair, the trimmed lens's window, the FFT
+    assert flagged - set(values) == {"wavelength_m", "window", "fft"}
+    unset = build_parser().parse_args([command, *positional])
+    assert Options.from_args(unset) == Options()  # unset flags take the library's defaults
+
+
+def test_the_names_the_options_accept_are_the_libraries():
+    from zpnlos_cl.backends import BACKENDS
+    from zpnlos_cl.backends.opencl.fft import FFT_LIBRARIES
+    from zpnlos_cl.pipeline.options import BACKEND_NAMES, FFT_NAMES
+
+    assert BACKEND_NAMES == BACKENDS and FFT_NAMES == FFT_LIBRARIES
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(colour=1), "unknown reconstruction option"),
+    (dict(planes=2.5), "planes must be a whole number"),
+    (dict(laser=-1), "laser must be a whole number >= 0"),
+    (dict(memory_budget="lots"), "is not a size"),
+    (dict(depths=[0.5], planes=3), "depths or z_min/z_max/planes, not both"),
+    (dict(backend="numpy", fft="vkfft"), "OpenCL backend only"),
+    (dict(x_range=(1, 0)), "from the smaller value to the larger"),
+])
+def test_options_are_refused_where_they_are_built(kwargs, message):
+    from zpnlos_cl import Options
+
+    with pytest.raises(OptionError, match=message):
+        Options.build(**kwargs)

@@ -24,14 +24,16 @@ from .apps.batch.summary import BatchRow, BatchSummary
 from .backends import BACKENDS
 from .budget import parse_size
 from .capture.cleanup import clean
-from .capture.model import Capture, MultiLaserCapture, wall_axis
+from .capture.model import Capture, CaptureGeometry, MultiLaserCapture, wall_axis
 from .errors import CaptureError, DeviceError, OptionError, ZpnlosError, ZpnlosWarning
 from .io.formats import CaptureFile, open_capture, read_capture
 from .io.formats.tal import write_capture
 from .io.reconstructions import ReconstructionFile, read_reconstruction, write_reconstruction
 from .physics.lenses import LENS_NAMES, Lens, matched_window
 from .physics.storage import KERNEL_STORAGES, STORAGES
+from .pipeline.options import Options
 from .pipeline.reconstruct import reconstruct
+from .pipeline.reconstructor import Reconstructor
 from .pipeline.result import Reconstruction
 from .pipeline.setup import setup
 from .synth.points import point_capture
@@ -44,6 +46,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BACKENDS", "BatchRow", "BatchSummary", "Capture", "CaptureError", "CaptureFile",
+    "CaptureGeometry", "Options", "Reconstructor",
     "DeviceError", "KERNEL_STORAGES", "LENS_NAMES", "Lens", "MultiLaserCapture", "OptionError",
     "Reconstruction", "ReconstructionFile", "SCENE_NAMES", "STORAGES", "Scene", "VolumeGrid",
     "ZpnlosError", "ZpnlosWarning", "clean", "correlation", "depth_from_info", "depth_planes",

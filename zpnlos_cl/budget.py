@@ -58,7 +58,9 @@ class Plan:
         block_bins: time bins of H sent to the device at once.
         buffers: name -> bytes of every buffer held at the peak (each a separate allocation).
         passes: FFT-frame passes (forward and inverse FFTs of one frame each), the relative time.
-        settings: what else the backend needs (lens, storage, geometry, frequencies, grid, ...).
+        budget: the memory budget it was chosen within (bytes; None: the device's limits).
+        model: what the plan runs (a :class:`zpnlos_cl.backends.Model`: lens, storage,
+            geometry, frequencies, grid, lasers, FFT library, options), set by the backend.
     """
 
     batch: int
@@ -67,7 +69,8 @@ class Plan:
     block_bins: int
     buffers: dict[str, int] = field(default_factory=dict)
     passes: float = 0.0
-    settings: dict = field(default_factory=dict)
+    model: object = None
+    budget: int | None = None
 
     @property
     def total(self) -> int:
@@ -98,7 +101,9 @@ def choose(plans: list[Plan], budget: int | None, memory: int, max_allocation: i
     limit = memory if budget is None else min(budget, memory)
     fitting = [p for p in allowed if p.total <= limit]
     if fitting:
-        return min(fitting, key=lambda p: (p.passes, p.total))
+        chosen = min(fitting, key=lambda p: (p.passes, p.total))
+        chosen.budget = budget
+        return chosen
     smallest = min(allowed, key=lambda p: p.total)
     if budget is not None and smallest.total <= memory:
         raise OptionError(f"{what} cannot fit a memory budget of {human(budget)}: the smallest "

@@ -20,10 +20,36 @@ import importlib
 from dataclasses import dataclass
 from typing import Any, Callable, Protocol
 
-from ..errors import OptionError
 from ..budget import Plan
+from ..errors import OptionError
 
 BACKENDS = ("opencl", "numpy")
+
+
+@dataclass(frozen=True)
+class Model:
+    """What one propagation models, decided before it runs: the plain data a backend's plan
+    carries to its propagator and phasor field.
+
+    Attributes:
+        lens: the :class:`~zpnlos_cl.physics.lenses.Lens`; storage: its kernel storage mode.
+        geometry: the :class:`~zpnlos_cl.physics.geometry.PlaneGeometry` (FFT frame).
+        frequencies: the :class:`~zpnlos_cl.physics.phasor_field.Frequencies`.
+        grid: the :class:`~zpnlos_cl.volume.grid.VolumeGrid` of the voxels.
+        lasers: the laser points ``(L, 3)`` m whose fields are combined (None: confocal).
+        fft: the FFT library that runs it (``reikna``, ``vkfft``, ``numpy``).
+        options: the reconstruction's :class:`~zpnlos_cl.pipeline.options.Options` (None when a
+            plan is made without them, as tests of a backend alone do).
+    """
+
+    lens: Any
+    storage: str
+    geometry: Any
+    frequencies: Any
+    grid: Any
+    lasers: Any = None
+    fft: str = ""
+    options: Any = None
 
 
 @dataclass
@@ -79,7 +105,7 @@ class Backend(Protocol):
         """Smallest FFT length >= n that this backend's FFT library runs fast."""
 
     def plan(self, capture, lens, storage: str, geometry, frequencies, grid,
-             budget: int | None = None) -> Plan:
+             budget: int | None = None, options=None) -> Plan:
         """The fastest :class:`~zpnlos_cl.budget.Plan` within ``budget`` bytes (None: the
         device's own limits), chosen before anything is allocated; raises when none fits."""
 

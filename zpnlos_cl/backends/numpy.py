@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from ..budget import Plan, choose
 from ..capture.model import laser_captures, laser_points
 from ..errors import OptionError
 from ..physics import lenses, storage
@@ -39,8 +40,7 @@ from ..physics.phasor_field import (
 )
 from ..physics.sampling import resample_field
 from ..volume.grid import VolumeGrid
-from . import PropagationReport
-from ..budget import Plan, choose
+from . import Model, PropagationReport
 
 BATCH_BYTES = 256 * 2**20  # host work bytes of one batch of planes
 DEFAULT_BUDGET = 2**30  # host bytes a reconstruction keeps within when no budget is given
@@ -82,14 +82,14 @@ class NumpyBackend:
         field = field.reshape((len(frequencies),) + capture.shape)
         shift = sensor_phase(capture, frequencies)
         field = field if shift is None else field * shift
-        geometry = None if plan is None else plan.settings["geometry"]
+        geometry = None if plan is None else plan.model.geometry
         if geometry is not None and geometry.resampled:
             field = resample_field(field, geometry.wall_shape)
         return field
 
     def plan(self, capture, lens: Lens, storage_mode: str, geometry: PlaneGeometry,
              frequencies: Frequencies, grid: VolumeGrid, budget: int | None = None,
-             batch_bytes: int = BATCH_BYTES) -> Plan:
+             batch_bytes: int = BATCH_BYTES, options=None) -> Plan:
         """The fastest plan whose host work memory fits ``budget`` (bytes; None: a batch of
         about ``batch_bytes``)."""
         storage.check_storage(storage_mode, lens)
@@ -121,8 +121,9 @@ class NumpyBackend:
             if budget is not None:
                 raise
             plan = choose(candidates, None, memory, memory, "this machine", what)
-        plan.settings = dict(lens=lens, storage=storage_mode, geometry=geometry,
-                             frequencies=frequencies, grid=grid, lasers=lasers)
+        plan.budget = budget
+        plan.model = Model(lens, storage_mode, geometry, frequencies, grid, lasers, self.fft,
+                           options)
         return plan
 
     def propagator(self, plan: Plan) -> "NumpyPropagator":
@@ -188,11 +189,11 @@ class NumpyPropagator:
     laser j // F at frequency j % F."""
 
     def __init__(self, plan: Plan):
-        settings = plan.settings
+        model = plan.model
         self.plan = plan
-        self.lens, self.storage = settings["lens"], settings["storage"]
-        self.geometry, self.frequencies = settings["geometry"], settings["frequencies"]
-        self.grid, self.lasers = settings["grid"], settings["lasers"]
+        self.lens, self.storage = model.lens, model.storage
+        self.geometry, self.frequencies = model.geometry, model.frequencies
+        self.grid, self.lasers = model.grid, model.lasers
         self.batch, self.batches = plane_batches(len(self.grid.z), plan.batch)
         self.fields = len(self.frequencies) * (1 if self.lasers is None else len(self.lasers))
         self.keep_spectra = plan.group >= self.fields

@@ -1,6 +1,6 @@
 """The capture: a time-resolved measurement of the relay wall.
 
-Three kinds of capture (``shared/PHYSICS.md``, "Confocal and multi-laser captures"):
+Three kinds of capture:
 
 * :class:`Capture` with ``confocal=False``: one laser point x_l, every wall point x_s sensed;
   hidden path t = |x_l − x_v| + |x_v − x_s|.
@@ -9,13 +9,17 @@ Three kinds of capture (``shared/PHYSICS.md``, "Confocal and multi-laser capture
 * :class:`MultiLaserCapture`: several non-confocal captures of the same wall, one per laser
   point, reconstructed one at a time or combined coherently.
 
-Conventions (``shared/PHYSICS.md``): lengths and times are metres of optical path (c = 1); the wall
+Conventions: lengths and times are metres of optical path (c = 1); the wall
 is the plane z = 0 and the hidden scene lies at z > 0; the sensor grid is a regular lattice of
 pixel centres; time bin k covers path length ``t_start + k * delta_t``.
 
 The capture stores ``H`` as ``[t, y, x]`` (time first, then wall rows, then wall columns), the
 same ``[.., y, x]`` order as the reconstructed volume ``[z, y, x]``. Files in tal's ``T_Sx_Sy``
-order are transposed on reading (see the capture-file module).
+order are transposed on reading (:mod:`zpnlos_cl.io.formats`).
+
+A :class:`CaptureGeometry` is a capture without H (``capture.geometry``): a reconstruction is set
+up from it once and then applied to any capture of that geometry; a :class:`MultiLaserCapture`
+whose parts are geometries is a multi-laser geometry.
 """
 
 from __future__ import annotations
@@ -28,57 +32,11 @@ import numpy as np
 from ..errors import CaptureError
 
 
-@dataclass(frozen=True)
-class Capture:
-    """A single-laser (or confocal) transient capture of a planar relay wall.
-
-    Attributes:
-        H: transient histograms, shape ``(T, Ny, Nx)``, any array-like that slices along the
-            first axis (a NumPy array, a memory map or an ``h5py`` dataset).
-        sensor_x: x coordinate of each wall column, metres, shape ``(Nx,)``, evenly spaced.
-        sensor_y: y coordinate of each wall row, metres, shape ``(Ny,)``, evenly spaced.
-        laser: the illuminated wall point x_l, metres, shape ``(3,)`` with z = 0; None for a
-            confocal capture (the laser follows the sensor).
-        delta_t: bin width, metres of optical path.
-        t_start: path length of bin 0, metres.
-        t_accounts_first_and_last_bounces: when true, the paths device -> x_l and x_s -> device
-            are inside ``t`` and are removed per sensor point during the phasor-field transform.
-        laser_device: position of the laser device, metres (needed when the flag above is set).
-        sensor_device: position of the sensor device (SPAD), metres (likewise).
-        scene_info: free-form description of the scene (ground truth for synthetic captures).
-        confocal: laser and sensor share each wall point (hidden path 2 |x_v − x_s|).
-    """
-
-    H: Any
-    sensor_x: np.ndarray
-    sensor_y: np.ndarray
-    laser: np.ndarray
-    delta_t: float
-    t_start: float = 0.0
-    t_accounts_first_and_last_bounces: bool = False
-    laser_device: np.ndarray | None = None
-    sensor_device: np.ndarray | None = None
-    scene_info: dict = field(default_factory=dict)
-    confocal: bool = False
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "sensor_x", np.asarray(self.sensor_x, dtype=np.float64))
-        object.__setattr__(self, "sensor_y", np.asarray(self.sensor_y, dtype=np.float64))
-        object.__setattr__(self, "confocal", bool(self.confocal))
-        if self.laser is not None:
-            object.__setattr__(self, "laser", np.asarray(self.laser, dtype=np.float64).reshape(-1))
-        for name in ("laser_device", "sensor_device"):
-            value = getattr(self, name)
-            if value is not None:
-                object.__setattr__(self, name, np.asarray(value, dtype=np.float64).reshape(-1))
-        object.__setattr__(self, "delta_t", float(self.delta_t))
-        object.__setattr__(self, "t_start", float(self.t_start))
-        validate(self)
-
-    @property
-    def n_bins(self) -> int:
-        """Number of time bins T."""
-        return int(self.H.shape[0])
+class WallGeometry:
+    """What a capture's geometry gives, for a :class:`Capture` (which holds H) and a
+    :class:`CaptureGeometry` (which does not) alike: the wall's sampling, the bins' paths and
+    the device paths inside them. Subclasses have ``sensor_x``, ``sensor_y``, ``laser``,
+    ``delta_t``, ``t_start``, ``n_bins``, the device positions and ``confocal``."""
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -87,7 +45,7 @@ class Capture:
 
     @property
     def spacing(self) -> tuple[float, float]:
-        """Sensor spacing ``(dy, dx)`` in metres (Δ of PHYSICS.md)."""
+        """Sensor spacing ``(dy, dx)`` in metres (Δ)."""
         return (_step(self.sensor_y), _step(self.sensor_x))
 
     @property
@@ -122,6 +80,98 @@ class Capture:
             d_laser = float(np.linalg.norm(self.laser - ld))
         return d_laser + d_sensor
 
+    @property
+    def geometry(self) -> "CaptureGeometry":
+        """The geometry alone (no H): what a :class:`~zpnlos_cl.Reconstructor` is set up from."""
+        return CaptureGeometry(self.sensor_x, self.sensor_y, self.laser, self.delta_t,
+                               self.n_bins, self.t_start, self.t_accounts_first_and_last_bounces,
+                               self.laser_device, self.sensor_device, self.confocal)
+
+
+@dataclass(frozen=True)
+class Capture(WallGeometry):
+    """A single-laser (or confocal) transient capture of a planar relay wall.
+
+    Attributes:
+        H: transient histograms, shape ``(T, Ny, Nx)``, any array-like that slices along the
+            first axis (a NumPy array, a memory map or an ``h5py`` dataset).
+        sensor_x: x coordinate of each wall column, metres, shape ``(Nx,)``, evenly spaced.
+        sensor_y: y coordinate of each wall row, metres, shape ``(Ny,)``, evenly spaced.
+        laser: the illuminated wall point x_l, metres, shape ``(3,)`` with z = 0; None for a
+            confocal capture (the laser follows the sensor).
+        delta_t: bin width, metres of optical path.
+        t_start: path length of bin 0, metres.
+        t_accounts_first_and_last_bounces: when true, the paths device -> x_l and x_s -> device
+            are inside ``t`` and are removed per sensor point during the phasor-field transform.
+        laser_device: position of the laser device, metres (needed when the flag above is set).
+        sensor_device: position of the sensor device (SPAD), metres (likewise).
+        scene_info: free-form description of the scene (ground truth for synthetic captures).
+        confocal: laser and sensor share each wall point (hidden path 2 |x_v − x_s|).
+    """
+
+    H: Any
+    sensor_x: np.ndarray
+    sensor_y: np.ndarray
+    laser: np.ndarray
+    delta_t: float
+    t_start: float = 0.0
+    t_accounts_first_and_last_bounces: bool = False
+    laser_device: np.ndarray | None = None
+    sensor_device: np.ndarray | None = None
+    scene_info: dict = field(default_factory=dict)
+    confocal: bool = False
+
+    def __post_init__(self) -> None:
+        normalise(self)
+        validate(self)
+
+    @property
+    def n_bins(self) -> int:
+        """Number of time bins T."""
+        return int(self.H.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class CaptureGeometry(WallGeometry):
+    """A capture's geometry without its histograms: everything a reconstruction is set up from
+    (the wall axes, the laser point or confocal, the bins, the device paths), so that one set-up
+    serves every capture of that geometry. Attributes as :class:`Capture`'s, with ``n_bins`` in
+    place of H. ``capture.geometry`` gives it; :func:`geometry_difference` compares two."""
+
+    sensor_x: np.ndarray
+    sensor_y: np.ndarray
+    laser: np.ndarray | None
+    delta_t: float
+    n_bins: int
+    t_start: float = 0.0
+    t_accounts_first_and_last_bounces: bool = False
+    laser_device: np.ndarray | None = None
+    sensor_device: np.ndarray | None = None
+    confocal: bool = False
+
+    def __post_init__(self) -> None:
+        normalise(self)
+        object.__setattr__(self, "n_bins", int(self.n_bins))
+        if self.n_bins < 2:
+            raise CaptureError(f"the geometry has {self.n_bins} time bins; a capture needs at "
+                               "least 2")
+        validate_geometry(self)
+
+
+def normalise(capture) -> None:
+    """Store a capture's (or geometry's) positions as float64 arrays and its numbers as floats."""
+    object.__setattr__(capture, "sensor_x", np.asarray(capture.sensor_x, dtype=np.float64))
+    object.__setattr__(capture, "sensor_y", np.asarray(capture.sensor_y, dtype=np.float64))
+    object.__setattr__(capture, "confocal", bool(capture.confocal))
+    if capture.laser is not None:
+        object.__setattr__(capture, "laser",
+                           np.asarray(capture.laser, dtype=np.float64).reshape(-1))
+    for name in ("laser_device", "sensor_device"):
+        value = getattr(capture, name)
+        if value is not None:
+            object.__setattr__(capture, name, np.asarray(value, dtype=np.float64).reshape(-1))
+    object.__setattr__(capture, "delta_t", float(capture.delta_t))
+    object.__setattr__(capture, "t_start", float(capture.t_start))
 
 @dataclass(frozen=True)
 class MultiLaserCapture:
@@ -183,7 +233,7 @@ def validate_lasers(captures) -> None:
         raise CaptureError("a multi-laser capture needs at least one laser")
     first = captures[0]
     for k, c in enumerate(captures):
-        if not isinstance(c, Capture) or c.confocal:
+        if not isinstance(c, WallGeometry) or c.confocal:
             raise CaptureError(f"laser {k} is not a non-confocal Capture; every laser of a "
                                "multi-laser capture is one")
         same = (c.shape == first.shape and np.allclose(c.sensor_x, first.sensor_x)
@@ -229,6 +279,14 @@ def validate(capture: Capture) -> None:
             f"{capture.shape[0]}x{capture.shape[1]}; pass matching sensor_y/sensor_x")
     if t < 2:
         raise CaptureError(f"H has {t} time bins; a capture needs at least 2")
+    validate_geometry(capture)
+
+
+def validate_geometry(capture) -> None:
+    """Check the geometry of a capture or :class:`CaptureGeometry`: a regular sensor lattice,
+    a laser point on the wall (or confocal), positive bins, device positions where the device
+    paths are inside t; raise :class:`CaptureError` naming the problem."""
+    ny, nx = capture.shape
     if min(ny, nx) < 2:
         raise CaptureError(f"the sensor grid is {ny}x{nx}; it needs at least 2 points per axis")
     for name, axis in (("sensor_x", capture.sensor_x), ("sensor_y", capture.sensor_y)):
@@ -274,3 +332,58 @@ def laser_points(capture) -> np.ndarray | None:
     if isinstance(capture, MultiLaserCapture):
         return capture.lasers
     return None if capture.confocal else capture.laser.reshape(1, 3)
+
+
+def geometry_of(capture):
+    """The geometry of ``capture`` without H: a :class:`CaptureGeometry`, or for a
+    :class:`MultiLaserCapture` one of CaptureGeometry parts; a geometry is returned as it is."""
+    if isinstance(capture, MultiLaserCapture):
+        return MultiLaserCapture(tuple(geometry_of(one) for one in capture.captures))
+    if isinstance(capture, CaptureGeometry):
+        return capture
+    if isinstance(capture, Capture):
+        return capture.geometry
+    raise CaptureError(f"cannot take the geometry of a {type(capture).__name__}; give a Capture, "
+                       "a MultiLaserCapture or a CaptureGeometry")
+
+
+def geometry_difference(expected, given) -> str | None:
+    """The first way ``given`` (a capture or geometry) differs in geometry from ``expected``, as
+    a phrase ("its wall is 32x16 points, not 32x32"), or None when they are the same geometry
+    (positions and bins equal to 1e-9 of the wall spacing / bin width)."""
+    a, b = geometry_of(expected), geometry_of(given)
+    kind = lambda g: ("confocal" if g.confocal else  # noqa: E731
+                      f"{len(g)} lasers" if isinstance(g, MultiLaserCapture) else "one laser")
+    if kind(a) != kind(b):
+        return f"it is {kind(b)}, not {kind(a)}"
+    for one, other in zip(laser_captures(a), laser_captures(b)):
+        if one.shape != other.shape:
+            return (f"its wall is {other.shape[1]}x{other.shape[0]} points, not "
+                    f"{one.shape[1]}x{one.shape[0]}")
+        close = 1e-9 * max(one.delta, 1e-12)
+        for name in ("sensor_x", "sensor_y"):
+            if not np.allclose(getattr(one, name), getattr(other, name), rtol=0, atol=close):
+                return f"its {name} axis is another one"
+        if not one.confocal and not np.allclose(one.laser, other.laser, rtol=0, atol=close):
+            return f"its laser is at {tuple(np.round(other.laser, 6))}, not " \
+                   f"{tuple(np.round(one.laser, 6))} m"
+        if one.n_bins != other.n_bins:
+            return f"it has {other.n_bins} time bins, not {one.n_bins}"
+        bin_close = 1e-9 * one.delta_t
+        if abs(one.delta_t - other.delta_t) > bin_close:
+            return f"its bins are {other.delta_t:.6g} m wide, not {one.delta_t:.6g} m"
+        if abs(one.t_start - other.t_start) > bin_close:
+            return f"its first bin starts at {other.t_start:.6g} m, not {one.t_start:.6g} m"
+        flag = "t_accounts_first_and_last_bounces"
+        if getattr(one, flag) != getattr(other, flag):
+            return f"its {flag} is {getattr(other, flag)}, not {getattr(one, flag)}"
+        if getattr(one, flag):
+            for name in ("laser_device", "sensor_device"):
+                if not np.allclose(getattr(one, name), getattr(other, name), rtol=0, atol=close):
+                    return f"its {name} is another position"
+    return None
+
+
+def holds_histograms(capture) -> bool:
+    """Whether ``capture`` holds H (a capture) rather than its geometry alone."""
+    return all(isinstance(part, Capture) for part in laser_captures(capture))

@@ -1,4 +1,5 @@
-"""One call from a capture to a reconstructed volume: ``reconstruct(capture, lens="bzp", ...)``.
+"""One call from a capture to a reconstructed volume: ``reconstruct(capture, lens="bzp", ...)``,
+a :class:`~zpnlos_cl.pipeline.reconstructor.Reconstructor` used once.
 
 Data flows one way: capture -> phasor field -> propagation with a lens -> volume. The result
 holds the volume, its axes, the timings, the memory figures and the device that ran it.
@@ -15,110 +16,84 @@ Three kinds of capture are reconstructed (:mod:`zpnlos_cl.physics.phasor_field` 
   times the FFTs of one) and summed coherently, each with its own illumination phase
   exp(+2πi f |x_l − x_v|), before the magnitude, so the virtual illumination focuses on every
   voxel. The sum is a complex accumulator of one batch of planes.
+
+For many captures of one geometry, build the Reconstructor once instead: its set-up (compiling,
+the bank) is then paid once, not per capture.
 """
 
 from __future__ import annotations
 
 import time
 
-import numpy as np
-
-from ..capture.model import Capture, laser_points
-from ..errors import OptionError
+from ..capture.lazy import hold_bins
 from ..physics.lenses import Lens
-from ..volume.depths import depth_source
+from .reconstructor import Reconstructor
 from .result import Reconstruction
-from .setup import setup
+from .setup import build_options, setup
+
+HOLD_BYTES = 1 << 30  # H read into memory once, when the signal decides the depths, up to this
 
 
-def reconstruct(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None,
-                window: int | None = None, packed: bool | None = None, storage: str = "fly",
-                backend: str = "opencl", device=None, wavelength_m: float | None = None,
-                wavelength_delta: float | None = None, cycles: float = 0.0,
-                frequencies: str = "volume", depths=None, z_min: float | None = None,
-                z_max: float | None = None, planes: int | None = None, z_auto: bool = False,
-                x_range=None, y_range=None, sampling="native", laser: int | None = None,
-                memory_budget: int | str | None = None, out=None,
-                progress=None, fft: str | None = None) -> Reconstruction:
+def reconstruct(capture, lens: str | Lens = "bzp", *, device=None, out=None, progress=None,
+                **options) -> Reconstruction:
     """Reconstruct a hidden scene from a capture.
 
     Args:
         capture: the transient capture: a :class:`~zpnlos_cl.capture.model.Capture` (one laser
             point, or confocal) or a :class:`~zpnlos_cl.capture.model.MultiLaserCapture`.
         lens: lens name (``rsd``, ``trimmed``, ``fzp``, ``bzp``, ``szp``, ``pzp``) or a Lens.
-        bits: bits of the phase zone plate (``pzp`` only), 1 to 8 (default 2).
-        window: trimmed RSD window side in samples, odd (``trimmed`` only; default
-            memory-matched to the int8 bZP bank).
-        packed: store quantised lenses at their bit depth (True, default) or one byte per value
-            (quantised lenses only).
-        storage: kernel storage, ``fly``, ``spatial`` or ``spectral``; or ``asm`` (RSD only:
-            its band-limited angular spectrum, one FFT per plane instead of two).
-        backend: ``opencl`` (default) or ``numpy`` (the float64 reference).
-        device: OpenCL device spec (``"0:1"``, a name part) or a :class:`~zpnlos_cl.backends.opencl.device.Device`.
-        fft: the OpenCL backend's FFT library, ``reikna`` (default, the reference) or ``vkfft``
-            (pyvkfft, an optional extra; refused in one line where it is missing or fails its
-            self-check on the device); the NumPy backend takes none.
-        wavelength_m: λ in metres; or ``wavelength_delta``: λ in units of Δ (default 4Δ; 8Δ
-            for a confocal capture, whose lenses work at λ/2).
-        cycles: 0 for a single frequency, else the virtual pulse's length in periods.
-        frequencies: a pulse's frequencies: ``volume`` (default: the step sized to the paths the
-            requested voxels can receive, only the bins of H on those paths summed; see
-            :func:`~zpnlos_cl.physics.phasor_field.volume_pulse`) or ``window`` (the DFT bins of the
-            capture's whole time window). No effect on a single frequency.
-        depths: explicit plane depths (m); else ``z_min``, ``z_max``, ``planes`` (defaults: the
-            depths the capture holds signal for, spaced by Δ).
-        z_auto: unset ends of the depth range from the range of the capture's hidden-scene
-            light (after the first bounce, above the noise floor, with a margin of 2Δ; see
-            :func:`~zpnlos_cl.capture.signal.signal_depth_range`) instead of the window's reach.
-        x_range, y_range: ``(A, B)`` metres: the voxels' extent along x / y, snapped to the
-            propagation lattice (the lattice points nearest A and B and those between); it may
-            be smaller than the wall, offset from it or reach beyond it. Default: the wall.
-        sampling: the propagation lattice: ``native`` (the capture's, default), ``auto`` (the
-            coarsest that the band, 1/(2 f_max), and the lens allow; see
-            :mod:`zpnlos_cl.physics.sampling`) or a spacing in metres. The field is resampled
-            band-limited; the voxels follow the lattice.
-        laser: reconstruct laser K (0-based) of a multi-laser capture alone; None (default)
-            combines every laser coherently (one propagation per laser).
-        memory_budget: device memory the reconstruction may hold at once (bytes, or text such as
-            ``"64MB"``, ``"1.5GiB"``; host work memory for the NumPy backend); None: the
-            device's own limits. Every buffer counts, the FFT library's temporaries included;
-            a budget no plan meets is refused before any work, naming the smallest that would.
+        device: OpenCL device spec (``"0:1"``, a name part) or a
+            :class:`~zpnlos_cl.backends.opencl.device.Device`.
         out: where the volume's planes go as their batches finish: an array or HDF5 dataset of
             the volume's shape (default: a new host array). ``Reconstruction.volume`` is it.
         progress: optional callable receiving the number of planes finished at each step.
+        options: the reconstruction options (:class:`~zpnlos_cl.pipeline.options.Options`; or
+            ``options=Options(...)`` itself):
+
+            * ``bits`` (``pzp``: 1 to 8, default 2), ``window`` (``trimmed``: odd samples,
+              default memory-matched to the int8 bZP bank), ``packed`` (quantised lenses: bit
+              depth, True, or one byte per value);
+            * ``storage``: ``fly``, ``spatial``, ``spectral``, or ``asm`` (RSD only: its
+              band-limited angular spectrum, one FFT per plane instead of two);
+            * ``backend``: ``opencl`` (default) or ``numpy`` (the float64 reference); ``fft``:
+              the OpenCL backend's FFT library, ``reikna`` (default) or ``vkfft`` (refused in
+              one line where it is missing or fails its self-check on the device);
+            * ``wavelength_m`` (metres) or ``wavelength_delta`` (units of Δ; default 4Δ, 8Δ for
+              a confocal capture, whose lenses work at λ/2); ``cycles``: 0 for a single
+              frequency, else the virtual pulse's length in periods; ``frequencies``: a pulse's
+              ``volume`` (default: the step sized to the paths the voxels can receive, only
+              those bins of H summed; :func:`~zpnlos_cl.physics.phasor_field.volume_pulse`) or
+              ``window`` (the DFT bins of the capture's whole time window);
+            * ``depths`` (metres), or ``z_min``, ``z_max``, ``planes``: unset ends from the
+              depths the capture holds signal for (the near end from its first return), spaced
+              by Δ; ``z_auto``: both unset ends from the range of its hidden-scene light
+              (:func:`~zpnlos_cl.capture.signal.signal_depth_range`);
+            * ``x_range``, ``y_range``: ``(A, B)`` metres, the voxels' extent, snapped to the
+              propagation lattice (smaller than the wall, offset or beyond it);
+            * ``sampling``: ``native`` (the capture's lattice, default), ``auto`` (the coarsest
+              the band, 1/(2 f_max), and the lens allow; :mod:`zpnlos_cl.physics.sampling`) or
+              a spacing in metres; the field is resampled band-limited, the voxels follow;
+            * ``laser``: laser K (0-based) of a multi-laser capture alone; None (default)
+              combines every laser coherently (one propagation per laser);
+            * ``memory_budget``: device memory to hold at most (bytes, or text such as
+              ``"64MB"``, ``"1.5GiB"``; host work memory for NumPy); every buffer counts, FFT
+              temporaries included; a budget no plan meets is refused before any work, naming
+              the smallest that would.
     """
     start = time.perf_counter()
-    chosen = setup(capture, lens, bits=bits, window=window, packed=packed, storage=storage,
-                   backend=backend, device=device, wavelength_m=wavelength_m,
-                   wavelength_delta=wavelength_delta, cycles=cycles, frequencies=frequencies,
-                   depths=depths, z_min=z_min, z_max=z_max, planes=planes, z_auto=z_auto,
-                   x_range=x_range, y_range=y_range, sampling=sampling, fft=fft, laser=laser)
-    grid, freqs, engine = chosen.grid, chosen.frequencies, chosen.engine
-    plan = chosen.plan(memory_budget)
-    if out is not None and tuple(getattr(out, "shape", ())) != grid.shape:
-        raise OptionError(f"the output array has shape {getattr(out, 'shape', None)} but the "
-                          f"volume is {grid.shape}; give an array of the volume's shape")
-    propagator = engine.propagator(plan)
-    t0 = time.perf_counter()
-    fields = engine.phasor_field(chosen.capture, freqs, plan)
-    phasor_s = time.perf_counter() - t0
-    propagator.generate()
-    volume = propagator.propagate(fields, progress=progress, out=out)
-    report = propagator.report
-    timings = {"compile": report.compile_s, "phasor_field": phasor_s,
-               "generation": report.generation_s, "propagation": report.propagation_s,
-               "total": time.perf_counter() - start}
-    points = laser_points(chosen.capture)
-    return Reconstruction(
-        volume=volume, x=grid.x, y=grid.y, z=grid.z, lens=chosen.lens, storage=storage,
-        backend=backend, device=engine.device_name, wavelength_m=freqs.wavelength_m,
-        cycles=float(cycles), frequencies=freqs.values, frequency_mode=freqs.mode,
-        frequency_step=freqs.step,
-        summed_bins=freqs.bins if freqs.bins is not None else (0, capture.n_bins),
-        depth_source=depth_source(depths, z_min, z_max, z_auto), timings=timings,
-        bank_bytes=report.bank_bytes, planned_bytes=report.planned_bytes,
-        allocated_bytes=report.allocated_bytes, fft_shape=report.fft_shape, batch=report.batch,
-        group=plan.group, fft=engine.fft, sampling=chosen.sampling.mode,
-        spacing=chosen.geometry.spacing, field_shape=chosen.geometry.wall_shape,
-        confocal=bool(getattr(chosen.capture, "confocal", False)),
-        lasers=np.zeros((0, 3)) if points is None else points, laser=laser)
+    chosen = build_options(lens, options.pop("options", None), options)
+    capture = hold_once(capture, chosen)
+    reconstructor = Reconstructor.from_setup(setup(capture, options=chosen, device=device),
+                                             started=start)
+    try:
+        return reconstructor(capture, out=out, progress=progress)
+    finally:
+        reconstructor.close()
+
+
+def hold_once(capture, options):
+    """``capture`` with H read into memory first when the depths come from its signal (one
+    pass over H) and then its phasor field (another), H lives in a file and fits HOLD_BYTES:
+    the file is then read once. Otherwise ``capture`` as it is."""
+    from_signal = options.depths is None and (options.z_min is None or options.z_auto)
+    return hold_bins(capture, None, HOLD_BYTES) if from_signal else capture

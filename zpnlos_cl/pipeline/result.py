@@ -32,10 +32,13 @@ class Reconstruction:
             the pulse repeats every 1/Δf metres of path.
         summed_bins: the time bins ``(k0, k1)`` of H that the phasor field summed (k0 … k1 − 1).
         depth_source: where the depth planes came from: ``given`` (depths, or both ends),
-            ``signal`` (the window's reach, the near end from the first signal) or ``z_auto``
+            ``window`` (the time window's reach), ``signal`` (the window's reach, the near end
+            from the capture's first signal) or ``z_auto``
             (the range of the capture's hidden-scene light).
-        timings: seconds of ``compile``, ``phasor_field``, ``generation`` (bank),
-            ``propagation`` and ``total``.
+        timings: seconds of ``compile``, ``generation`` (the bank) and ``setup`` (the rest of
+            the set-up) — nonzero only for the first reconstruction of a
+            :class:`~zpnlos_cl.pipeline.reconstructor.Reconstructor`, which carries them —,
+            ``phasor_field``, ``propagation`` and ``total`` (all of these; they do not overlap).
         bank_bytes: bytes of the kernel bank, measured from its arrays (0 for ``fly``).
         planned_bytes: device bytes (host work bytes for NumPy) planned before allocating.
         allocated_bytes: the most device bytes (host work bytes for NumPy) held at once,
@@ -53,6 +56,7 @@ class Reconstruction:
         lasers: the laser points whose fields were combined, metres ``(L, 3)`` (empty for a
             confocal capture).
         laser: the laser chosen from a multi-laser capture (``laser=K``), else None.
+        options: the :class:`~zpnlos_cl.pipeline.options.Options` it was made with.
     """
 
     volume: np.ndarray
@@ -84,6 +88,7 @@ class Reconstruction:
     confocal: bool = False
     lasers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     laser: int | None = None
+    options: object = None
 
     @property
     def grid(self) -> VolumeGrid:
@@ -144,4 +149,5 @@ class Reconstruction:
             "group": int(self.group), "fft": self.fft, "confocal": bool(self.confocal),
             "lasers": int(len(self.lasers)),
             "laser": None if self.laser is None else int(self.laser),
+            "options": {} if self.options is None else self.options.changed(),
         }

@@ -1,6 +1,17 @@
-"""What a reconstruction models, decided from its options before any work: the lens, the
-wavelength and frequencies, the depth planes and voxels, the propagation lattice, the backend
-and its plane geometry (FFT frame).
+"""What a reconstruction models, decided once from its options and a capture's geometry, before
+any work: the laser(s), the wavelength and frequencies, the depth planes and voxels, the
+propagation lattice, the backend and its plane geometry (FFT frame).
+
+Two ways in:
+
+* :func:`prepare` from a geometry alone (:class:`~zpnlos_cl.capture.model.CaptureGeometry`, or a
+  capture whose H it does not read): the depths are given, or the time window's reach. This is
+  what a :class:`~zpnlos_cl.pipeline.reconstructor.Reconstructor` is built on, once for every
+  capture of that geometry.
+* :func:`setup` for one capture (what :func:`~zpnlos_cl.reconstruct` does): unset depths may come
+  from the capture's own signal (its first return; both ends with ``z_auto``), one pass over H.
+
+Either warns (:class:`~zpnlos_cl.errors.ZpnlosWarning`) where the lens is known to fail.
 """
 
 from __future__ import annotations
@@ -10,18 +21,151 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..backends import check_backend, open_backend
-from ..budget import parse_size
-from ..capture.model import Capture, MultiLaserCapture
+from ..backends import open_backend
+from ..capture.model import MultiLaserCapture, WallGeometry, holds_histograms
 from ..errors import OptionError, ZpnlosWarning
 from ..physics import limits
 from ..physics import phasor_field as pf
-from ..physics.geometry import next_power_of_two, plane_geometry
+from ..physics.geometry import PlaneGeometry, next_power_of_two, plane_geometry
 from ..physics.lenses import Lens
-from ..physics.sampling import choose_sampling, lateral_extent
-from ..physics.storage import check_storage
+from ..physics.sampling import Sampling, choose_sampling, lateral_extent
 from ..volume.depths import depth_planes
-from ..volume.grid import check_depths, VolumeGrid, check_range, volume_grid, voxel_lattice
+from ..volume.grid import VolumeGrid, check_depths, volume_grid, voxel_lattice
+from .options import Options
+
+DEPTH_SOURCES = ("given", "window", "signal", "z_auto")
+
+
+@dataclass
+class Setup:
+    """What a reconstruction models, decided before any work.
+
+    Attributes:
+        capture: what it was set up from, for the laser chosen: a capture or a geometry (its H,
+            if any, is not read again).
+        options: the :class:`~zpnlos_cl.pipeline.options.Options`.
+        lens: the lens; storage: its kernel storage.
+        frequencies: the :class:`~zpnlos_cl.physics.phasor_field.Frequencies`.
+        grid: the voxels (metres).
+        engine: the backend, open on its device.
+        geometry: the :class:`~zpnlos_cl.physics.geometry.PlaneGeometry` (FFT frame).
+        sampling: the propagation lattice (:class:`~zpnlos_cl.physics.sampling.Sampling`).
+        depth_source: ``given`` (depths, or both ends), ``window`` (the time window's reach),
+            ``signal`` (the near end from the capture's first signal) or ``z_auto``.
+        origin: the whole capture or geometry it was set up from (every laser): the captures
+            it serves have this geometry.
+    """
+
+    capture: object
+    options: Options
+    lens: Lens
+    storage: str
+    frequencies: pf.Frequencies
+    grid: VolumeGrid
+    engine: object
+    geometry: PlaneGeometry
+    sampling: Sampling
+    depth_source: str = "given"
+    origin: object = None
+
+    @property
+    def laser(self) -> int | None:
+        """The laser chosen from a multi-laser capture (``laser=K``), else None."""
+        return self.options.laser
+
+    def plan(self, budget=None, lens: Lens | None = None, storage: str | None = None):
+        """The backend's plan within ``budget`` (bytes or text like ``"64MB"``; default the
+        options' memory budget, else the device's limits), for this setup's or another
+        ``lens`` / ``storage``."""
+        from ..budget import parse_size
+
+        budget = self.options.memory_budget if budget is None else parse_size(budget)
+        return self.engine.plan(self.capture, lens or self.lens, storage or self.storage,
+                                self.geometry, self.frequencies, self.grid, budget,
+                                options=self.options)
+
+
+def setup(capture, lens: str | Lens = "bzp", *, device=None, options: Options | None = None,
+          **kwargs) -> Setup:
+    """Check the options of :func:`~zpnlos_cl.reconstruct` (same arguments) and decide what it
+    models for ``capture``: unset depth ends from the capture's signal (one pass over H), or
+    with ``z_auto`` from the range of its hidden-scene light."""
+    options = build_options(lens, options, kwargs)
+    chosen = choose_laser(capture, options.laser)
+    wavelength(chosen, options)  # a wavelength the capture cannot hold is refused first
+    depths, where = signal_depths(chosen, options)
+    return prepare(capture, options, device=device, depths=depths, depth_source=where)
+
+
+def prepare(origin, options: Options, device=None, depths=None,
+            depth_source: str | None = None) -> Setup:
+    """What a reconstruction of captures like ``origin`` (a capture or a geometry; H is not
+    read) models with ``options``: the depths given here (metres, with where they came from),
+    else the options' (``depths``, or ``z_min``/``z_max``/``planes`` with unset ends from the
+    time window's reach)."""
+    capture = choose_laser(origin, options.laser)
+    lens = options.resolved_lens
+    lam = wavelength(capture, options)
+    if depths is None:
+        depths, depth_source = window_depths(capture, options)
+    depths = check_depths(depths)
+    lattice = choose_sampling(capture, lens, pf.highest_frequency(capture, lam, options.cycles),
+                              depths, options.sampling,
+                              lateral_extent(capture, options.x_range, options.y_range))
+    start, shape = voxel_lattice(lattice, options.x_range, options.y_range)
+    grid = volume_grid(capture, depths, lattice, start, shape)
+    freqs = pf.pulse_frequencies(capture, lam, options.cycles, grid, options.frequencies)
+    for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z, lattice.spacing):
+        warnings.warn(message, ZpnlosWarning, stacklevel=4)  # each distinct sentence once
+    engine = open_backend(options.backend, device, options.fft)
+    geometry = plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, options.storage),
+                              shape, start, capture.shape)
+    return Setup(capture, options, lens, options.storage, freqs, grid, engine, geometry, lattice,
+                 depth_source, origin)
+
+
+def build_options(lens, options: Options | None, kwargs: dict) -> Options:
+    """``options`` as given, or built from ``lens`` and keyword arguments (not both)."""
+    if options is None:
+        return Options.build(lens, **kwargs)
+    if kwargs or (lens != "bzp" and lens != options.lens):
+        raise OptionError("give the options as an Options object or as keywords, not both")
+    return options
+
+
+def window_depths(capture, options: Options) -> tuple[np.ndarray, str]:
+    """The options' depth planes (metres) without reading H: given, or unset ends from the
+    time window's reach; and where they came from."""
+    if options.depths is not None:
+        return np.asarray(options.depths, dtype=np.float64), "given"
+    if options.z_auto:
+        raise OptionError("z_auto reads the depth range from one capture's H; a set-up that "
+                          "serves every capture of a geometry cannot: give z_min and z_max "
+                          "(or depths), or reconstruct the capture on its own")
+    depths = depth_planes(capture, options.z_min, options.z_max, options.planes, signal=False)
+    given = options.z_min is not None and options.z_max is not None
+    return depths, "given" if given else "window"
+
+
+def signal_depths(capture, options: Options) -> tuple[np.ndarray, str]:
+    """The options' depth planes (metres) for one capture: unset ends from its signal (the near
+    end from its first return; both with ``z_auto``), one pass over H; and where they came
+    from."""
+    if options.depths is not None or (options.z_min is not None and options.z_max is not None):
+        return window_depths(capture, options)
+    if not holds_histograms(capture):  # a geometry: nothing to read
+        return window_depths(capture, options)
+    depths = depth_planes(capture, options.z_min, options.z_max, options.planes,
+                          z_auto=options.z_auto)
+    return depths, "z_auto" if options.z_auto else "signal"
+
+
+def wavelength(capture, options: Options) -> float:
+    """The phasor field's wavelength λ (metres) of ``options`` for ``capture``, refused in one
+    line where the capture's wall or bins cannot hold it."""
+    lam = resolve_wavelength(capture, options.wavelength_m, options.wavelength_delta)
+    pf.check_wavelength(capture, lam)
+    return lam
 
 
 def default_wavelength_delta(capture) -> float:
@@ -30,93 +174,26 @@ def default_wavelength_delta(capture) -> float:
     return 8.0 if getattr(capture, "confocal", False) else 4.0
 
 
-def resolve_wavelength(capture: Capture, wavelength_m: float | None,
+def resolve_wavelength(capture, wavelength_m: float | None,
                        wavelength_delta: float | None) -> float:
     """λ in metres (the phasor field's wavelength) from ``wavelength_m`` (metres) or
-    ``wavelength_delta`` (units of the wall spacing Δ; default 4, confocal 8)."""
-    if wavelength_m is not None and wavelength_delta is not None:
-        raise OptionError("give the wavelength in metres or in units of Δ, not both")
+    ``wavelength_delta`` (units of the wall spacing Δ; default 4, confocal 8); the options
+    checked that at most one is given and that it is positive."""
     if wavelength_m is not None:
         return float(wavelength_m)
-    factor = (default_wavelength_delta(capture) if wavelength_delta is None
-              else float(wavelength_delta))
-    if not (np.isfinite(factor) and factor > 0):
-        raise OptionError(f"wavelength in units of Δ must be > 0, got {wavelength_delta}")
-    return factor * capture.delta
-
-
-@dataclass
-class Setup:
-    """What a reconstruction models, decided before any work: the lens, the frequencies, the
-    voxel grid, the backend and the plane geometry (its FFT frame). :func:`plan_reconstruction`
-    and :func:`reconstruct` share it."""
-
-    capture: Capture
-    lens: Lens
-    storage: str
-    frequencies: pf.Frequencies
-    grid: VolumeGrid
-    engine: object
-    geometry: object
-    sampling: object = None
-    laser: int | None = None
-
-    def plan(self, budget=None, lens: Lens | None = None, storage: str | None = None):
-        """The backend's plan within ``budget`` (bytes or text like ``"64MB"``; None: the
-        device's limits), for this setup's or another ``lens`` / ``storage``."""
-        budget = None if budget is None else parse_size(budget)
-        return self.engine.plan(self.capture, lens or self.lens, storage or self.storage,
-                                self.geometry, self.frequencies, self.grid, budget)
-
-
-def setup(capture: Capture, lens: str | Lens = "bzp", *, bits: int | None = None,
-          window: int | None = None, packed: bool | None = None, storage: str = "fly",
-          backend: str = "opencl", device=None, wavelength_m: float | None = None,
-          wavelength_delta: float | None = None, cycles: float = 0.0, frequencies: str = "volume",
-          depths=None, z_min: float | None = None, z_max: float | None = None,
-          planes: int | None = None, z_auto: bool = False, x_range=None, y_range=None,
-          sampling="native", fft: str | None = None, laser: int | None = None) -> Setup:
-    """Check the options of :func:`reconstruct` (same arguments) and decide what it models;
-    warns (:class:`ZpnlosWarning`) where the lens is known to fail."""
-    capture = choose_laser(capture, laser)
-    if isinstance(lens, Lens):
-        if (bits, window, packed) != (None, None, None):
-            raise OptionError("give bits, window and packing in the Lens, not beside it")
-    else:
-        lens = Lens(str(lens).lower(), bits=bits, window=window, packed=packed)
-    check_storage(storage, lens)
-    check_backend(backend)
-    pf.check_frequency_mode(frequencies)
-    lam = resolve_wavelength(capture, wavelength_m, wavelength_delta)
-    pf.check_wavelength(capture, lam)
-    if depths is None:
-        depths = depth_planes(capture, z_min, z_max, planes, z_auto=bool(z_auto))
-    elif z_auto:
-        raise OptionError("give depths or z_auto, not both")
-    depths = check_depths(depths)
-    x_range, y_range = check_range(x_range, "x_range"), check_range(y_range, "y_range")
-    lattice = choose_sampling(capture, lens, pf.highest_frequency(capture, lam, cycles), depths,
-                              sampling, lateral_extent(capture, x_range, y_range))
-    start, shape = voxel_lattice(lattice, x_range, y_range)
-    grid = volume_grid(capture, depths, lattice, start, shape)
-    freqs = pf.pulse_frequencies(capture, lam, cycles, grid, frequencies)
-    for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z, lattice.spacing):
-        warnings.warn(message, ZpnlosWarning, stacklevel=3)  # each distinct sentence once
-    engine = open_backend(backend, device, fft)
-    geometry = plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, storage), shape,
-                              start, capture.shape)
-    return Setup(capture, lens, storage, freqs, grid, engine, geometry, lattice, laser)
+    factor = default_wavelength_delta(capture) if wavelength_delta is None else wavelength_delta
+    return float(factor) * capture.delta
 
 
 def choose_laser(capture, laser: int | None):
-    """The capture to reconstruct: laser ``laser`` of a multi-laser capture (None: all of
-    them, combined; a one-laser MultiLaserCapture is its laser), or ``capture`` itself
+    """The capture (or geometry) to reconstruct: laser ``laser`` of a multi-laser one (None: all
+    of them, combined; a one-laser MultiLaserCapture is its laser), or ``capture`` itself
     (``laser`` 0 or None for a single-laser capture; None for a confocal one)."""
     if isinstance(capture, MultiLaserCapture):
         if laser is not None:
             return capture.laser_capture(laser)
         return capture.first if len(capture) == 1 else capture
-    if not isinstance(capture, Capture):
+    if not isinstance(capture, WallGeometry):
         raise OptionError(f"cannot reconstruct a {type(capture).__name__}; give a Capture or a "
                           "MultiLaserCapture")
     if laser is not None:

@@ -97,19 +97,21 @@ def depth_range(capture: Capture, signal: bool = True, auto: bool = False) -> tu
 
 
 def depth_planes(capture: Capture, z_min: float | None = None, z_max: float | None = None,
-                 planes: int | None = None, z_auto: bool = False) -> np.ndarray:
+                 planes: int | None = None, z_auto: bool = False,
+                 signal: bool = True) -> np.ndarray:
     """Depths of the reconstruction planes, metres, float64, increasing.
 
-    Unset ends come from :func:`depth_range` (metres; H is scanned for the first signal only
-    when ``z_min`` is unset; a given ``z_max`` nearer than that signal keeps the window's near
-    end), or with ``z_auto`` from the range of the hidden-scene light (a given end beyond the
-    other keeps the window's reach there); unset ``planes`` gives a spacing of about Δ.
+    Unset ends come from :func:`depth_range` (metres; with ``signal``, H is scanned for the
+    first signal when ``z_min`` is unset; a given ``z_max`` nearer than that signal keeps the
+    window's near end), or with ``z_auto`` from the range of the hidden-scene light (a given end
+    beyond the other keeps the window's reach there); without ``signal`` (a geometry, no H) from
+    the window's reach alone. Unset ``planes`` gives a spacing of about Δ.
     """
     if planes is not None and (int(planes) != planes or planes < 1):
         raise OptionError(f"planes must be a whole number >= 1, got {planes}")
     lo = hi = None
     if z_min is None or z_max is None:
-        lo, hi = depth_range(capture, signal=z_min is None, auto=z_auto)
+        lo, hi = depth_range(capture, signal=signal and z_min is None, auto=signal and z_auto)
         if (z_min is None and z_max is not None and lo > z_max) or (
                 z_max is None and z_min is not None and hi < z_min):
             lo, hi = depth_range(capture, signal=False)
@@ -124,13 +126,3 @@ def depth_planes(capture: Capture, z_min: float | None = None, z_max: float | No
     if planes == 1:
         return np.array([0.5 * (z_min + z_max)]) if z_max > z_min else np.array([z_min])
     return np.linspace(z_min, z_max, int(planes))
-
-
-def depth_source(depths=None, z_min: float | None = None, z_max: float | None = None,
-                 z_auto: bool = False) -> str:
-    """Where a reconstruction's depth planes come from: ``given`` (explicit depths or both
-    ends), ``z_auto`` (:func:`signal_depth_range`) or ``signal`` (the defaults of
-    :func:`depth_range`)."""
-    if depths is not None or (z_min is not None and z_max is not None):
-        return "given"
-    return "z_auto" if z_auto else "signal"

@@ -23,6 +23,12 @@ the same paths). Without it a local cluster is started (:func:`local_cluster`): 
 process per OpenCL GPU found, else one on the default device, or ``workers=N``; one thread per
 worker; it is closed at the end.
 
+**Set up once per geometry.** A worker keeps a :class:`~zpnlos_cl.Reconstructor` for the
+options and the geometry of the captures it was given (the last ``KEPT_RECONSTRUCTORS`` of them),
+so the compiling and the kernel bank are paid once per geometry, and every capture of a geometry
+is reconstructed on the same depth planes: given, or the time window's reach (``z_auto`` reads
+each capture's own H, so it reconstructs each one on its own).
+
 **Devices.** A worker opens its OpenCL context once and keeps it (:func:`worker_device`, cached
 per process, with its compiled programs); one reconstruction at a time runs on it. A worker is
 bound to its device by the environment variable ``ZPNLOS_DEVICE`` (``P:D`` as ``zpnlos devices``
@@ -39,7 +45,7 @@ one host on the same GPU.
 **Nothing lost, nothing half-written.** Outputs are written to a temporary name and renamed
 when complete; temporaries a killed worker left behind are removed at the end. An output that
 exists and matches — its ``capture_sha256`` attribute is the capture file's SHA-256 and its
-``batch_options_key`` the key of these options (:func:`options_key`; the device is not part
+``batch_options_key`` the key of these options (:meth:`zpnlos_cl.Options.key`; the device is not part
 of it) — is not redone: its row says ``skipped``, so a batch re-run after a crash does only the
 rest. A capture that fails (a bad file, a bad option for it, a device error) is a ``failed`` row
 with its one-line error and the others go on. A worker that dies mid-task has its task run again

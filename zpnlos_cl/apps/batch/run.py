@@ -12,7 +12,6 @@ from pathlib import Path
 from ...errors import OptionError, ZpnlosError, first_line
 from .cluster import WORKER_START_TIMEOUT_S, check_workers, local_cluster, local_environments
 from .inputs import expand_inputs, output_name
-from .options import batch_options, options_key
 from .summary import BatchRow, BatchSummary, format_row
 from .task import reconstruct_file
 
@@ -28,7 +27,7 @@ def _remove_temporaries(out_dir: Path, names) -> None:
 
 def run_batch(inputs, out_dir, *, scheduler: str | None = None, workers: int | None = None,
               device=None, cpu_threads: int | None = None, verbose: bool = False,
-              progress=None, **reconstruct_options) -> BatchSummary:
+              progress=None, options=None, **reconstruct_options) -> BatchSummary:
     """Reconstruct every capture of ``inputs`` into ``out_dir`` on a Dask cluster.
 
     Args:
@@ -43,15 +42,21 @@ def run_batch(inputs, out_dir, *, scheduler: str | None = None, workers: int | N
         progress: optional callable ``progress(row, done, total)``: called once with ``row``
             None when the tasks are submitted, then as each capture finishes (``row`` its
             :class:`BatchRow`, ``done`` of ``total`` captures finished).
-        reconstruct_options: :func:`~zpnlos_cl.reconstruct`'s options (``lens``, ``bits``,
-            ``window``, ``packed``, ``storage``, ``backend``, ``wavelength_m`` or
-            ``wavelength_delta``, ``cycles``, ``depths`` or ``z_min``, ``z_max``, ``planes``).
+        options, reconstruct_options: the reconstruction options, as an
+            :class:`~zpnlos_cl.pipeline.options.Options` or as :func:`~zpnlos_cl.reconstruct`'s
+            keywords (``lens``, ``bits``, ..., ``memory_budget``). Each worker keeps a
+            :class:`~zpnlos_cl.pipeline.reconstructor.Reconstructor` per capture geometry, so
+            every capture of a geometry after the first costs only its own work, and gets the
+            same depth planes (given, or the time window's reach; ``z_auto`` reconstructs each
+            capture on its own, from its own signal).
 
     Returns the :class:`BatchSummary` (also written to ``out_dir``); failed captures are rows,
     not exceptions. Raises OptionError (bad inputs, options or folder) before anything runs.
     """
-    options = batch_options(**reconstruct_options)
-    key = options_key(options)
+    from ...pipeline.setup import build_options
+
+    options = build_options(reconstruct_options.pop("lens", "bzp"), options, reconstruct_options)
+    key = options.key()
     if scheduler is not None and (workers is not None or cpu_threads is not None):
         raise OptionError("workers and cpu threads are for the local cluster; a running cluster "
                           "(scheduler) has its own workers")
@@ -91,7 +96,7 @@ def run_batch(inputs, out_dir, *, scheduler: str | None = None, workers: int | N
                     raise ZpnlosError(f"the local Dask workers did not start in "
                                       f"{WORKER_START_TIMEOUT_S} s: {first_line(error)}") \
                         from error
-            described = check_workers(client, task_device, options["backend"] == "opencl")
+            described = check_workers(client, task_device, options.backend == "opencl")
             out_dir.mkdir(exist_ok=True)
             token = uuid.uuid4().hex[:8]
             futures = {}
@@ -124,7 +129,7 @@ def run_batch(inputs, out_dir, *, scheduler: str | None = None, workers: int | N
         # a running cluster may still be writing after an interruption: leave its temporaries
         if cluster is not None or completed:
             _remove_temporaries(out_dir, [p.name for p in outputs])
-    summary = BatchSummary(rows=rows, out_dir=out_dir, options=options, options_key=key,
+    summary = BatchSummary(rows=rows, out_dir=out_dir, options=options.changed(), options_key=key,
                            scheduler=scheduler or f"local ({len(described)} workers)",
                            workers=described, elapsed_s=time.perf_counter() - start)
     summary.write()

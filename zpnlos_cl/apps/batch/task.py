@@ -8,17 +8,20 @@ import os
 import threading
 import time
 import warnings
+from collections import OrderedDict
 from dataclasses import asdict
 from pathlib import Path
 
+from ...capture.model import geometry_difference, laser_captures
 from ...errors import CaptureError, ZpnlosError, ZpnlosWarning, first_line
 from .cluster import DEVICE_ENV
-from .options import RECONSTRUCT_OPTIONS
 from .summary import BatchRow
 
 # one reconstruction at a time per process on the device it holds, however many threads a
 # worker runs
 _DEVICE_LOCK = threading.Lock()
+KEPT_RECONSTRUCTORS = 2  # set-ups a worker keeps (per options and geometry), most recent first
+_kept: OrderedDict = OrderedDict()  # (options key, device name, geometry index) -> Reconstructor
 
 
 def matching_output(output, digest: str, key: str) -> dict | None:
@@ -94,12 +97,12 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
     from ...io.files import file_sha256
     from ...io.formats import read_capture
     from ...io.reconstructions import write_reconstruction
-    from ...physics.lenses import Lens
-    from ...pipeline.reconstruct import reconstruct
+    from ...pipeline.options import Options
 
     start = time.perf_counter()
     row = BatchRow(capture=str(capture), output=str(output), worker=_worker_address())
     try:
+        options = options if isinstance(options, Options) else Options.from_dict(options)
         if not Path(capture).is_file():
             raise CaptureError(f"capture file {capture} does not exist"
                                + ("" if not Path(capture).exists() else " as a file"))
@@ -111,27 +114,21 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
         else:
             data = read_capture(capture)
             try:
-                lens = Lens(options["lens"], bits=options["bits"], window=options["window"],
-                            packed=options["packed"])
-                # every option but the lens's own goes to reconstruct() as it is
-                kwargs = {k: options.get(k) for k in RECONSTRUCT_OPTIONS
-                          if k not in ("lens", "bits", "window", "packed")}
-                kwargs["z_auto"] = bool(kwargs["z_auto"])
                 with _DEVICE_LOCK:
                     engine = None
-                    if options["backend"] == "opencl":
+                    if options.backend == "opencl":
                         engine = worker_device(device)
                         row.compute_units = int(engine.device.max_compute_units)
                     with warnings.catch_warnings(record=True) as caught:
                         warnings.simplefilter("always", ZpnlosWarning)
-                        recon = reconstruct(data, lens, device=engine, **kwargs)
+                        recon = reconstruct_one(data, options, engine)
                 row.warnings = " | ".join(dict.fromkeys(
                     str(w.message) for w in caught if issubclass(w.category, ZpnlosWarning)))
                 write_reconstruction(output, recon, capture_path=capture, attrs={
-                    "batch_options": json.dumps(options, sort_keys=True),
+                    "batch_options": json.dumps(options.changed(), sort_keys=True),
                     "batch_options_key": key})
             finally:
-                file = getattr(data.H, "file", None)
+                file = getattr(laser_captures(data)[0].H, "file", None)
                 if file is not None:
                     file.close()
             row.status = "done"
@@ -142,3 +139,34 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
         row.status, row.error = "failed", f"{type(error).__name__}: {first_line(error)}"
     row.task_s = time.perf_counter() - start
     return asdict(row)
+
+
+def reconstruct_one(data, options, engine):
+    """The reconstruction of one capture of a batch: on a Reconstructor this worker keeps for
+    these options and this capture's geometry (set up once, so the compiling and the bank are
+    paid once per geometry, not per capture), or, with ``z_auto`` (which reads each capture's
+    own H for its depths), on its own."""
+    from ...pipeline.reconstruct import reconstruct
+    from ...pipeline.reconstructor import Reconstructor
+
+    if options.z_auto:
+        return reconstruct(data, options=options, device=engine)
+    device_name = getattr(engine, "name", "numpy")
+    for key, (kept, said) in list(_kept.items()):
+        if key[:2] == (options.key(), device_name) and \
+                geometry_difference(kept.setup.origin, data) is None:
+            _kept.move_to_end(key)
+            for message in said:  # the set-up's warnings hold for every capture it serves
+                warnings.warn(message, ZpnlosWarning, stacklevel=2)
+            return kept(data)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ZpnlosWarning)
+        reconstructor = Reconstructor(data, options=options, device=engine)
+    said = list(dict.fromkeys(str(w.message) for w in caught
+                              if issubclass(w.category, ZpnlosWarning)))
+    for message in said:
+        warnings.warn(message, ZpnlosWarning, stacklevel=2)
+    _kept[(options.key(), device_name, id(reconstructor))] = (reconstructor, said)
+    while len(_kept) > KEPT_RECONSTRUCTORS:
+        _kept.popitem(last=False)[1][0].close()
+    return reconstructor(data)

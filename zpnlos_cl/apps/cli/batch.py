@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from .common import print_json
-from .reconstructing import reconstruct_options
+from .reconstructing import add_arguments, command_options
 
 
 def cmd_batch(args) -> int:
@@ -38,12 +38,9 @@ def cmd_batch(args) -> int:
             bars[0].update(1)
 
     try:
-        options = reconstruct_options(args)  # the same options as zpnlos reconstruct
         summary = run_batch(args.inputs, out, scheduler=args.scheduler, workers=args.workers,
-                            device=options.pop("device"), cpu_threads=args.cpu_threads,
-                            progress=progress, lens=args.lens, storage=args.storage,
-                            z_min=args.z_min, z_max=args.z_max, planes=args.planes,
-                            z_auto=args.z_auto, **options)
+                            device=args.device, cpu_threads=args.cpu_threads,
+                            progress=progress, options=command_options(args))
     finally:
         for bar in bars:
             bar.close()
@@ -57,3 +54,24 @@ def cmd_batch(args) -> int:
         for row in summary.failed:
             print(f"failed: {row.capture}: {row.error}")
     return 0 if summary.ok else 1
+
+
+def add_parser(commands, common) -> None:
+    """The ``zpnlos batch`` subcommand."""
+    batch = commands.add_parser("batch", parents=[common], help="reconstruct many captures "
+                                "with the same options on a Dask cluster")
+    batch.add_argument("inputs", nargs="+", metavar="INPUT",
+                       help="capture files, glob patterns (quoted: 'data/*.h5') or @LIST (a text "
+                            "file of paths, one a line)")
+    batch.add_argument("-o", "--out", required=True, help="output folder: one NAME.recon.h5 per "
+                       "capture, summary.csv and summary.json (created; its parent must exist)")
+    batch.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="a running Dask scheduler (tcp://host:8786); default: a local "
+                            "cluster")
+    batch.add_argument("--workers", type=int, default=None, help="local workers (default: one "
+                       "per OpenCL GPU, else one)")
+    batch.add_argument("--cpu-threads", type=int, default=None, help="PoCL CPU threads per local "
+                       "worker on a machine without a GPU (default: cores / workers)")
+    batch.add_argument("--verbose", action="store_true", help="one line per finished capture")
+    add_arguments(batch)
+    batch.set_defaults(func=cmd_batch)

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 import runpy
 import sys
@@ -25,3 +26,11 @@ def cmd_bench(args) -> int:
             return 0
     raise OptionError("no bench/run.py found; run 'zpnlos bench' from a checkout of zpnlos-cl "
                       "or set ZPNLOS_BENCH_DIR")
+
+
+def add_parser(commands, common) -> None:
+    """The ``zpnlos bench`` subcommand."""
+    bench = commands.add_parser("bench", help="run the benchmark (bench/run.py); "
+                                "arguments are passed on", add_help=False)
+    bench.add_argument("rest", nargs=argparse.REMAINDER)
+    bench.set_defaults(func=cmd_bench)

@@ -56,3 +56,22 @@ def cmd_show(args) -> int:
     if not args.quiet:
         print(f"wrote {out} (plane z = {recon.z[shown]:.3f} m)")
     return 0
+
+
+def add_parser(commands, common) -> None:
+    """The ``zpnlos compare`` subcommand."""
+    compare = commands.add_parser("compare", parents=[common],
+                                  help="RMSE, PSNR, correlation of two reconstructions")
+    compare.add_argument("a")
+    compare.add_argument("b")
+    compare.set_defaults(func=cmd_compare)
+
+
+def add_show_parser(commands, common) -> None:
+    """The ``zpnlos show`` subcommand."""
+    show = commands.add_parser("show", parents=[common], help="draw a reconstruction")
+    show.add_argument("reconstruction")
+    show.add_argument("-o", "--out", required=True, help="figure file (.png)")
+    show.add_argument("--z", type=float, default=None, help="plane depth, metres "
+                      "(default: the brightest)")
+    show.set_defaults(func=cmd_show)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ...errors import OptionError
 from .common import human_bytes, print_json, progress_bar
-from .synth import render_capture
+from .synth import add_render_options, render_capture
 
 DEMO_LENSES = (("rsd", {}), ("bzp", {}), ("szp", {}), ("pzp", {"bits": 2}))
 
@@ -67,3 +67,19 @@ def cmd_demo(args) -> int:
         print(f"{row['label']:<14}{row['memory']:>14}{row['seconds']:>10.2f}{row['rmse']:>14.5f}")
     print(f"wrote {capture_path}, {len(rows)} reconstructions and {figure}")
     return 0 if np.isfinite([r["rmse"] for r in rows]).all() else 1
+
+
+def add_parser(commands, common) -> None:
+    """The ``zpnlos demo`` subcommand."""
+    demo = commands.add_parser("demo", parents=[common], help="render R, reconstruct it with "
+                               "four lenses, write files, a figure and a table")
+    demo.add_argument("-o", "--out", default="zpnlos-demo", help="output folder")
+    demo.add_argument("--backend", default="opencl", choices=("opencl", "numpy"))
+    add_render_options(demo)
+    demo.set_defaults(wall_points=128)
+    demo.add_argument("--z-min", type=float, default=0.5, help="nearest plane, metres "
+                      "(default 0.5, the paper's range around the R at 1 m)")
+    demo.add_argument("--z-max", type=float, default=1.5, help="farthest plane, metres")
+    demo.add_argument("--planes", type=int, default=None, help="number of depth planes "
+                      "(default: spaced by Δ)")
+    demo.set_defaults(func=cmd_demo)

@@ -39,3 +39,9 @@ def cmd_devices(args) -> int:
     print(f"default: {default.platform_index}:{default.device_index} ({default.reason}); "
           "choose another with --device P:D or PYOPENCL_CTX")
     return 0
+
+
+def add_parser(commands, common) -> None:
+    """The ``zpnlos devices`` subcommand."""
+    devices = commands.add_parser("devices", parents=[common], help="list OpenCL devices")
+    devices.set_defaults(func=cmd_devices)

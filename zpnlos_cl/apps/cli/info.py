@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from .common import input_path, load_capture, print_json
+from .common import add_read_options, input_path, load_capture, print_json
 
 
 def cmd_info(args) -> int:
@@ -19,3 +19,13 @@ def cmd_info(args) -> int:
         for line in lines(info):
             print("  " + line)
     return 0
+
+
+def add_parser(commands, common) -> None:
+    """The ``zpnlos info`` subcommand."""
+    info = commands.add_parser("info", parents=[common], help="what a capture file holds: "
+                               "format, confocal, lasers, wall, bins, device paths")
+    info.add_argument("capture", help="capture file: tal or Z-NLOS HDF5, Liu et al. or Stanford "
+                      "f-k MATLAB (detected by content)")
+    add_read_options(info)
+    info.set_defaults(func=cmd_info)

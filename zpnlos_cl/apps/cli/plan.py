@@ -4,23 +4,27 @@
 from __future__ import annotations
 
 from ...errors import OptionError, ZpnlosError
-from .common import EXIT_USAGE, human_bytes, input_path, load_capture, print_json
-from .reconstructing import command_depths, reconstruct_options
+from .common import (
+    EXIT_USAGE,
+    add_cleanup_options,
+    add_read_options,
+    human_bytes,
+    input_path,
+    load_capture,
+    print_json,
+)
+from .reconstructing import add_arguments, command_setup
 
 
 def cmd_plan(args) -> int:
     """Without reconstructing: every lens × storage that fits the budget, its predicted device
     bytes, bank bytes and relative time (FFT passes), and the plan it would pick."""
-    from ...budget import parse_size
     from ...physics import storage as storages
     from ...physics.lenses import LENS_NAMES, Lens
-    from ...pipeline.setup import setup
 
     _, capture = load_capture(args, input_path(args.capture))
-    options = reconstruct_options(args)
-    budget = options.pop("memory_budget")
-    chosen = setup(capture, args.lens, storage=args.storage, depths=command_depths(capture, args),
-                   **options)
+    chosen = command_setup(capture, args)
+    budget = chosen.options.memory_budget
     lenses = [chosen.lens] + [Lens(name) for name in LENS_NAMES if name != chosen.lens.name]
     rows = [plan_row(chosen, lens, mode, budget) for lens in lenses
             for mode in storages.storages_for(lens)]
@@ -31,7 +35,7 @@ def cmd_plan(args) -> int:
     mine = [r for r in fitting if r["lens"] == chosen.lens.label]
     pick = min(mine, key=lambda r: (r["passes"], r["device_bytes"])) if mine else None
     report = {"device": chosen.engine.device_name,
-              "budget_bytes": None if budget is None else parse_size(budget),
+              "budget_bytes": budget,
               "planes": len(chosen.grid.z), "frequencies": len(chosen.frequencies),
               "confocal": bool(getattr(chosen.capture, "confocal", False)),
               "lasers": len(getattr(chosen.capture, "captures", [None])),
@@ -78,3 +82,14 @@ def plan_row(chosen, lens, mode: str, budget) -> dict:
         return row | {"reason": str(error)}
     return row | {"fits": True, "device_bytes": plan.total, "batch": plan.batch,
                   "group": plan.group, "passes": plan.passes}
+
+
+def add_parser(commands, common) -> None:
+    """The ``zpnlos plan`` subcommand."""
+    plan = commands.add_parser("plan", parents=[common], help="what fits a memory budget: "
+                               "every lens x storage, its device bytes and relative time")
+    plan.add_argument("capture", help="capture file (any format zpnlos info reads)")
+    add_arguments(plan)
+    add_read_options(plan)
+    add_cleanup_options(plan)
+    plan.set_defaults(func=cmd_plan)

@@ -83,3 +83,14 @@ def cmd_synth(args) -> int:
         print(f"wrote {out}: {args.scene}, {args.wall_points}² wall, {lit}, {capture.n_bins} "
               f"bins of {capture.delta_t * 1000:.2f} mm, {summary['seconds']:.1f} s")
     return 0
+
+
+def add_parser(commands, common) -> None:
+    """The ``zpnlos synth`` subcommand."""
+    synth = commands.add_parser("synth", parents=[common], help="render a scene to a capture")
+    synth.add_argument("scene", help="R, nlos, cube, chair, point or mesh:FILE.obj")
+    synth.add_argument("-o", "--out", required=True, help="capture file (.h5)")
+    synth.add_argument("--backend", default="opencl", choices=("opencl", "numpy"))
+    add_render_options(synth)
+    add_illumination_options(synth)
+    synth.set_defaults(func=cmd_synth)

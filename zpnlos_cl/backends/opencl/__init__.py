@@ -13,9 +13,10 @@ snippets).
 
 from __future__ import annotations
 
+from ...budget import Plan, choose
 from ...capture.model import laser_points
 from ...physics.geometry import next_power_of_two, next_smooth
-from ...budget import Plan, choose
+from .. import Model
 from .fft import check_fft
 from .fft.vkfft import require_vkfft
 from .memory import Allocator, default_batch_bytes, plans
@@ -60,7 +61,7 @@ class OpenCLBackend:
         return next_smooth(n) if self.fft == "vkfft" else next_power_of_two(n)
 
     def plan(self, capture, lens, storage_mode, geometry, frequencies, grid,
-             budget: int | None = None, batch_bytes: int | None = None) -> Plan:
+             budget: int | None = None, batch_bytes: int | None = None, options=None) -> Plan:
         """The fastest plan within ``budget`` (bytes; None: the device's memory) and the
         device's limits, before anything is allocated; ``batch_bytes`` caps a batch's frames
         (default: what suits the device, see :func:`~.memory.default_batch_bytes`)."""
@@ -69,9 +70,8 @@ class OpenCLBackend:
                            max(1, largest), fft=self.fft)
         plan = choose(candidates, budget, self.device.global_memory, self.device.max_allocation,
                       self.device.name, f"the {lens.label} {storage_mode} reconstruction")
-        plan.settings = dict(lens=lens, storage=storage_mode, geometry=geometry,
-                             frequencies=frequencies, grid=grid, lasers=laser_points(capture),
-                             fft=self.fft)
+        plan.model = Model(lens, storage_mode, geometry, frequencies, grid,
+                           laser_points(capture), self.fft, options)
         return plan
 
     def propagator(self, plan: Plan) -> OpenCLPropagator:

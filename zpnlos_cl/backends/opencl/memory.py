@@ -16,13 +16,13 @@ import weakref
 
 import numpy as np
 
+from ...budget import Plan
 from ...capture.model import laser_points
 from ...physics import storage
 from ...physics.geometry import PlaneGeometry, plane_batches
 from ...physics.lenses import Lens
 from ...physics.phasor_field import CHUNK_BYTES, Frequencies
 from ...volume.grid import VolumeGrid
-from ...budget import Plan
 
 COMPLEX64 = 8
 FLOAT32 = 4
@@ -175,6 +175,11 @@ class Allocator:
         self.thread = thread
         self.live = 0
         self.peak = 0
+
+    def use_thread(self, thread) -> None:
+        """Allocate on ``thread`` from now on and count its FFT temporaries (the thread the
+        reconstruction's computations were compiled on: :mod:`.cache`)."""
+        self.thread = thread
 
     def empty(self, shape, dtype):
         return self._count(self.thread.array(shape, np.dtype(dtype)))

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...budget import Plan
 from ...capture.model import laser_captures
 from ...physics.phasor_field import Frequencies, dft_table, read_bins, sensor_phase, time_chunks
 from ...physics.sampling import resample_field
-from ...budget import Plan
 from .memory import Allocator
 
 
@@ -30,7 +30,7 @@ def phasor_field(device, allocator: Allocator, capture, frequencies: Frequencies
     the propagation's) and sent back."""
     import pyopencl as cl
 
-    shape = tuple(plan.settings["geometry"].wall_shape)
+    shape = tuple(plan.model.geometry.wall_shape)
     captures = laser_captures(capture)
     nf = len(frequencies)
     count = nf * len(captures)

@@ -22,13 +22,14 @@ import time
 
 import numpy as np
 
+from ...budget import Plan
 from ...errors import DeviceError
 from ...physics import storage
 from ...physics.geometry import plane_batches
 from ...physics.phasor_field import pulse_carriers
 from .. import PropagationReport
-from ...budget import Plan
 from . import banks
+from .cache import Compiled, cache_of
 from .device import Device, first_build_error
 from .fft import compile_computations
 from .fft.graph import Layout
@@ -39,11 +40,11 @@ class OpenCLPropagator:
     """Propagation of phasor fields to depth planes on one OpenCL device, as ``plan`` says."""
 
     def __init__(self, device: Device, allocator: Allocator, plan: Plan):
-        settings = plan.settings
+        model = plan.model
         self.device, self.allocator, self.plan = device, allocator, plan
-        self.lens, self.storage = settings["lens"], settings["storage"]
-        self.geometry, self.frequencies = settings["geometry"], settings["frequencies"]
-        self.grid, self.lasers = settings["grid"], settings["lasers"]
+        self.lens, self.storage = model.lens, model.storage
+        self.geometry, self.frequencies = model.geometry, model.frequencies
+        self.grid, self.lasers = model.grid, model.lasers
         storage.check_storage(self.storage, self.lens)
         paired = pairs_planes(self.lens, self.geometry)
         self.batch, self.batches = plane_batches(len(self.grid.z), plan.batch,
@@ -59,26 +60,36 @@ class OpenCLPropagator:
                              paired=paired)
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total)
-        start = time.perf_counter()
-        self.computations = self._compile()
+        key = (self.lens, self.storage, self.geometry, self.layout, model.fft)
+        cache = cache_of(device)
+        misses = cache.misses
+        compiled = cache.get(key, self._compile, exclusive=plan.budget is not None)
+        self.compiled = compiled  # held: the entry lives as long as this propagator
+        self.computations = compiled.computations
+        allocator.use_thread(compiled.thread)
         allocator.pack_temporaries()
-        self.report.compile_s = time.perf_counter() - start
+        self.report.compile_s = compiled.compile_s if cache.misses > misses else 0.0
         self.program = device.program("accumulate")
         self.zs = allocator.to_device(self.grid.z.astype(np.float32))
         self.bank = None
 
-    def _compile(self):
-        """Compile the computations; a build failure names the device and its first error."""
+    def _compile(self) -> Compiled:
+        """Compile the computations on a reikna thread of their own; a build failure names
+        the device and its first error."""
         import pyopencl as cl
+        from reikna.cluda import ocl_api
 
+        start = time.perf_counter()
+        thread = ocl_api().Thread(self.device.queue)
         try:
-            return compile_computations(self.allocator.thread, self.lens, self.storage,
-                                        self.geometry, self.layout, self.plan.settings["fft"],
-                                        queue=self.device.queue)
+            computations = compile_computations(thread, self.lens, self.storage, self.geometry,
+                                                self.layout, self.plan.model.fft,
+                                                queue=self.device.queue)
         except cl.Error as error:
             raise DeviceError(f"OpenCL build of the {self.lens.label} {self.storage} pipeline "
                               f"failed on {self.device.name}: {first_build_error(str(error))}"
                               ) from error
+        return Compiled(thread, computations, time.perf_counter() - start)
 
     # -- generation ---------------------------------------------------------------------------
     def generate(self) -> None:

@@ -1,0 +1,174 @@
+"""Set up once, reconstruct many (zpnlos_cl.Reconstructor): a Reconstructor set up from a
+capture's geometry alone gives every capture of that geometry the volume a one-shot
+reconstruct() gives, compiles and makes its bank once, refuses another geometry in one line,
+and streams captures in order."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from zpnlos_cl import (CaptureError, CaptureGeometry, DeviceError, OptionError, Options,
+                       Reconstructor, point_capture, reconstruct)
+from zpnlos_cl.backends.opencl.cache import cache_of
+
+BINS = 96  # one time window for every scene, so that they share a geometry
+DEPTHS = dict(z_min=0.3, z_max=0.7, planes=6)
+
+
+def scene(k: int, **kwargs):
+    """Capture k of a sequence: one point reflector that moves from capture to capture."""
+    point = (-0.2 + 0.07 * k, 0.1 - 0.05 * k, 0.4 + 0.04 * k)
+    return point_capture([point], wall_points=kwargs.pop("wall_points", 16), n_bins=BINS,
+                         **kwargs)
+
+
+def peak(volume):
+    return np.unravel_index(np.argmax(volume), volume.shape)
+
+
+@pytest.mark.parametrize("lens, storage, cycles", [("bzp", "fly", 0), ("bzp", "spectral", 0),
+                                                   ("pzp", "spatial", 0), ("rsd", "asm", 4)])
+def test_every_capture_of_the_geometry_gets_the_one_shot_volume(device, lens, storage, cycles):
+    captures = [scene(k) for k in range(3)]
+    rec = Reconstructor(captures[0].geometry, lens, storage=storage, cycles=cycles,
+                        device=device, **DEPTHS)
+    got = list(rec.stream(captures))
+    assert len(got) == 3
+    for capture, recon in zip(captures, got):
+        alone = reconstruct(capture, lens, storage=storage, cycles=cycles, device=device,
+                            **DEPTHS)
+        assert recon.volume.shape == alone.volume.shape
+        assert np.max(np.abs(recon.volume - alone.volume)) <= 1e-5 * np.max(alone.volume)
+    assert len({peak(r.volume) for r in got}) == 3  # three scenes, three focal spots
+
+
+def test_the_bank_is_made_once_and_compiling_is_paid_once(device):
+    captures = [scene(k) for k in range(3)]
+    rec = Reconstructor(captures[0], "bzp", storage="spectral", device=device, **DEPTHS)
+    first, second, third = (rec(c) for c in captures)
+    assert first.timings["generation"] > 0 and first.bank_bytes > 0
+    assert second.timings["generation"] == 0 and third.timings["generation"] == 0
+    assert second.bank_bytes == first.bank_bytes  # the same bank, still on the device
+    assert second.timings["compile"] == 0 and second.timings["setup"] == 0
+    assert first.timings["setup"] > 0  # the first carries the set-up, the others do not
+    assert all(r.timings["total"] >= sum(v for k, v in r.timings.items() if k != "total")
+               for r in (first, second))
+
+
+def test_a_second_reconstructor_of_the_same_sizes_compiles_nothing(device):
+    capture = scene(0)
+    options = Options.build("szp", storage="fly", **DEPTHS)
+    Reconstructor(capture, options=options, device=device)
+    cache = cache_of(device)
+    hits = cache.hits
+    again = Reconstructor(capture, options=options, device=device)
+    assert cache.hits == hits + 1 and again.setup_timings["compile"] == 0
+    other = Reconstructor(capture, options=options.replace(planes=7), device=device)
+    assert other.setup_timings["compile"] > 0  # other sizes: compiled for them
+
+
+def test_the_geometry_alone_sets_it_up_and_h_is_not_read(device):
+    capture = scene(1)
+
+    class Untouchable:
+        shape, dtype, ndim = capture.H.shape, np.float32, 3
+
+        def __getitem__(self, key):
+            raise AssertionError("the set-up read H")
+
+    blind = dataclasses.replace(capture, H=Untouchable())
+    rec = Reconstructor(blind, "bzp", device=device, **DEPTHS)
+    geometry = CaptureGeometry(capture.sensor_x, capture.sensor_y, capture.laser,
+                               capture.delta_t, capture.n_bins)
+    same = Reconstructor(geometry, "bzp", device=device, **DEPTHS)
+    assert np.array_equal(rec(capture).volume, same(capture).volume)
+    assert rec(capture).depth_source == "given"
+
+
+def test_default_depths_are_the_time_windows_reach_for_every_capture(device):
+    captures = [scene(k) for k in range(2)]
+    rec = Reconstructor(captures[0].geometry, "bzp", device=device)
+    a, b = rec(captures[0]), rec(captures[1])
+    assert a.depth_source == "window" and np.array_equal(a.z, b.z)
+    # the window's reach: a path of t_end reaches t_end / 2 at most
+    assert a.z[-1] == pytest.approx(captures[0].t_end / 2)
+
+
+@pytest.mark.parametrize("change, words", [
+    (dict(wall_points=8), "its wall is 8x8 points, not 16x16"),
+    (dict(laser=(0.1, 0.0)), "its laser is at"),
+    (dict(confocal=True), "it is confocal, not one laser"),
+])
+def test_a_capture_of_another_geometry_is_refused_naming_the_difference(device, change, words):
+    rec = Reconstructor(scene(0).geometry, "bzp", device=device, **DEPTHS)
+    with pytest.raises(CaptureError, match=words) as refused:
+        rec(scene(1, **change))
+    assert "\n" not in str(refused.value) and "build a Reconstructor for it" in str(refused.value)
+
+
+def test_other_bins_are_another_geometry(device):
+    rec = Reconstructor(scene(0), "bzp", device=device, **DEPTHS)
+    longer = point_capture([(0.0, 0.0, 0.5)], wall_points=16, n_bins=BINS + 8)
+    with pytest.raises(CaptureError, match=f"it has {BINS + 8} time bins, not {BINS}"):
+        rec(longer)
+
+
+def test_z_auto_and_use_after_close_are_refused_in_one_line(device):
+    with pytest.raises(OptionError, match="z_auto reads the depth range from one capture's H"):
+        Reconstructor(scene(0), "bzp", z_auto=True, device=device)
+    rec = Reconstructor(scene(0), "bzp", device=device, **DEPTHS)
+    rec.close()
+    with pytest.raises(DeviceError, match="was closed"):
+        rec(scene(0))
+    with pytest.raises(OptionError, match="as an Options object or as keywords, not both"):
+        Reconstructor(scene(0), options=Options(), planes=3)
+
+
+def test_an_out_array_of_another_shape_is_refused(device):
+    rec = Reconstructor(scene(0), "bzp", device=device, **DEPTHS)
+    with pytest.raises(OptionError, match="the output array has shape"):
+        rec(scene(0), out=np.zeros((2, 2, 2), np.float32))
+    out = np.zeros(rec.shape, np.float32)
+    assert rec(scene(0), out=out).volume is out
+
+
+def test_a_stream_takes_a_generator_in_order_and_passes_its_error_on(device):
+    rec = Reconstructor(scene(0), "bzp", device=device, **DEPTHS)
+    expected = [peak(rec(scene(k)).volume) for k in range(3)]
+
+    def feed():
+        for k in range(3):
+            yield scene(k)
+        raise CaptureError("the acquisition stopped")
+
+    got = []
+    with pytest.raises(CaptureError, match="the acquisition stopped"):
+        for recon in rec.stream(feed()):
+            got.append(peak(recon.volume))
+    assert got == expected
+
+
+@pytest.mark.parametrize("kind", ["confocal", "two lasers"])
+def test_confocal_and_multi_laser_set_ups_serve_their_captures(device, kind):
+    light = dict(confocal=True) if kind == "confocal" else dict(lasers=[(-0.3, 0.0), (0.3, 0.0)])
+    captures = [scene(k, **light) for k in range(2)]
+    rec = Reconstructor(captures[1].geometry if kind == "confocal" else captures[1], "rsd",
+                        device=device, **DEPTHS)
+    for capture in captures:
+        alone = reconstruct(capture, "rsd", device=device, **DEPTHS).volume
+        got = rec(capture).volume
+        assert np.max(np.abs(got - alone)) <= 1e-5 * np.max(alone)
+
+
+def test_a_budget_plans_for_the_bank_that_stays(device):
+    capture = scene(0)
+    whole = Reconstructor(capture, "rsd", storage="spectral", device=device, **DEPTHS)
+    bank = whole.plan.buffers["spectral bank"]
+    with pytest.raises(OptionError, match="cannot fit a memory budget"):
+        Reconstructor(capture, "rsd", storage="spectral", memory_budget=bank // 2,
+                      device=device, **DEPTHS)
+    fits = Reconstructor(capture, "rsd", storage="spectral", memory_budget=whole.plan.total,
+                         device=device, **DEPTHS)
+    recon = fits(capture)
+    assert recon.allocated_bytes <= whole.plan.total and recon.bank_bytes == bank

@@ -1,0 +1,219 @@
+"""Set up once, reconstruct many: :class:`Reconstructor`.
+
+A lens kernel depends on the imaging set-up, not on the hidden scene (the paper's premise), so
+everything that depends on the set-up alone is done once, from a capture's *geometry* (its wall
+axes, laser point(s) or confocal, bins and device paths; H is not read): the depths (given, or
+the time window's reach), the propagation lattice, the frequencies, the plan within the memory
+budget, the compiled computations (cached per device, :mod:`zpnlos_cl.backends.opencl.cache`)
+and, for ``spatial`` and ``spectral`` storage, the kernel bank, which stays on the device.
+Each call then does only a capture's own work: its phasor field (one pass over H) and the
+propagation.
+
+>>> rec = Reconstructor(first_capture, "bzp", storage="spectral", z_min=0.5, z_max=1.5)
+>>> for recon in rec.stream(captures):          # the next capture read while this one runs
+...     print(recon.timings["total"])
+
+A capture of another geometry is refused in one line naming the first difference
+(:func:`~zpnlos_cl.capture.model.geometry_difference`). :func:`~zpnlos_cl.reconstruct` is a
+Reconstructor used once (it may also take the depths from that capture's own signal).
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+
+import numpy as np
+
+from ..capture.lazy import hold_bins
+from ..capture.model import geometry_difference, geometry_of, laser_points
+from ..errors import CaptureError, DeviceError, OptionError, first_line
+from ..physics.lenses import Lens
+from .options import Options
+from .result import Reconstruction
+from .setup import Setup, build_options, choose_laser, prepare
+
+PREFETCH_BYTES = 1 << 30  # the next capture's bins are read ahead while they fit in this
+
+
+class Reconstructor:
+    """Reconstructions of every capture of one geometry, set up once.
+
+    Args:
+        source: a capture or a :class:`~zpnlos_cl.capture.model.CaptureGeometry` (H is not
+            read): the geometry every capture given later must have.
+        lens: lens name or :class:`~zpnlos_cl.physics.lenses.Lens`.
+        device: OpenCL device spec or :class:`~zpnlos_cl.backends.opencl.device.Device`.
+        options: an :class:`~zpnlos_cl.pipeline.options.Options`, or the same options as
+            keywords (those of :func:`~zpnlos_cl.reconstruct`). ``z_auto`` is refused: it reads
+            one capture's H.
+
+    Attributes:
+        setup: what is modelled (:class:`~zpnlos_cl.pipeline.setup.Setup`).
+        plan: the backend's plan (the resident bank counted in its budget).
+        setup_timings: seconds of the set-up: ``compile``, ``generation`` (the bank) and
+            ``setup`` (the rest: depths, frequencies, plan, opening the backend).
+    """
+
+    def __init__(self, source, lens: str | Lens = "bzp", *, device=None,
+                 options: Options | None = None, **kwargs):
+        start = time.perf_counter()
+        options = build_options(lens, options, kwargs)
+        self._begin(prepare(geometry_of(source), options, device=device), start)
+
+    @classmethod
+    def from_setup(cls, setup: Setup, started: float | None = None) -> "Reconstructor":
+        """A Reconstructor on an existing :class:`~zpnlos_cl.pipeline.setup.Setup` (``started``:
+        when its set-up began, for the first reconstruction's timings)."""
+        reconstructor = cls.__new__(cls)
+        reconstructor._begin(setup, time.perf_counter() if started is None else started)
+        return reconstructor
+
+    def _begin(self, setup: Setup, started: float) -> None:
+        self.setup = setup
+        self.options = setup.options
+        self.plan = setup.plan()
+        self._propagator = setup.engine.propagator(self.plan)  # compiles (cached per device)
+        self._propagator.generate()  # the bank, kept on the device
+        report = self._propagator.report
+        whole = time.perf_counter() - started
+        self.setup_timings = {"compile": report.compile_s, "generation": report.generation_s,
+                              "setup": whole - report.compile_s - report.generation_s}
+        self._reported = False
+        self._closed = False
+
+    # -- properties ------------------------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """``[z, y, x]`` shape of every volume it makes."""
+        return self.setup.grid.shape
+
+    @property
+    def grid(self):
+        """The voxels (metres)."""
+        return self.setup.grid
+
+    # -- reconstructing ----------------------------------------------------------------------------
+    def __call__(self, capture, out=None, progress=None) -> Reconstruction:
+        """The reconstruction of ``capture`` (of this set-up's geometry): its phasor field and
+        the propagation. ``out``: where the planes go as their batches finish (an array or HDF5
+        dataset of :attr:`shape`; default a new array); ``progress``: a callable receiving the
+        planes finished at each step."""
+        self.check(capture, out)
+        start = time.perf_counter()
+        engine, plan = self.setup.engine, self.plan
+        try:
+            fields = engine.phasor_field(choose_laser(capture, self.options.laser),
+                                         self.setup.frequencies, plan)
+            phasor_s = time.perf_counter() - start
+            volume = self._propagator.propagate(fields, progress=progress, out=out)
+        except Exception as error:  # the device failing mid-run is the device's error
+            if is_device_error(error):
+                raise DeviceError(f"the OpenCL device {engine.device_name} failed: "
+                                  f"{first_line(error)}; check the device, then build a new "
+                                  "Reconstructor") from error
+            raise
+        total = time.perf_counter() - start
+        timings = {"compile": 0.0, "generation": 0.0, "setup": 0.0, "phasor_field": phasor_s,
+                   "propagation": self._propagator.report.propagation_s}
+        if not self._reported:  # the first reconstruction carries the set-up's costs
+            timings |= self.setup_timings
+            total += sum(self.setup_timings.values())
+            self._reported = True
+        timings["total"] = total
+        return self._result(volume, timings, capture)
+
+    def stream(self, captures, outs=None, progress=None):
+        """Reconstructions of ``captures`` (any iterable of captures of this geometry, e.g. a
+        generator fed by an acquisition), in order, each as soon as it is there: a reader
+        thread takes the next capture from ``captures`` and reads its bins from its file (when
+        they fit PREFETCH_BYTES) while this one propagates. ``outs``: an iterable of ``out``
+        targets, one per capture (default new arrays)."""
+        outs = iter(outs) if outs is not None else None
+        needed = self.setup.frequencies.bins
+        ready: queue.Queue = queue.Queue(maxsize=1)  # one capture read ahead at most
+        stop = threading.Event()
+
+        def read_ahead():
+            try:
+                for capture in captures:
+                    item = ("capture", hold_bins(capture, needed, PREFETCH_BYTES))
+                    while not stop.is_set():
+                        try:
+                            ready.put(item, timeout=0.1)
+                            break
+                        except queue.Full:
+                            continue
+                    if stop.is_set():
+                        return
+                ready.put(("end", None))
+            except BaseException as error:  # handed to the consumer, raised there
+                ready.put(("error", error))
+
+        reader = threading.Thread(target=read_ahead, name="zpnlos-read-ahead", daemon=True)
+        reader.start()
+        try:
+            while True:
+                kind, item = ready.get()
+                if kind == "end":
+                    return
+                if kind == "error":
+                    raise item
+                yield self(item, out=next(outs) if outs is not None else None,
+                           progress=progress)
+        finally:
+            stop.set()
+
+    def check(self, capture, out=None) -> None:
+        """Refuse, in one line, a capture of another geometry than this set-up's, an ``out`` of
+        another shape, or use after :meth:`close`."""
+        if self._closed:
+            raise DeviceError("this Reconstructor was closed (its device memory is released); "
+                              "build a new one")
+        difference = geometry_difference(self.setup.origin, capture)
+        if difference is not None:
+            raise CaptureError(f"the capture's geometry is not the one this Reconstructor was set "
+                               f"up for: {difference}; build a Reconstructor for it")
+        if out is not None and tuple(getattr(out, "shape", ())) != self.shape:
+            raise OptionError(f"the output array has shape {getattr(out, 'shape', None)} but the "
+                              f"volume is {self.shape}; give an array of the volume's shape")
+
+    def close(self) -> None:
+        """Release the bank and the device buffers (a later call is refused)."""
+        self._propagator = None
+        self._closed = True
+
+    def __enter__(self) -> "Reconstructor":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- the result --------------------------------------------------------------------------------
+    def _result(self, volume, timings: dict, capture) -> Reconstruction:
+        setup, report = self.setup, self._propagator.report
+        freqs, grid, chosen = setup.frequencies, setup.grid, setup.capture
+        points = laser_points(chosen)
+        return Reconstruction(
+            volume=volume, x=grid.x, y=grid.y, z=grid.z, lens=setup.lens, storage=setup.storage,
+            backend=self.options.backend, device=setup.engine.device_name,
+            wavelength_m=freqs.wavelength_m, cycles=float(self.options.cycles),
+            frequencies=freqs.values, frequency_mode=freqs.mode, frequency_step=freqs.step,
+            summed_bins=freqs.bins if freqs.bins is not None else (0, chosen.n_bins),
+            depth_source=setup.depth_source, timings=timings, bank_bytes=report.bank_bytes,
+            planned_bytes=report.planned_bytes, allocated_bytes=report.allocated_bytes,
+            fft_shape=report.fft_shape, batch=report.batch, group=self.plan.group,
+            fft=setup.engine.fft, sampling=setup.sampling.mode, spacing=setup.geometry.spacing,
+            field_shape=setup.geometry.wall_shape, confocal=bool(chosen.confocal),
+            lasers=np.zeros((0, 3)) if points is None else points, laser=self.options.laser,
+            options=self.options)
+
+
+def is_device_error(error: Exception) -> bool:
+    """Whether ``error`` came from the OpenCL runtime (pyopencl's errors)."""
+    try:
+        import pyopencl as cl
+    except ImportError:
+        return False
+    return isinstance(error, cl.Error)
