@@ -310,3 +310,114 @@ def test_reconstruct_z_auto_takes_the_depths_from_the_signal(tmp_path):
     assert runs[False]["depth_source"] == "signal" and runs[True]["depth_source"] == "z_auto"
     assert runs[True]["z_range_m"][1] < runs[False]["z_range_m"][1]
     assert runs[True]["shape"][0] < runs[False]["shape"][0]
+
+
+# --- bad capture files: one line, exit 2, no output file ---------------------------------------
+
+def _bad_inputs():
+    """(name, make(folder) -> (capture path, extra flags), words) for each kind of bad file."""
+    import h5py
+    import scipy.io
+
+    from zpnlos_cl import point_capture, write_capture
+
+    def tal(folder, nan=False, truncate=False):
+        path = write_capture(folder / "c.h5", point_capture([(0.05, 0.0, 0.3)], wall_points=8,
+                                                            n_bins=400))
+        if nan:
+            with h5py.File(path, "r+") as f:
+                f["H"][7, 3, 2] = np.nan
+        if truncate:
+            path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+        return path, []
+
+    def mat(folder, variables, *flags, name="c.mat", tof=None):
+        scipy.io.savemat(folder / name, variables)
+        if tof is not None:
+            scipy.io.savemat(folder / "tof.mat", {"tofgrid": tof})
+            flags = flags + ("--tof", folder / "tof.mat")
+        return folder / name, list(flags)
+
+    fk = ("--wall-size", "2", "--bin-width", "32ps")
+    inf_meas = np.ones((4, 4, 16))
+    inf_meas[1, 2, 3] = np.inf
+    rect = {"rect_data": np.ones((6, 5, 16)), "sampling_spacing": 0.1, "ts": 4e-11}
+
+    def truncated_mat(folder):
+        path, flags = mat(folder, {"meas": np.random.default_rng(0).random((8, 8, 64))}, *fk,
+                          "--rectified")
+        path.write_bytes(path.read_bytes()[:300])
+        return path, flags
+
+    def garbage(folder):
+        (folder / "g.mat").write_bytes(b"MATLAB 5.0 MAT-file" + bytes(range(256)) * 4)
+        return folder / "g.mat", []
+
+    def sequence(folder):
+        return mat(folder, {"meas": np.ones((3, 4, 4, 16))}, *fk, "--rectified")
+
+    return [
+        ("truncated HDF5", lambda d: tal(d, truncate=True), ["truncated"]),
+        ("truncated MATLAB", truncated_mat, ["cannot read"]),
+        ("unreadable MATLAB", garbage, ["cannot read"]),
+        ("NaN in H", lambda d: tal(d, nan=True), ["NaN or inf"]),
+        ("Inf in H", lambda d: mat(d, {"meas": inf_meas}, *fk, "--rectified"), ["NaN or inf"]),
+        ("SPAD_index outside", lambda d: mat(d, rect | {"SPAD_index": [[7, 1]]}),
+         ["SPAD_index (7, 1) is outside the 6x5 grid", "1-based"]),
+        ("tof.mat of the wrong shape", lambda d: mat(d, {"meas": np.ones((4, 4, 16))}, *fk,
+                                                     tof=np.zeros((4, 3))),
+         ["tofgrid has shape (4, 3)"]),
+        ("width of 0", lambda d: mat(d, {"rect_data": np.ones((4, 4, 16)), "width": 0.0}),
+         ["width is 0"]),
+        ("f-k without tof", lambda d: mat(d, {"meas": np.ones((4, 4, 16))}, *fk),
+         ["--tof", "--rectified"]),
+        ("bin width in picoseconds", lambda d: mat(d, {"meas": np.ones((4, 4, 16))},
+                                                   "--wall-size", "2", "--bin-width", "32",
+                                                   "--rectified"), ["picoseconds"]),
+        ("a sequence without --frame", sequence, ["3 frames", "--frame K"]),
+    ]
+
+
+@pytest.mark.parametrize("name, make, words", _bad_inputs(), ids=[b[0] for b in _bad_inputs()])
+def test_bad_capture_files_exit_2_with_one_line_and_no_output(tmp_path, name, make, words):
+    inputs, work = tmp_path / "in", tmp_path / "work"
+    inputs.mkdir(), work.mkdir()
+    path, flags = make(inputs)
+    result = zpnlos("reconstruct", path, "-o", "out.h5", "--planes", "4", "--png", "out.png",
+                    "--quiet", *flags, cwd=work)
+    assert_user_error(result, *words)
+    assert os.listdir(work) == []
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root reads a file whatever its permissions")
+def test_an_unreadable_capture_file_is_one_line(capture_file, tmp_path):
+    path = tmp_path / "locked.h5"
+    path.write_bytes(capture_file.read_bytes())
+    path.chmod(0)
+    assert_user_error(zpnlos("info", path), "cannot read", "permissions")
+
+
+def test_info_names_the_conventions_and_a_frame_of_a_sequence_reconstructs(tmp_path):
+    import scipy.io
+
+    lct = tmp_path / "data_s.mat"
+    scipy.io.savemat(lct, {"rect_data": np.ones((8, 8, 700), np.uint16), "width": 0.35})
+    result = zpnlos("info", lct)
+    assert result.returncode == 0, result.stderr
+    assert "MAT_LCT" in result.stdout and "the release's 4 ps" in result.stdout
+    assert "axis order" in result.stdout and "pre-rectified" in result.stdout
+    assert "first 600 bins" in result.stderr  # the release's trim, named in a warning
+    seq = tmp_path / "meas_32.mat"
+    meas = np.zeros((3, 8, 8, 400))
+    meas[1, :, :, 150] = 1.0
+    scipy.io.savemat(seq, {"meas": meas})
+    flags = ["--wall-size", "2", "--bin-width", "32ps", "--rectified"]
+    info = json.loads(zpnlos("info", seq, *flags, "--json").stdout)
+    assert info["frames"] == 3 and info["format"] == "MAT_FK"
+    assert info["conventions"]["rectified"].startswith("yes: --rectified")
+    out = tmp_path / "f1.h5"
+    result = zpnlos("reconstruct", seq, "-o", out, "--frame", "1", "--planes", "4", "--quiet",
+                    *flags)
+    assert result.returncode == 0, result.stderr
+    assert_user_error(zpnlos("reconstruct", seq, "-o", tmp_path / "f9.h5", "--frame", "9",
+                             *flags), "frame 9 does not exist", "0 to 2")

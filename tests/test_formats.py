@@ -16,6 +16,7 @@ import h5py
 from zpnlos_cl import Capture, CaptureError, MultiLaserCapture, peak_position, reconstruct
 from zpnlos_cl.capture.model import wall_axis
 from zpnlos_cl.io.formats import open_capture, read_capture
+from upstream_files import fk_axes, fk_meas, fk_tofgrid
 
 C = 299_792_458.0
 POINTS = [(-0.12, 0.08, 0.42), (0.15, -0.1, 0.6)]
@@ -364,49 +365,6 @@ def test_liu_phasor_fields_swaps_laser_and_sensor_and_focuses(tmp_path, version)
     focuses_on_both_points(read.capture)
 
 
-@pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_liu_diffraction_grid_and_spad_point_focus(tmp_path, version):
-    nx, ny = N, N - 4
-    x, y = (np.arange(nx) - nx / 2) * DELTA, (np.arange(ny) - ny / 2) * DELTA
-    spad = (12, 7)
-    laser = (x[spad[0]], y[spad[1]], 0.0)
-    H = analytic_H(x, y, laser)
-    path = save(tmp_path / "d.mat", {"rect_data": H.transpose(1, 2, 0), "sampling_spacing": DELTA,
-                                     "ts": DT / C, "SPAD_index": np.array([spad])}, version)
-    read = open_capture(path)
-    assert read.format == "MAT_PHASOR_FIELD_DIFFRACTION"
-    same_capture(read.capture, H, x, y, laser)
-    focuses_on_both_points(read.capture)
-
-
-@pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_stanford_fk_needs_its_geometry_by_flag_and_applies_tofgrid(tmp_path, version):
-    x, y = axes(N, N)
-    H = analytic_H(x, y, None, n_bins=80)
-    bin_ps = DT / C * 1e12
-    rng = np.random.default_rng(3)
-    shifts = rng.integers(0, 6, size=(N, N))
-    tofgrid = (shifts + rng.uniform(0.05, 0.95, size=shifts.shape)) * bin_ps  # ps
-    meas = np.zeros((N, N, 90), np.float32)
-    for iy in range(N):
-        for ix in range(N):  # the calibrated path is inside each raw histogram
-            meas[iy, ix, shifts[iy, ix]:shifts[iy, ix] + 80] = H[:, iy, ix]
-    path = save(tmp_path / "fk.mat", {"meas": meas, "tofgrid": tofgrid}, version)
-    for given, missing in (({}, "--wall-size"), ({"wall_size": WALL}, "--bin-width")):
-        with pytest.raises(CaptureError, match=missing) as error:
-            read_capture(path, **given)
-        assert "\n" not in str(error.value)
-    read = open_capture(path, wall_size=WALL, bin_width=DT)
-    assert read.format == "MAT_FK" and read.capture.confocal
-    np.testing.assert_allclose(read.capture.sensor_x, x)
-    assert np.array_equal(np.asarray(read.capture.H)[:80], H)
-    assert np.array_equal(read.capture.H[70:75], H[70:75])  # a block read shifts the same way
-    # a separate tof.mat is used instead of the file's own
-    save(tmp_path / "tof.mat", {"tofgrid": np.zeros((N, N))}, version)
-    unshifted = read_capture(path, wall_size=WALL, bin_width=DT, tof=tmp_path / "tof.mat")
-    assert np.array_equal(np.asarray(unshifted.H), meas.transpose(2, 0, 1))
-
-
 def test_geometry_flags_are_refused_for_files_that_store_their_geometry(tmp_path):
     x, y = axes()
     path = write_tal(tmp_path / "a.hdf5", analytic_H(x, y, (0, 0, 0)).transpose(0, 2, 1),
@@ -552,10 +510,11 @@ def test_info_says_what_a_file_holds(tmp_path, capsys):
     fk = save(tmp_path / "fk.mat", {"meas": np.ones((4, 4, 8))}, "v5")
     assert main(["info", str(fk)]) == 2
     assert capsys.readouterr().err.count("\n") == 1  # one line, naming the flag
-    assert main(["info", str(fk), "--wall-size", "2", "--bin-width", "32ps", "--json"]) == 0
+    assert main(["info", str(fk), "--wall-size", "2", "--bin-width", "32ps", "--rectified",
+                 "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["confocal"] and info["lasers"] == 0
-    assert info["bin_width_ps"] == pytest.approx(32) and info["spacing_m"]["x"] == 0.5
+    assert info["bin_width_ps"] == pytest.approx(32) and info["spacing_m"]["x"] == pytest.approx(2 / 3)
 
 
 # --- confocal and multi-laser files reconstruct their points ------------------------------------
@@ -575,16 +534,12 @@ def confocal_files(tmp_path):
         files.append((f"Z-NLOS 5-D {'spatial' if reverse else 'channels'} first",
                       write_znlos(tmp_path / f"z{reverse}.hdf5", [devices_H], x, y, None,
                                   devices=DEVICES, reverse=reverse), {}))
-    xf, yf = axes(N, N)
-    square = analytic_H(xf, yf, None)
-    shifts = np.arange(N * N).reshape(N, N) % 5
-    meas = np.zeros((N, N, len(square) + 5), np.float32)
-    for iy in range(N):
-        for ix in range(N):
-            meas[iy, ix, shifts[iy, ix]:shifts[iy, ix] + len(square)] = square[:, iy, ix]
+    xf, yf = fk_axes(WALL, N + 1, N + 1)  # the f-k release's wall: N + 1 points, spacing Δ
+    shifts = np.arange((N + 1) ** 2).reshape(N + 1, N + 1) % 5
+    meas = fk_meas(analytic_H(xf, yf, None), shifts)
     for version in MAT_VERSIONS:
         files.append((f"f-k {version}", save(tmp_path / f"fk{version}.mat", {
-            "meas": meas, "tofgrid": (shifts + 0.5) * DT / C * 1e12}, version),
+            "meas": meas, "tofgrid": fk_tofgrid(shifts, DT)}, version),
             {"wall_size": WALL, "bin_width": DT}))
     return files
 

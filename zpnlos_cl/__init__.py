@@ -25,6 +25,7 @@ from .backends import BACKENDS
 from .budget import parse_size
 from .capture.cleanup import clean
 from .capture.model import Capture, MultiLaserCapture, wall_axis
+from .capture.sequence import CaptureSequence
 from .errors import CaptureError, DeviceError, OptionError, ZpnlosError, ZpnlosWarning
 from .io.formats import CaptureFile, open_capture, read_capture
 from .io.formats.tal import write_capture
@@ -44,6 +45,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BACKENDS", "BatchRow", "BatchSummary", "Capture", "CaptureError", "CaptureFile",
+    "CaptureSequence",
     "DeviceError", "KERNEL_STORAGES", "LENS_NAMES", "Lens", "MultiLaserCapture", "OptionError",
     "Reconstruction", "ReconstructionFile", "SCENE_NAMES", "STORAGES", "Scene", "VolumeGrid",
     "ZpnlosError", "ZpnlosWarning", "clean", "correlation", "depth_from_info", "depth_planes",

@@ -71,14 +71,21 @@ def print_json(data) -> None:
 
 
 def add_read_options(parser) -> None:
-    """The flags of formats that do not store their geometry (Stanford f-k / LCT)."""
-    group = parser.add_argument_group("geometry the file does not hold (Stanford f-k / LCT)")
+    """The flags of formats that do not store their geometry (Stanford f-k, the light-cone
+    transform release's bin width) and of files that hold a sequence of frames."""
+    group = parser.add_argument_group("what the file does not hold (Stanford f-k, LCT)")
     group.add_argument("--wall-size", type=float, default=None, metavar="METRES",
                        help="side of the square wall, metres (the f-k data: 2)")
     group.add_argument("--bin-width", default=None, metavar="WIDTH",
-                       help="bin width: a time (32ps) or metres of path (0.0096)")
+                       help="bin width: a time (32ps) or metres of path (0.0096); f-k files need "
+                            "it, LCT files default to the release's 4ps")
     group.add_argument("--tof", default=None, metavar="FILE",
-                       help="tof.mat with the per-point tofgrid calibration (picoseconds)")
+                       help="tof.mat with the per-point tofgrid calibration (picoseconds) that "
+                            "rectifies a raw f-k meas")
+    group.add_argument("--rectified", action="store_true",
+                       help="the f-k meas is already aligned (bin 0 is the wall): no --tof")
+    group.add_argument("--frame", type=int, default=None, metavar="K",
+                       help="frame K (0-based) of a file of frames (the f-k interactive meas)")
 
 
 def add_cleanup_options(parser) -> None:
@@ -92,18 +99,33 @@ def add_cleanup_options(parser) -> None:
                        help="subtract each wall point's level before its first return")
 
 
-def load_capture(args, path, cleanup: bool = True):
-    """The capture file ``path`` read with the command line's geometry flags (and clean-up
-    flags, when the command has them); returns ``(CaptureFile, capture)``."""
+def load_capture(args, path, cleanup: bool = True, sequence_ok: bool = False):
+    """The capture file ``path`` read with the command line's reading flags (and clean-up
+    flags, when the command has them); returns ``(CaptureFile, capture)``. A file of frames
+    gives frame ``--frame``, else the whole CaptureSequence when ``sequence_ok``, else a
+    one-line error asking for ``--frame``."""
     from ...capture.cleanup import clean
+    from ...capture.sequence import CaptureSequence
+    from ...errors import CaptureError
     from ...io.formats import open_capture
     from ...units import path_length
 
     bin_width = None if args.bin_width is None else path_length(args.bin_width, "--bin-width")
     tof = None if args.tof is None else input_path(args.tof)
-    read = open_capture(path, wall_size=args.wall_size, bin_width=bin_width, tof=tof)
+    read = open_capture(path, wall_size=args.wall_size, bin_width=bin_width, tof=tof,
+                        rectified=getattr(args, "rectified", False))
     capture = read.capture
-    if cleanup:
+    frame = getattr(args, "frame", None)
+    if isinstance(capture, CaptureSequence):
+        if frame is not None:
+            capture = capture.frame(frame)
+        elif not sequence_ok:
+            raise CaptureError(f"{path} holds {len(capture)} frames (a sequence of captures); "
+                               f"give --frame K (0 to {len(capture) - 1}) to use one")
+    elif frame is not None:
+        raise CaptureError(f"{path} holds one capture, not a sequence of frames; leave --frame "
+                           "out")
+    if cleanup and not isinstance(capture, CaptureSequence):
         t_range = None if args.t_range is None else [path_length(v, "--t-range")
                                                      for v in args.t_range]
         capture = clean(capture, t_range=t_range, remove_first_bounce=args.remove_first_bounce,

@@ -1,41 +1,50 @@
 """Capture readers, one module per format, each format told apart by the file's content (its
 header and its fields), never by its name or extension. Every reader gives the same objects: a
-:class:`~zpnlos_cl.capture.model.Capture` (single laser, or ``confocal=True``) or a
-:class:`~zpnlos_cl.capture.model.MultiLaserCapture`, positions moved into the wall frame
+:class:`~zpnlos_cl.capture.model.Capture` (single laser, or ``confocal=True``), a
+:class:`~zpnlos_cl.capture.model.MultiLaserCapture`, or for a file of frames a
+:class:`~zpnlos_cl.capture.sequence.CaptureSequence`; positions moved into the wall frame
 (``frame.py``), H left in the file and read a block of bins at a time.
 
 | format (name) | detected by | module |
 |---|---|---|
 | tal HDF5 (``HDF5_TAL``): T_Sx_Sy, T_Si, T_Lx_Ly_Sx_Sy, T_Li_Si, confocal | HDF5 with ``H`` | tal |
-| Z-NLOS HDF5 (``HDF5_ZNLOS``): confocal 5-D, 7-D, both axis orders | HDF5 with ``data`` | znlos |
-| Liu et al. (``MAT_PHASOR_FIELDS``) | MATLAB with struct ``dataset`` | liu |
-| Liu et al. (``MAT_PHASOR_FIELD_DIFFRACTION``) | MATLAB with ``rect_data`` | liu |
-| Stanford f-k / LCT (``MAT_FK``) | MATLAB with ``meas`` | stanford |
+| Z-NLOS HDF5 (``HDF5_ZNLOS``): 4-D to 7-D, ``data order``, either laser order | HDF5 with ``data`` | znlos |
+| Liu et al. 2019 (``MAT_PHASOR_FIELDS``) | MATLAB with struct ``dataset`` | liu |
+| Liu et al. 2020 (``MAT_PHASOR_FIELD_DIFFRACTION``) | MATLAB with ``rect_data`` and ``SPAD_index`` | liu |
+| light-cone transform release (``MAT_LCT``) | MATLAB with ``rect_data`` and ``width`` | lct |
+| f-k release (``MAT_FK``): 3-D meas, 4-D interactive sequences | MATLAB with ``meas`` | stanford |
 
-MATLAB files are v5 (``scipy.io``) or v7.3 (HDF5 behind a MATLAB header, ``h5py``).
+MATLAB files are v5 (``scipy.io``) or v7.3 (HDF5 behind a MATLAB header, ``h5py``). Each module
+names the upstream code whose reading it follows; every reading records the conventions it
+applied in ``scene_info["conventions"]`` (shown by ``zpnlos info``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ...capture.model import laser_captures
-from ...errors import CaptureError
+from ...errors import CaptureError, first_line
 
 FORMATS = ("HDF5_TAL", "HDF5_ZNLOS", "MAT_PHASOR_FIELDS", "MAT_PHASOR_FIELD_DIFFRACTION",
-           "MAT_FK")
-GEOMETRY_FLAGS = {"wall_size": "--wall-size", "bin_width": "--bin-width", "tof": "--tof"}
+           "MAT_LCT", "MAT_FK")
+READ_FLAGS = {"wall_size": "--wall-size", "bin_width": "--bin-width", "tof": "--tof",
+              "rectified": "--rectified"}
+TAKES = {"MAT_FK": ("wall_size", "bin_width", "tof", "rectified"), "MAT_LCT": ("bin_width",)}
 
 
 @dataclass
 class CaptureFile:
-    """What a file held: the capture, its format name and a detail (tal's H_format, the
-    Z-NLOS axis order, the MATLAB version)."""
+    """What a file held: the capture (a Capture, MultiLaserCapture or CaptureSequence), its
+    format name, a detail (tal's H_format, the Z-NLOS axis order, the MATLAB version) and the
+    conventions its reader applied (index base, axis order, rectified or not, the bin width's
+    source)."""
 
     capture: object
     format: str
     detail: str
+    conventions: dict = field(default_factory=dict)
 
 
 def _check_path(path) -> Path:
@@ -48,12 +57,14 @@ def _check_path(path) -> Path:
 
 
 def open_capture(path, *, wall_size: float | None = None, bin_width: float | None = None,
-                 tof=None) -> CaptureFile:
+                 tof=None, rectified: bool = False) -> CaptureFile:
     """Read any supported capture file (see the table above), found by its content.
 
-    ``wall_size`` (metres), ``bin_width`` (metres of path) and ``tof`` (a tof.mat with a
-    ``tofgrid``) are for formats that do not store the geometry (Stanford f-k / LCT); giving one
-    for a file that stores its own is refused. One-line CaptureError for anything malformed.
+    ``wall_size`` (metres), ``bin_width`` (metres of path), ``tof`` (the tof.mat holding a
+    ``tofgrid``) and ``rectified`` (the meas is already aligned: no tofgrid needed) are for the
+    Stanford f-k files, which do not store their geometry; ``bin_width`` also replaces the
+    light-cone transform release's 4 ps. Giving one to a file that stores its own is refused.
+    One-line CaptureError for anything malformed.
     """
     import h5py
 
@@ -62,54 +73,46 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
 
     path = _check_path(path)
     source = str(path)
-    given = {k: v for k, v in (("wall_size", wall_size), ("bin_width", bin_width), ("tof", tof))
-             if v is not None}
-    if matlab.is_matlab(path):
+    given = {k: v for k, v in (("wall_size", wall_size), ("bin_width", bin_width), ("tof", tof),
+                               ("rectified", rectified or None)) if v is not None}
+    try:
+        is_matlab, is_hdf5 = matlab.is_matlab(path), h5py.is_hdf5(path)
+    except OSError as error:
+        raise CaptureError(f"cannot read {path}: {first_line(error)}; check the file's "
+                           "permissions") from error
+    if is_matlab:
         fields, version, handle = matlab.load(path, source)
         try:
-            if "meas" in fields:
-                from .stanford import read_meas
-
-                tof_fields = None if tof is None else _tof_fields(tof)
-                capture = read_meas(fields, source, handle, wall_size=wall_size,
-                                    bin_width=bin_width, tof=tof_fields)
-                return CaptureFile(capture, "MAT_FK", f"MATLAB {version}")
-            _refuse_geometry(given, source)
-            if "dataset" in fields:
-                from .liu import read_phasor_fields
-
-                capture = read_phasor_fields(fields, source, handle)
-                return CaptureFile(capture, "MAT_PHASOR_FIELDS", f"MATLAB {version}")
-            if "rect_data" in fields:
-                from .liu import read_diffraction
-
-                capture = read_diffraction(fields, source, handle)
-                return CaptureFile(capture, "MAT_PHASOR_FIELD_DIFFRACTION", f"MATLAB {version}")
-            raise CaptureError(f"{source} is a MATLAB file with neither 'meas' (Stanford f-k / "
-                               "LCT), 'dataset' nor 'rect_data' (Liu et al.); it is not a "
-                               "capture zpnlos-cl knows")
+            name = _matlab_format(fields, source)
+            _refuse_flags(given, name, source)
+            reading = _read_matlab(name, fields, source, handle, wall_size=wall_size,
+                                   bin_width=bin_width, tof=tof, rectified=rectified)
+            return CaptureFile(reading.capture, name, f"MATLAB {version}", reading.conventions)
         except BaseException:
             if handle is not None:
                 handle.close()
             raise
-    if not h5py.is_hdf5(path):
+    if not is_hdf5:
         raise CaptureError(f"{path} is not an HDF5 file (nor a MATLAB file); give a tal or "
                            "Z-NLOS .hdf5 capture or a MATLAB .mat capture")
     f = open_hdf5(path)
     try:
-        _refuse_geometry(given, source)
         if "H" in f:
             from ..hdf5 import H_FORMATS, _enum
             from .tal import read_tal
 
+            _refuse_flags(given, "HDF5_TAL", source)
             detail = _enum(f, "H_format", H_FORMATS, source) or ""
-            return CaptureFile(read_tal(f, source), "HDF5_TAL", detail)
+            reading = read_tal(f, source)
+            return CaptureFile(reading.capture, "HDF5_TAL", detail, reading.conventions)
         if "data" in f:
             from .znlos import read_znlos
 
-            capture = read_znlos(f, source)
-            first = laser_captures(capture)[0]
-            return CaptureFile(capture, "HDF5_ZNLOS", first.scene_info.get("layout", ""))
+            _refuse_flags(given, "HDF5_ZNLOS", source)
+            reading = read_znlos(f, source)
+            first = laser_captures(reading.capture)[0]
+            return CaptureFile(reading.capture, "HDF5_ZNLOS", first.scene_info.get("layout", ""),
+                               reading.conventions)
         raise CaptureError(f"{source} is neither a tal capture (no 'H' dataset) nor a Z-NLOS "
                            "capture (no 'data' dataset)")
     except BaseException:
@@ -117,23 +120,69 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
         raise
 
 
+def _matlab_format(fields: dict, source: str) -> str:
+    """The format of a MATLAB file's variables."""
+    if "meas" in fields:
+        return "MAT_FK"
+    if "dataset" in fields:
+        return "MAT_PHASOR_FIELDS"
+    if "rect_data" in fields:
+        if "SPAD_index" in fields or "sampling_spacing" in fields:
+            return "MAT_PHASOR_FIELD_DIFFRACTION"
+        if "width" in fields:
+            return "MAT_LCT"
+        raise CaptureError(f"{source} holds rect_data but neither 'width' (the light-cone "
+                           "transform release) nor 'SPAD_index' and 'sampling_spacing' (Liu et "
+                           "al. 2020); the file is not a complete capture of either")
+    raise CaptureError(f"{source} is a MATLAB file with neither 'meas' (Stanford f-k), "
+                       "'rect_data' (light-cone transform release, Liu et al. 2020) nor "
+                       "'dataset' (Liu et al. 2019); it is not a capture zpnlos-cl knows")
+
+
+def _read_matlab(name: str, fields: dict, source: str, handle, **flags):
+    if name == "MAT_FK":
+        from .stanford import read_meas
+
+        tof = flags["tof"]
+        return read_meas(fields, source, handle, wall_size=flags["wall_size"],
+                         bin_width=flags["bin_width"],
+                         tof=None if tof is None else _tof_fields(tof),
+                         rectified=flags["rectified"])
+    if name == "MAT_LCT":
+        from .lct import read_lct
+
+        return read_lct(fields, source, handle, bin_width=flags["bin_width"])
+    from .liu import read_diffraction, read_phasor_fields
+
+    read = read_phasor_fields if name == "MAT_PHASOR_FIELDS" else read_diffraction
+    return read(fields, source, handle)
+
+
 def read_capture(path, **geometry):
     """The capture of any supported file (:func:`open_capture`'s ``capture``)."""
     return open_capture(path, **geometry).capture
 
 
-def _refuse_geometry(given: dict, source: str) -> None:
-    if given:
-        flags = ", ".join(GEOMETRY_FLAGS[k] for k in given)
-        raise CaptureError(f"{source} stores its own geometry; {flags} is only for Stanford f-k "
-                           "/ LCT files, leave it out")
+def _refuse_flags(given: dict, name: str, source: str) -> None:
+    """CaptureError for reading flags the format ``name`` does not take."""
+    wrong = [k for k in given if k not in TAKES.get(name, ())]
+    if wrong:
+        flags = ", ".join(READ_FLAGS[k] for k in wrong)
+        users = {"wall_size": "Stanford f-k", "tof": "Stanford f-k", "rectified": "Stanford f-k",
+                 "bin_width": "Stanford f-k and light-cone transform"}
+        raise CaptureError(f"{source} stores its own geometry; {flags} is only for "
+                           f"{users[wrong[0]]} files, leave it out")
 
 
 def _tof_fields(tof) -> dict:
     from . import matlab
 
     tof = _check_path(tof)
-    if not matlab.is_matlab(tof):
+    try:
+        readable = matlab.is_matlab(tof)
+    except OSError as error:
+        raise CaptureError(f"cannot read --tof {tof}: {first_line(error)}") from error
+    if not readable:
         raise CaptureError(f"--tof {tof} is not a MATLAB file; give the tof.mat holding tofgrid")
     fields, _, handle = matlab.load(tof, str(tof))
     try:

@@ -8,7 +8,10 @@ rigid transform here does that from the stored positions and normals alone:
 * the wall plane is fitted to the sensor points (a least-squares plane; points more than
   ``GRID_TOLERANCE`` off it are "not a plane" and refused);
 * its normal, pointing into the hidden scene, becomes +z: it is oriented along the stored wall
-  normals, else towards the devices (they look at the wall from the scene's side), else +z;
+  normals, else towards the devices (they look at the wall from the scene's side), else +z. A
+  reader whose devices are measured or rendered positions (``trust_devices``: Z-NLOS, Liu et
+  al.'s dataset) orients it towards the devices and the hidden volume instead, warns when the
+  stored normals point the other way, and refuses devices on both sides: never a mirrored scene;
 * the sensor lattice's first step (between the first two stored points) becomes +x or +y.
 
 A grid already on z = 0, facing +z and along x/y is left as it is (identity); a grid on another
@@ -18,11 +21,12 @@ Lengths are metres throughout.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import CaptureError
+from ...errors import CaptureError, ZpnlosWarning
 
 GRID_TOLERANCE = 1e-5  # metres: how far a sensor point may sit off its regular lattice / plane
 ANGLE_TOLERANCE = 1e-9  # radians: a lattice step this close to x or y is along it
@@ -67,12 +71,15 @@ def _rotation_about_z(angle: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def wall_frame(points, normals=None, toward=(), source: str = "") -> Frame:
+def wall_frame(points, normals=None, toward=(), source: str = "", trust_devices: bool = False,
+               scene=None) -> Frame:
     """The frame of the wall through ``points`` (stored order, (..., 3), metres).
 
     ``normals``: the stored wall normals (any shape (..., 3); zeros or None if unknown);
     ``toward``: device positions (None entries skipped), used to orient the normal when no
-    normals are stored. CaptureError when the points are not a plane.
+    normals are stored, or before the normals with ``trust_devices`` (then ``scene``, the hidden
+    volume's centre, must be on their side too). CaptureError when the points are not a plane
+    or the devices and the scene are on different sides.
     """
     P = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if len(P) < 4:
@@ -89,14 +96,7 @@ def wall_frame(points, normals=None, toward=(), source: str = "") -> Frame:
     if off > tolerance:
         raise CaptureError(f"{source}: the sensor grid is not a plane (a point lies {off:.3g} m "
                            "off the best-fitting plane); the relay wall must be planar")
-    mean_normal = None if normals is None else np.asarray(normals, np.float64).reshape(-1, 3).mean(0)
-    if mean_normal is not None and np.linalg.norm(mean_normal) > 1e-6:
-        side = float(np.dot(n, mean_normal))
-    else:
-        side = next((float(np.dot(n, np.asarray(d, np.float64).reshape(3) - centre))
-                     for d in toward if d is not None
-                     and abs(np.dot(n, np.asarray(d, np.float64).reshape(3) - centre)) > 1e-9), 1.0)
-    n = n if side >= 0 else -n
+    n = n if _side(n, centre, normals, toward, source, trust_devices, scene) >= 0 else -n
     rotation = _rotation_to_z(n)
     step = rotation @ (P[1] - P[0])
     angle = float(np.arctan2(step[1], step[0]))
@@ -106,6 +106,38 @@ def wall_frame(points, normals=None, toward=(), source: str = "") -> Frame:
     if np.array_equal(rotation, np.eye(3)):
         return Frame(np.eye(3), np.array([0.0, 0.0, -centre[2]]) + 0.0)
     return Frame(rotation, -(rotation @ centre))
+
+
+def _side(n, centre, normals, toward, source: str, trust_devices: bool, scene) -> float:
+    """+1 when the hidden scene is on the side of ``n``, −1 when it is on the other."""
+    mean_normal = None if normals is None else np.asarray(normals, np.float64).reshape(-1, 3).mean(0)
+    by_normals = None
+    if mean_normal is not None and np.linalg.norm(mean_normal) > 1e-6:
+        by_normals = float(np.sign(np.dot(n, mean_normal)))
+    heights = [float(np.dot(n, np.asarray(d, np.float64).reshape(3) - centre))
+               for d in toward if d is not None]
+    sides = [float(np.sign(h)) for h in heights if abs(h) > 1e-9]
+    if not trust_devices:
+        return by_normals if by_normals is not None else (sides[0] if sides else 1.0)
+    if scene is not None:
+        height = float(np.dot(n, np.asarray(scene, np.float64).reshape(3) - centre))
+        if abs(height) > 1e-9:
+            if sides and np.sign(height) != sides[0]:
+                raise CaptureError(f"{source}: the hidden volume and the devices lie on opposite "
+                                   "sides of the relay wall; the file does not say on which side "
+                                   "the hidden scene is")
+            sides.append(float(np.sign(height)))
+    if len(set(sides)) > 1:
+        raise CaptureError(f"{source}: the laser and sensor devices lie on opposite sides of the "
+                           "relay wall; the file does not say on which side the hidden scene is")
+    if not sides:
+        return by_normals if by_normals is not None else 1.0
+    if by_normals is not None and by_normals != sides[0]:
+        warnings.warn(f"{source}: the stored wall normals point away from the devices"
+                      + (" and the hidden volume" if scene is not None else "")
+                      + "; the devices' side is taken as the hidden scene's (the normals are not "
+                      "followed)", ZpnlosWarning, stacklevel=2)
+    return sides[0]
 
 
 def on_wall(points: np.ndarray, extent: float, what: str, source: str) -> np.ndarray:

@@ -1,11 +1,14 @@
 """What a capture file holds, as ``zpnlos info`` prints it (so a user can check a file before a
-long run): the format, confocal or not, the lasers, the wall, the bins, the device paths."""
+long run): the format, confocal or not, the lasers, the wall, the bins, the device paths, the
+frames of a sequence, and the conventions the reader applied (index base, axis order, rectified
+or not, where the bin width came from)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ...capture.model import laser_captures, laser_points
+from ...capture.sequence import CaptureSequence
 from ...units import SPEED_OF_LIGHT
 
 
@@ -13,6 +16,8 @@ def describe(read) -> dict:
     """A plain dict (JSON-ready) of a :class:`~zpnlos_cl.io.formats.CaptureFile`. Lengths in metres
     (times as metres of optical path, bin width also in picoseconds)."""
     capture = read.capture
+    frames = len(capture) if isinstance(capture, CaptureSequence) else None
+    capture = capture.template if frames else capture
     first = laser_captures(capture)[0]
     points = laser_points(capture)
     lasers = np.empty((0, 3)) if points is None else points
@@ -36,6 +41,8 @@ def describe(read) -> dict:
         "laser_device_m": None if first.laser_device is None else first.laser_device.tolist(),
         "sensor_device_m": None if first.sensor_device is None else first.sensor_device.tolist(),
         "wall_frame": first.scene_info.get("wall_frame"),
+        "frames": frames,
+        "conventions": dict(read.conventions),
     }
     return info
 
@@ -46,7 +53,8 @@ def lines(info: dict) -> list[str]:
         "single laser" if info["lasers"] == 1 else f"{info['lasers']} lasers (multi-laser)")
     wall, extent, spacing = info["wall_points"], info["wall_extent_m"], info["spacing_m"]
     out = [f"format        {info['format']}" + (f" ({info['layout']})" if info["layout"] else ""),
-           f"capture       {kind}"]
+           f"capture       {kind}" + (f", a sequence of {info['frames']} frames (--frame K)"
+                                      if info.get("frames") else "")]
     if info["lasers"]:
         shown = "; ".join("({:.4g}, {:.4g}, {:.4g})".format(*p) for p in info["laser_points_m"][:4])
         out.append(f"laser points  {shown}" + (" ..." if info["lasers"] > 4 else "") + " m")
@@ -63,4 +71,11 @@ def lines(info: dict) -> list[str]:
                        "({:.4g}, {:.4g}, {:.4g}) m".format(*info[name]))
     if info["wall_frame"]:
         out.append("wall frame    moved into the wall frame (rotation and offset in --json)")
+    for key, name in CONVENTIONS:
+        if info.get("conventions", {}).get(key):
+            out.append(f"{name:<14}{info['conventions'][key]}")
     return out
+
+
+CONVENTIONS = (("axis_order", "axis order"), ("index_base", "indices"),
+               ("rectified", "rectified"), ("bin_width_source", "bin width"), ("wall", "wall size"))

@@ -1,32 +1,46 @@
-"""The phasor-field MATLAB data of Liu et al. (tal's MAT_PHASOR_FIELDS and
-MAT_PHASOR_FIELD_DIFFRACTION layouts; ``tal/io/format.py``). Arrays in MATLAB index order.
+"""The phasor-field MATLAB data of Liu et al.: the struct ``dataset`` of "Non-line-of-sight
+imaging using phasor-field virtual wave optics" (Nature 572, 2019; MAT_PHASOR_FIELDS) and the
+``rect_data`` files of "Phasor field diffraction based reconstruction for fast non-line-of-sight
+imaging systems" (Nature Communications 11, 1645, 2020; MAT_PHASOR_FIELD_DIFFRACTION). Arrays in
+MATLAB index order.
 
 MAT_PHASOR_FIELDS: a struct ``dataset`` with ``data`` (nl, ns = 1, nt): one sensor point and nl
 laser points, ``t`` (nt), ``deltat`` and ``t0`` (metres), ``laserPos`` / ``laserNorm`` (nl × 3),
 ``cameraPos`` / ``cameraNorm`` (1 × 3), ``laserOrigin`` / ``cameraOrigin`` (the devices), the
 device paths inside t; and ``minimalpos``, ``maximalpos``, ``sampling_grid_spacing`` (the
-volume). As tal does, the roles are swapped by reciprocity (a path laser → wall → scene → wall →
-sensor is the same path backwards): the scanned laser points become the sensor grid and the
-one camera point the laser point (the device positions swap with them).
+volume). The roles are swapped by reciprocity (a path laser → wall → scene → wall → sensor is the
+same path backwards): the scanned laser points become the sensor grid and the one camera point
+the laser point (the device positions swap with them). The devices are measured positions: the
+wall faces them, whatever the stored normals say.
 
-MAT_PHASOR_FIELD_DIFFRACTION: ``rect_data`` (nsy, nsx, nt) on a grid of spacing
-``sampling_spacing`` (m), x_i = (i − nsx/2)·spacing (likewise y), ``ts`` the bin width in
-seconds, ``SPAD_index`` the (x, y) index of the fixed SPAD point (the laser point after the swap;
-0-based, as tal reads it); t starts at 0 at the wall and holds no device paths.
+MAT_PHASOR_FIELD_DIFFRACTION, read as the 2020 release's MATLAB code reads it (the paper's
+supplementary code and data, ``nlos_rsd_fast``: ``[M, N, T] = size(rect_data)`` names the axes
+spatial X, spatial Y, time; a voxel's distance to the SPAD is ``norm([i j] - SPAD_index)`` with
+MATLAB's 1-based ``i`` over the first axis): ``rect_data`` (X, Y, T), ``sampling_spacing`` (m),
+``ts`` the bin width in seconds, ``SPAD_index`` the 1-based (i, j) of the fixed SPAD point (the
+laser point after the swap) in ``rect_data``'s axis order. ``rect_data(i, j, :)`` is the wall
+point x = (i − (M + 1)/2)·spacing, y = (j − (N + 1)/2)·spacing: the grid centred on the origin,
+the first axis along +x and the second along +y. t starts at 0 at the wall (the histograms are
+calibrated) and holds no device paths. The release's scripts zero the first 500 bins (700 for
+the corrected office scenes) as a gate artefact and add a 0.1 m electrical delay to the office
+scene's depths; those are processing choices, named in a warning, not applied here.
 """
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
-from ...errors import CaptureError
+from ...errors import CaptureError, ZpnlosWarning
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
 from .matlab import histograms, numbers, points, scalar
 
 
 def read_phasor_fields(fields: dict, source: str, handle=None):
-    """The capture of a MAT_PHASOR_FIELDS file's variables."""
+    """The capture of a MAT_PHASOR_FIELDS file's variables and the conventions applied (a
+    Reading)."""
     dataset = fields.get("dataset")
     if not isinstance(dataset, dict):
         raise CaptureError(f"{source}: 'dataset' is not a struct; a MAT_PHASOR_FIELDS file holds "
@@ -63,13 +77,23 @@ def read_phasor_fields(fields: dict, source: str, handle=None):
     return build(Layout(
         source, scan, [read], nt, scalar(dataset, "deltat", source, where),
         scalar(dataset, "t0", source, where), lasers=camera, normals=scan_normals, flag=True,
-        laser_device=origins[1], sensor_device=origins[0], info=info, file=handle))
+        laser_device=origins[1], sensor_device=origins[0], info=info, file=handle,
+        trust_devices=True, conventions={
+            "axis_order": "dataset.data (laser points, 1 camera point, t); laser and camera "
+                          "swapped by reciprocity",
+            "rectified": "no: the device paths are inside t (removed per wall point)",
+            "bin_width_source": "the file's dataset.deltat (metres)"}))
+
+
+GATE_BINS = 500  # the release's scripts zero rect_data(:, :, 1:500) (700 for the office scenes)
+OFFICE_DELAY_M = 0.1  # the release's electrical delay for the office scene
 
 
 def read_diffraction(fields: dict, source: str, handle=None):
-    """The capture of a MAT_PHASOR_FIELD_DIFFRACTION file's variables."""
+    """The capture of a MAT_PHASOR_FIELD_DIFFRACTION file's variables and the conventions
+    applied (a Reading)."""
     data = histograms(fields, "rect_data", source, 3)
-    ny, nx, nt = data.shape
+    nx, ny, nt = data.shape  # spatial X, spatial Y, time, as the release names them
     spacing = scalar(fields, "sampling_spacing", source)
     if not spacing > 0:
         raise CaptureError(f"{source}: sampling_spacing is {spacing}; it must be the positive "
@@ -78,22 +102,43 @@ def read_diffraction(fields: dict, source: str, handle=None):
     if not bin_seconds > 0:
         raise CaptureError(f"{source}: ts is {bin_seconds}; it must be the positive bin width in "
                            "seconds")
-    spad = numbers(fields, "SPAD_index", source).reshape(-1)
-    if spad.size != 2 or np.any(spad != np.round(spad)):
-        raise CaptureError(f"{source}: SPAD_index is {spad.tolist()}; it must be two whole "
-                           "indices (x, y)")
-    ix, iy = int(spad[0]), int(spad[1])
-    if not (0 <= ix < nx and 0 <= iy < ny):
-        raise CaptureError(f"{source}: SPAD_index ({ix}, {iy}) is outside the {nx}x{ny} grid")
-    x = (np.arange(nx) - nx / 2) * spacing
-    y = (np.arange(ny) - ny / 2) * spacing
-    xs, ys = np.meshgrid(x, y)  # [y, x], as rect_data's first two axes
+    i, j = spad_index(numbers(fields, "SPAD_index", source), nx, ny, source)
+    x = (np.arange(nx) - (nx - 1) / 2) * spacing
+    y = (np.arange(ny) - (ny - 1) / 2) * spacing
+    xs, ys = np.meshgrid(x, y, indexing="ij")  # [X, Y], as rect_data's first two axes
     grid = np.stack([xs, ys, np.zeros_like(xs)], axis=-1)
     info = {"original_format": "MAT_PHASOR_FIELD_DIFFRACTION",
             "volume": {"sampling_grid_spacing": spacing}}
+    conventions = {
+        "index_base": "SPAD_index 1-based (MATLAB), in rect_data's axis order",
+        "axis_order": "rect_data (X, Y, T): first axis +x, second +y, grid centred",
+        "rectified": "yes: t = 0 at the wall (calibrated histograms), no device paths",
+        "bin_width_source": "the file's ts (seconds) times c"}
+    gate = (f"gate them with --t-range {GATE_BINS * bin_seconds * 1e9:.4g}ns "
+            f"{nt * bin_seconds * 1e9:.4g}ns" if nt > GATE_BINS else f"this file has {nt} bins")
+    warnings.warn(
+        f"{source}: Liu et al.'s scripts zero the first {GATE_BINS} bins of rect_data (a gate "
+        f"artefact; 700 for the corrected office scenes) and add a {OFFICE_DELAY_M:g} m "
+        f"electrical delay to the office scene; the bins are read as stored ({gate})",
+        ZpnlosWarning, stacklevel=2)
 
-    def read(k0, k1):
+    def read(k0, k1):  # (k, X, Y)
         return np.moveaxis(np.asarray(data[:, :, k0:k1], dtype=np.float32), -1, 0)
 
     return build(Layout(source, grid, [read], nt, bin_seconds * SPEED_OF_LIGHT, 0.0,
-                        lasers=np.array([[x[ix], y[iy], 0.0]]), info=info, file=handle))
+                        lasers=np.array([[x[i - 1], y[j - 1], 0.0]]), info=info, file=handle,
+                        conventions=conventions))
+
+
+def spad_index(value: np.ndarray, nx: int, ny: int, source: str) -> tuple[int, int]:
+    """The 1-based (i, j) of ``SPAD_index`` on an nx × ny grid; CaptureError outside it."""
+    value = value.reshape(-1)
+    if value.size != 2 or np.any(value != np.round(value)):
+        raise CaptureError(f"{source}: SPAD_index is {value.tolist()}; it must be two whole "
+                           "indices (i, j) into rect_data's first two axes")
+    i, j = int(value[0]), int(value[1])
+    if not (1 <= i <= nx and 1 <= j <= ny):
+        raise CaptureError(f"{source}: SPAD_index ({i}, {j}) is outside the {nx}x{ny} grid of "
+                           "rect_data (1-based, as Liu et al.'s MATLAB code indexes it: 1 to "
+                           f"{nx}, 1 to {ny})")
+    return i, j

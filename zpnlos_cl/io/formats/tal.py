@@ -52,7 +52,7 @@ def histogram_dataset(f, name: str, source: str):
 
 
 def read_tal(f, source: str):
-    """The capture of an open tal HDF5 file."""
+    """The capture of an open tal HDF5 file and the conventions applied (a Reading)."""
     H = histogram_dataset(f, "H", source)
     h_format = _enum(f, "H_format", H_FORMATS, source)
     if h_format is None:
@@ -112,7 +112,11 @@ def read_tal(f, source: str):
         normals=normals, flag=flag,
         laser_device=None if devices[0] is None else devices[0].reshape(3),
         sensor_device=None if devices[1] is None else devices[1].reshape(3),
-        info=parse_scene_info(_text(f, "scene_info")), file=f))
+        info=parse_scene_info(_text(f, "scene_info")), file=f, conventions={
+            "axis_order": f"H {h_format}, each histogram at its stored sensor_grid_xyz point",
+            "rectified": "no: the device paths are inside t (removed per wall point)" if flag
+                         else "yes: t_accounts_first_and_last_bounces is false",
+            "bin_width_source": "the file's delta_t (metres)"}))
 
 
 def _laser_read(H, index: tuple):
