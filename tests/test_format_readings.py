@@ -356,19 +356,42 @@ def letter_image(x, y, points=LETTER, sigma=0.04):
     return sum(np.exp(-((xs - p[0]) ** 2 + (ys - p[1]) ** 2) / (2 * sigma ** 2)) for p in points)
 
 
+def best_view(image, truth):
+    """Which of the letter, its mirror, its upside-down and its transpose ``image`` matches."""
+    views = {"as in the scene": truth, "mirrored": truth[:, ::-1], "upside down": truth[::-1],
+             "transposed": truth.T}
+    score = {k: np.corrcoef(image.ravel(), v.ravel())[0, 1] for k, v in views.items()
+             if v.shape == image.shape}
+    return max(score, key=score.get), score
+
+
+def drawn_panel(png, x, y):
+    """The first panel of a figure as values (viridis's green channel, row 0 at the top) and the
+    letter as it should look there: x to the right, y up."""
+    import matplotlib.image
+
+    from figure_pixels import image_boxes
+
+    rgb = matplotlib.image.imread(png)
+    top, bottom, left, right = image_boxes(rgb)[0]
+    dx, dy = x[1] - x[0], y[1] - y[0]
+    columns = np.linspace(x[0] - dx / 2, x[-1] + dx / 2, right - left)
+    rows = np.linspace(y[-1] + dy / 2, y[0] - dy / 2, bottom - top)  # top of the panel first
+    return rgb[top:bottom, left:right, 1], letter_image(columns, rows)
+
+
 def test_a_letter_reads_as_in_the_scene_from_every_format(tmp_path):
+    """From every format, the reconstruction of an F and the figure drawn of it show the F as
+    the scene put it (not mirrored, upside down or transposed)."""
     from zpnlos_cl.analysis.figures import show_volume
 
     for name, path, flags in letter_files(tmp_path):
         capture = quietly(read_capture, path, **flags)
         recon = reconstruct(capture, "rsd", backend="numpy", cycles=4, depths=[0.5])
-        image = recon.volume.max(axis=0)
-        truth = letter_image(recon.x, recon.y)
-        score = {view: np.corrcoef(image.ravel(), t.ravel())[0, 1] for view, t in (
-            ("as in the scene", truth), ("mirrored", truth[:, ::-1]),
-            ("upside down", truth[::-1]), ("transposed", truth.T))}
-        assert max(score, key=score.get) == "as in the scene", (name, score)
-        assert score["as in the scene"] > 0.6, (name, score)
-        show_volume(recon.volume, recon.x, recon.y, recon.z, tmp_path / f"letter-{name}.png",
+        view, score = best_view(recon.volume.max(axis=0), letter_image(recon.x, recon.y))
+        assert view == "as in the scene" and score[view] > 0.6, (name, score)
+        png = tmp_path / f"letter-{name}.png"
+        show_volume(recon.volume, recon.x, recon.y, recon.z, png,
                     title=f"letter F from a {name} file")
-        assert (tmp_path / f"letter-{name}.png").stat().st_size > 0
+        view, score = best_view(*drawn_panel(png, recon.x, recon.y))
+        assert view == "as in the scene" and score[view] > 0.6, (name, "figure", score)

@@ -514,7 +514,8 @@ def test_info_says_what_a_file_holds(tmp_path, capsys):
                  "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["confocal"] and info["lasers"] == 0
-    assert info["bin_width_ps"] == pytest.approx(32) and info["spacing_m"]["x"] == pytest.approx(2 / 3)
+    assert info["bin_width_ps"] == pytest.approx(32)
+    assert info["spacing_m"]["x"] == pytest.approx(2 / 3)  # 4 points from -1 to +1 m
 
 
 # --- confocal and multi-laser files reconstruct their points ------------------------------------

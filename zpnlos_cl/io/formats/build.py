@@ -1,13 +1,14 @@
-"""Turn what a reader found in a file into a Capture or a MultiLaserCapture.
+"""Turn what a reader found in a file into a Capture, a MultiLaserCapture or a CaptureSequence.
 
 Every reader hands over the same description, in the file's own order and world frame: the
 sensor points (an (A, B, 3) grid or an (N, 3) list), a function reading bins k0..k1−1 of one
 laser's histograms in that order ((k, A, B) or (k, N)), the laser points (None: confocal), the
 bins, the device positions and flag, scene_info and the conventions the reader applied (handed
-back beside the capture, for ``zpnlos info``; scene_info is the file's). This module moves the positions into the wall frame (``frame.wall_frame``),
-checks that the bins and the wall are plausible metres (``capture.plausibility``), fits the
-regular lattice, and builds lazy H views: nothing of H is read here. A layout with ``n_frames``
-is a sequence of captures of one geometry (one read function per frame).
+back beside the capture, for ``zpnlos info``; scene_info stays the file's). This module moves
+the positions into the wall frame (``frame.wall_frame``), checks that the bins and the wall are
+plausible metres (``capture.plausibility``), fits the regular lattice, and builds lazy H views:
+nothing of H is read here. A layout with ``n_frames`` is a sequence of captures of one geometry
+(one read function per frame).
 """
 
 from __future__ import annotations

@@ -110,7 +110,8 @@ def wall_frame(points, normals=None, toward=(), source: str = "", trust_devices:
 
 def _side(n, centre, normals, toward, source: str, trust_devices: bool, scene) -> float:
     """+1 when the hidden scene is on the side of ``n``, −1 when it is on the other."""
-    mean_normal = None if normals is None else np.asarray(normals, np.float64).reshape(-1, 3).mean(0)
+    mean_normal = None if normals is None else \
+        np.asarray(normals, np.float64).reshape(-1, 3).mean(0)
     by_normals = None
     if mean_normal is not None and np.linalg.norm(mean_normal) > 1e-6:
         by_normals = float(np.sign(np.dot(n, mean_normal)))

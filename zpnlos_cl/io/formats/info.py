@@ -77,5 +77,5 @@ def lines(info: dict) -> list[str]:
     return out
 
 
-CONVENTIONS = (("axis_order", "axis order"), ("index_base", "indices"),
+CONVENTIONS = (("axis_order", "axis order"), ("index_base", "indices"), ("bounces", "bounces"),
                ("rectified", "rectified"), ("bin_width_source", "bin width"), ("wall", "wall size"))

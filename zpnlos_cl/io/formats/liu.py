@@ -4,11 +4,13 @@ imaging using phasor-field virtual wave optics" (Nature 572, 2019; MAT_PHASOR_FI
 imaging systems" (Nature Communications 11, 1645, 2020; MAT_PHASOR_FIELD_DIFFRACTION). Arrays in
 MATLAB index order.
 
-MAT_PHASOR_FIELDS: a struct ``dataset`` with ``data`` (nl, ns = 1, nt): one sensor point and nl
-laser points, ``t`` (nt), ``deltat`` and ``t0`` (metres), ``laserPos`` / ``laserNorm`` (nl × 3),
-``cameraPos`` / ``cameraNorm`` (1 × 3), ``laserOrigin`` / ``cameraOrigin`` (the devices), the
-device paths inside t; and ``minimalpos``, ``maximalpos``, ``sampling_grid_spacing`` (the
-volume). The roles are swapped by reciprocity (a path laser → wall → scene → wall → sensor is the
+MAT_PHASOR_FIELDS, with the fields as the authors' backprojection code reads them (a copy of it:
+github.com/Wu-Jingcheng/codes, ``S&patch/backprojectprep.m``: ``dataset.data(i, k, :)`` for laser
+point i and camera point k): a struct ``dataset`` with ``data`` (nl, ns = 1, nt): one sensor
+point and nl laser points, ``t`` (nt), ``deltat`` and ``t0`` (metres), ``laserPos`` /
+``laserNorm`` (nl × 3), ``cameraPos`` / ``cameraNorm`` (1 × 3), ``laserOrigin`` /
+``cameraOrigin`` (the devices), the device paths inside t; and ``minimalpos``, ``maximalpos``,
+``sampling_grid_spacing`` (the volume). The roles are swapped by reciprocity (a path laser → wall → scene → wall → sensor is the
 same path backwards): the scanned laser points become the sensor grid and the one camera point
 the laser point (the device positions swap with them). The devices are measured positions: the
 wall faces them, whatever the stored normals say.

@@ -38,8 +38,9 @@ FLAGS = {"wall_size": "--wall-size METRES", "bin_width": "--bin-width (e.g. 32ps
 def read_meas(fields: dict, source: str, handle=None, *, wall_size=None, bin_width=None,
               tof=None, rectified: bool = False):
     """The confocal capture (or sequence of captures, for a 4-D ``meas``) of an f-k file's
-    variables and the conventions applied (a Reading). ``tof``: the variables of its tof.mat (``tofgrid``, picoseconds);
-    ``rectified``: the meas is already aligned (bin 0 is the wall) and needs no tofgrid."""
+    variables and the conventions applied (a Reading). ``tof``: the variables of its tof.mat
+    (``tofgrid``, picoseconds); ``rectified``: the meas is already aligned (bin 0 is the wall)
+    and needs no tofgrid."""
     for name, value in (("wall_size", wall_size), ("bin_width", bin_width)):
         if value is None:
             raise CaptureError(f"{source} is a Stanford f-k capture, which holds no "
@@ -72,8 +73,8 @@ def read_meas(fields: dict, source: str, handle=None, *, wall_size=None, bin_wid
     conventions = {
         "axis_order": "meas (y, x, t): rows from +y (top) down, columns from -x to +x"
                       + ("; 4-D meas (frame, y, x, t): a sequence of frames" if frames else ""),
-        "rectified": ("no: rectified here, each histogram moved earlier by floor(tofgrid / bin) "
-                      f"({grid_source})") if tofgrid is not None else
+        "rectified": (f"here, from {grid_source}: each histogram moved earlier by "
+                      "floor(tofgrid / bin) bins") if tofgrid is not None else
                      "yes: --rectified (bin 0 taken as the wall)",
         "bin_width_source": "--bin-width",
         "wall": f"--wall-size {wall_size:g} m, {nx} points from -{wall_size / 2:g} to "

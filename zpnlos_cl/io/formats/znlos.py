@@ -179,7 +179,7 @@ def read_znlos(f, source: str):
         "axis_order": f"data {layout}, "
                       + (f"as its 'data order' attribute ({order}) says" if order else
                          "decided by the grids' shapes (no 'data order' attribute)"),
-        "index_base": f"bounces summed from element {first_bounce} (third_bounce)",
+        "bounces": f"summed from element {first_bounce} on (third_bounce); colours summed",
         "rectified": "no: the device paths are inside t (removed per wall point)",
         "bin_width_source": "the file's deltaT (metres)"}
     return build(Layout(
