@@ -2,11 +2,14 @@
 
     config.py          sizes, lens sets, scenes and targets, the paper's numbers, lens keys/labels
     common.py          small shared helpers (a recorded reconstruct(), JSON cleaning, logging)
-    experiments/       one module per experiment: accuracy, timing, focus, sweeps
-    findings.py        rules that turn results into findings (verdicts, ratios, counts) as data
+    experiments/       one module per experiment: accuracy, timing, focus, sweeps, budget, sized,
+                       trimmings
+    findings.py        rules that turn results into findings (verdicts, ratios, counts) as data;
+                       the trimmings' rule in findings_trimmings.py
     charts.py          the PNG charts, drawn from results (data only)
     report.py          summary.md, formatted from results and findings; its timing section in
-                       report_timing.py, the failure sweeps in report_sweeps.py
+                       report_timing.py, the failure sweeps in report_sweeps.py; trimmings.md and
+                       its charts in report_trimmings.py
     check.py           what ``--check`` verifies: complete and *right* (bank bytes, backends,
                        focusing)
     run.py             the command line (``python bench/run.py``, ``zpnlos bench``)

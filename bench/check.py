@@ -10,7 +10,11 @@ summary.md written. Right (each a "wrong result" problem):
 - a point reflector off-centre focuses within ``FOCUS_TOLERANCE_VOXELS`` (one voxel) in x and y
   with every timing lens;
 - within a memory budget, the measured device peak is at most the plan and the plan at most the
-  budget, and the volume equals the unbudgeted one to ``BACKEND_TOLERANCE``.
+  budget, and the volume equals the unbudgeted one to ``BACKEND_TOLERANCE``;
+- the trimmed-kernel experiment (``check_trimmings``): every trimming memory-matched to bZP's int8
+  array, its untrimmed frame equal to the NumPy backend's reconstruction to
+  ``BACKEND_TOLERANCE``, its ratios and finding those its raw numbers give, and, beside the
+  accuracy runs, its bZP and centred-window errors theirs within ``TRIMMING_TOLERANCE``.
 
 ``check(results)`` works on the structure alone (tests feed it small, hand-made ones);
 ``check_results(folder)`` reads results.json and looks for the files too.
@@ -18,14 +22,20 @@ summary.md written. Right (each a "wrong result" problem):
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from pathlib import Path
 
 from .config import (BACKEND_TOLERANCE, FOCUS_TOLERANCE_VOXELS, STORAGES, TARGETS,
-                     accuracy_lenses, lens_key, predicted_bank_bytes, timing_lenses)
+                     accuracy_lenses, lens_key, paper_window, predicted_bank_bytes, timing_lenses)
+from .findings_trimmings import derive_trimmings
 
 WRONG = "wrong result: "
+# the trimmings' float64 bZP and centred-window focus errors against the accuracy runs' (OpenCL
+# float32 volumes against the same complex128 reference), relative
+TRIMMING_TOLERANCE = 1e-4
+TRIMMING_KEYS = ("window", "first-spatial", "low-pass", "first-spectral", "first-shifted")
 
 
 class Problems(list):
@@ -205,6 +215,92 @@ def check_budget(results, problems) -> None:
                            f"{r.get('max_difference')} of its maximum (> {BACKEND_TOLERANCE})")
 
 
+def check_trimmings_memory(meta, problems) -> None:
+    """Every trimming keeps the bytes of bZP's int8 2N × 2N array: K² complex128 values, K = N/2
+    (the centred window the trimmed lens's odd K)."""
+    wall = meta.get("wall", 0)
+    frame = 2 * wall
+    side = math.isqrt(frame * frame // 16)
+    expected = {"frame": frame, "side": side, "window": paper_window(wall) if wall else None,
+                "kernel_bytes": frame * frame, "trimmed_bytes": 16 * side * side}
+    for name, value in expected.items():
+        if meta.get(name) != value:
+            problems.wrong(f"trimmings meta.{name} is {meta.get(name)!r}, expected {value!r} "
+                           f"(memory-matched to bZP's int8 {frame}² array)")
+
+
+def check_trimmings(trimmings, problems, scenes=None) -> None:
+    """The trimmed-kernel experiment: complete (every target of its scenes, every trimming) and
+    right (memory-matched, the library's propagation, ratios and finding from its raw numbers)."""
+    meta = trimmings.get("meta", {})
+    check_trimmings_memory(meta, problems)
+    scenes = meta.get("scenes", []) if scenes is None else scenes
+    if [t.get("key") for t in trimmings.get("trimmings", [])] != list(TRIMMING_KEYS):
+        problems.append(f"trimmings: the trimmings are not {', '.join(TRIMMING_KEYS)}")
+    targets = {t["target"]: t for t in trimmings.get("targets", [])}
+    for column, scene, _ in TARGETS:
+        if scene in scenes and column not in targets:
+            problems.append(f"trimmings: target {column} missing")
+    for column, t in targets.items():
+        for key in ("bzp",) + TRIMMING_KEYS:
+            problems.finite(t.get("raw_rmse", {}).get(key), f"trimmings {column}.raw_rmse.{key}")
+            problems.finite(t.get("correlation", {}).get(key),
+                            f"trimmings {column}.correlation.{key}")
+        problems.finite(t.get("reference_rms"), f"trimmings {column}.reference_rms")
+    for scene in scenes:
+        agreement = trimmings.get("library_agreement", {}).get(scene)
+        if agreement is None:
+            problems.append(f"trimmings: library_agreement.{scene} missing")
+            continue
+        for lens, value in agreement.items():
+            if not (isinstance(value, (int, float)) and value <= BACKEND_TOLERANCE):
+                problems.wrong(f"trimmings {scene}: the untrimmed {lens} frame differs from the "
+                               f"NumPy backend's reconstruction by {value!r} of its maximum "
+                               f"(> {BACKEND_TOLERANCE:g})")
+    if "table1_trimming" not in trimmings.get("findings", {}):
+        problems.append("trimmings: findings.table1_trimming missing")
+        return
+    fresh = copy.deepcopy(trimmings)
+    try:
+        derive_trimmings(fresh)
+    except (KeyError, TypeError, ValueError, ZeroDivisionError) as error:
+        problems.append(f"trimmings: the finding cannot be derived from the numbers ({error!r})")
+        return
+    if not close(fresh["derived"]["ratios"], trimmings.get("derived", {}).get("ratios")):
+        problems.wrong("trimmings: the recorded ratios to bZP are not the raw RMSEs' ratios")
+    old, new = trimmings["findings"]["table1_trimming"], fresh["findings"]["table1_trimming"]
+    for field in ("verdict", "explanation", "closest", "reproducing", "beyond_no_focus"):
+        if old.get(field) != new.get(field):
+            problems.wrong(f"trimmings: finding {field} is {old.get(field)!r}, but the numbers "
+                           f"give {new.get(field)!r}")
+
+
+def close(a, b, rel: float = 1e-9) -> bool:
+    """Whether two nested dicts of numbers have the same keys and values within ``rel``."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(close(a[k], b[k], rel) for k in a)
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return math.isclose(a, b, rel_tol=rel, abs_tol=1e-300)
+    return False
+
+
+def check_trimmings_against_accuracy(results, problems) -> None:
+    """The trimmings' bZP and centred window (the paper's K) are the accuracy runs' ``bzp`` and
+    ``trimmed-paper``: the same focus-plane errors within ``TRIMMING_TOLERANCE``."""
+    table = {}
+    for r in results.get("accuracy", []):
+        for t in r.get("targets", []):
+            table[(r["lens"], t["target"])] = t.get("raw_rmse")
+    for t in results["trimmings"].get("targets", []):
+        for ours, theirs in (("bzp", "bzp"), ("window", "trimmed-paper")):
+            a, b = t.get("raw_rmse", {}).get(ours), table.get((theirs, t["target"]))
+            if a is None or b is None:
+                continue
+            if not abs(a - b) <= TRIMMING_TOLERANCE * abs(b):
+                problems.wrong(f"trimmings {t['target']}: {ours} raw RMSE {a:.6g}, the accuracy "
+                               f"run's {theirs} {b:.6g} (more than {TRIMMING_TOLERANCE:g} apart)")
+
+
 def check(results) -> list[str]:
     """Problems with a results structure (empty: complete and right)."""
     problems = Problems()
@@ -217,6 +313,12 @@ def check(results) -> list[str]:
     check_focus(results, problems)
     check_sweeps(results, problems)
     check_budget(results, problems)
+    if results.get("meta", {}).get("trimmings"):
+        if not results.get("trimmings"):
+            problems.append("trimmings section missing")
+        else:
+            check_trimmings(results["trimmings"], problems, results["meta"].get("scenes", []))
+            check_trimmings_against_accuracy(results, problems)
     if not isinstance(results.get("findings"), dict):
         problems.append("findings missing")
     elif results.get("accuracy") and "bzp_beats_trimmed_raw" not in results["findings"]:
@@ -227,6 +329,8 @@ def check(results) -> list[str]:
 def check_results(out: Path) -> list[str]:
     """Problems with a results folder: ``check`` of its results.json, and its files."""
     path = Path(out) / "results.json"
+    if not path.is_file() and (Path(out) / "trimmings.json").is_file():
+        return check_trimmings_folder(Path(out))
     if not path.is_file():
         return [f"{path} is missing"]
     results = json.loads(path.read_text())
@@ -239,6 +343,19 @@ def check_results(out: Path) -> list[str]:
     if not (Path(out) / "summary.md").is_file():
         problems.append("summary.md missing")
     return problems
+
+
+def check_trimmings_folder(out: Path) -> list[str]:
+    """Problems with a folder of the trimmed-kernel experiment alone (``--only-trimmings``)."""
+    trimmings = json.loads((out / "trimmings.json").read_text())
+    problems = Problems()
+    check_trimmings(trimmings, problems)
+    for name in trimmings.get("charts", []) + ["trimmings.md"]:
+        if not (out / name).is_file():
+            problems.append(f"{name} missing")
+    if not trimmings.get("charts"):
+        problems.append("trimmings: no charts listed")
+    return list(problems)
 
 
 def report(problems, where: str) -> int:

@@ -14,6 +14,7 @@ import numpy as np
 from zpnlos_cl.physics import limits
 
 from .config import COLUMNS, PAPER_ROWS, PAPER_TABLE1, STORAGES, WALL_SIZE_M, paper_window
+from .findings_trimmings import derive_trimmings
 
 HOLDS, PARTLY, FAILS = "holds", "holds only in part", "does not hold"
 VERDICTS = (HOLDS, PARTLY, FAILS)
@@ -402,4 +403,7 @@ def derive(results) -> None:
         record = rule(results)
         if record is not None:
             findings[name] = record
+    if results.get("trimmings"):  # which trimmed RSD Table 1 measured (findings_trimmings.py)
+        derive_trimmings(results["trimmings"])
+        findings.update(results["trimmings"]["findings"])
     results["findings"] = findings

@@ -12,6 +12,7 @@ import numpy as np
 from .config import COLUMNS, GT_TOLERANCE_M, PAPER_TABLE1, SCENES, WALL_SIZE_M
 from .findings import labels, present_targets, target_table
 from .report_budget import budget_text
+from .report_trimmings import trimmings_section
 from .report_sweeps import sweeps_text
 from .report_timing import fmt_bytes, focus_text, timing_text
 
@@ -248,7 +249,10 @@ def findings_text(results) -> list[str]:
 
 def summary_text(results) -> str:
     """The whole summary.md (results must have been through ``findings.derive``)."""
-    lines = header(results) + table1(results) + volume_table(results)
+    lines = header(results) + table1(results)
+    if results.get("trimmings", {}).get("findings"):
+        lines += trimmings_section(results["trimmings"])
+    lines += volume_table(results)
     lines += findings_text(results)
     if results.get("timing"):
         lines += timing_text(results)

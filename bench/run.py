@@ -25,6 +25,11 @@ What it runs (see ``summary.md`` in the results folder for what it found; the pa
 3. Focusing (``experiments/focus.py``): a point reflector off-centre, every timing lens.
 4. Where methods fail (``experiments/sweeps.py``), on a smaller wall: near planes and wide offsets
    (point reflectors and a 0.35 m letter R), λ from 2Δ to 8Δ, trimmed windows, photon noise.
+5. Which trimmed RSD Table 1 measured (``experiments/trimmings.py``): every memory-matched
+   trimming of the 2N × 2N kernel array (K = N/2: a centred window, the first K × K entries of
+   the FFT-ordered or the centred kernel, the central or the first K × K of its spectrum) on the
+   seven targets' focus planes, on the paper's metric, against the paper's ratios to bZP
+   (``trimmings.json``, ``trimmings.md`` and two charts; ``--only-trimmings`` alone).
 
 Outputs in ``-o/--out`` (default ``bench/results/<date>-<host>/``, ``bench/results/quick/`` with
 --quick): ``results.json`` (every run, the derived numbers and the findings as data, with the
@@ -69,6 +74,11 @@ def write_outputs(results, images, out: Path) -> list[str]:
     if images is not None:
         charts.chart_grid(results, images, out)
     names += ["rmse_vs_depth.png", "fig2_grid.png"]
+    if results.get("trimmings"):
+        from bench.report_trimmings import chart_ratios
+
+        chart_ratios(results["trimmings"], out)
+        names += results["trimmings"].get("charts", [])
     if results.get("sweeps"):
         charts.chart_wavelength(results, out)
         charts.chart_limits(results, out)
@@ -96,6 +106,12 @@ def parse(argv):
     parser.add_argument("--skip-sweeps", action="store_true", help="no failure sweeps")
     parser.add_argument("--skip-budget", action="store_true", help="no memory-budget runs")
     parser.add_argument("--skip-sized", action="store_true", help="no sized-model runs")
+    parser.add_argument("--skip-trimmings", action="store_true",
+                        help="no trimmed-kernel runs (which trimming Table 1 measured)")
+    parser.add_argument("--only-trimmings", action="store_true",
+                        help="run only the trimmed-kernel experiment (every memory-matched "
+                             "trimming of the kernel array on Table 1's targets) and write "
+                             "trimmings.json, trimmings.md and its charts to --out")
     parser.add_argument("--only-sized", action="store_true",
                         help="run only the sized-model experiment (issue 8: regions, auto "
                              "sampling, sized frequencies, tal.pf_dev) and write sized.json, "
@@ -141,13 +157,19 @@ def main(argv=None) -> int:
     if args.only_sized:
         run_sized_experiment(cfg, args, out)
         return 0
+    unknown = [s for s in cfg.scenes if s not in SCENES]
+    if args.only_trimmings:
+        if unknown:
+            print(f"scenes must be among {', '.join(SCENES)}", file=sys.stderr)
+            return 2
+        run_trimmings_experiment(cfg, args, argv, out)
+        return check.report(check.check_results(out), "check") if args.check else 0
     if args.summary_only or args.only_budget:
         results = json.loads((out / "results.json").read_text())
         if args.only_budget:
             results["budget"] = run_budget_experiment(cfg, args)
         write_outputs(results, None, out)
         return check.report(check.check_results(out), "check") if args.check else 0
-    unknown = [s for s in cfg.scenes if s not in SCENES]
     if unknown or "R" not in cfg.scenes and not args.skip_timing:
         print(f"scenes must be among {', '.join(SCENES)} and include R for the timing runs",
               file=sys.stderr)
@@ -167,7 +189,6 @@ def main(argv=None) -> int:
 
 def run(cfg, args, argv, out: Path) -> dict:
     """Every experiment, then the outputs; the results structure."""
-    from zpnlos_cl import render
     from zpnlos_cl.backends.opencl.device import get_device
 
     from bench.experiments import accuracy, budget, focus, sweeps, timing
@@ -180,16 +201,15 @@ def run(cfg, args, argv, out: Path) -> dict:
         "versions": versions(), "wall": cfg.wall, "planes": cfg.planes, "z_min": cfg.z_min,
         "z_max": cfg.z_max, "wavelength_delta": 4.0, "scenes": cfg.scenes,
         "backends": [] if args.skip_timing else cfg.backends, "quick": cfg.quick,
-        "sweeps": not args.skip_sweeps, "sweep_wall": cfg.sweep_wall, "repeats": cfg.repeats,
+        "sweeps": not args.skip_sweeps, "trimmings": not args.skip_trimmings,
+        "sweep_wall": cfg.sweep_wall, "repeats": cfg.repeats,
         "command": "python bench/run.py " + " ".join(argv)}}
     log(f"{cfg.wall}² wall, {cfg.planes} planes, device {device.name}; results in {out}")
-    captures = {}
-    for scene in cfg.scenes:
-        t0 = time.perf_counter()
-        captures[scene] = render(scene, wall_points=cfg.wall, device=device)
-        log(f"rendered {scene} in {time.perf_counter() - t0:.1f} s")
+    captures = render_captures(cfg, device)
     results["accuracy"], images, results["raw_reference"] = accuracy.run_accuracy(
         cfg, device, captures)
+    if not args.skip_trimmings:
+        results["trimmings"] = run_trimmings_experiment(cfg, args, argv, out, captures)
     if not args.skip_timing:
         results["timing"] = timing.run_timing(cfg, device, captures["R"])
     results["focus"] = focus.run_focus(cfg, device)
@@ -212,6 +232,37 @@ def run(cfg, args, argv, out: Path) -> dict:
     names = write_outputs(results, images, out)
     log(f"wrote {out / 'results.json'}, summary.md and {len(names)} charts in "
         f"{results['meta']['elapsed_s']:.0f} s")
+    return results
+
+
+def render_captures(cfg, device) -> dict:
+    """Table 1's scenes rendered on the run's wall: {scene: Capture}."""
+    from zpnlos_cl import render
+
+    captures = {}
+    for scene in cfg.scenes:
+        t0 = time.perf_counter()
+        captures[scene] = render(scene, wall_points=cfg.wall, device=device)
+        log(f"rendered {scene} in {time.perf_counter() - t0:.1f} s")
+    return captures
+
+
+def run_trimmings_experiment(cfg, args, argv, out: Path, captures: dict | None = None) -> dict:
+    """The trimmed-kernel experiment (``experiments/trimmings.py``) on the run's scenes (rendered
+    here unless ``captures`` are given), its files written to ``out``; its results."""
+    from zpnlos_cl.backends.opencl.device import get_device
+
+    from bench.experiments import trimmings
+    from bench.report_trimmings import write_trimmings
+
+    if captures is None:
+        captures = render_captures(cfg, get_device(args.device))
+    results, views = trimmings.run_trimmings(cfg, captures)
+    results["meta"].update(date=time.strftime("%Y-%m-%d %H:%M"), scenes=list(cfg.scenes),
+                           machine=socket.gethostname(), versions=versions(),
+                           command="python bench/run.py " + " ".join(argv))
+    names = write_trimmings(results, views, out)
+    log(f"wrote {', '.join(names)} to {out}")
     return results
 
 

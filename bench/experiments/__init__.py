@@ -5,4 +5,6 @@
                   internals (``fft_floor``, ``bank_generation``) live there, in one place
     focus.py      a point reflector off-centre must focus within one voxel with every timing lens
     sweeps.py     where methods fail: near planes, wide offsets, λ, trimmed windows, photon noise
+    trimmings.py  which trimmed RSD Table 1 measured: every memory-matched trimming of the kernel
+                  array on the seven targets, the paper's metric, against the paper's ratios
 """

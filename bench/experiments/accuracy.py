@@ -29,15 +29,18 @@ def target_depths(capture, index):
 
 
 def target_view(image: np.ndarray, x: np.ndarray, y: np.ndarray, mask: np.ndarray,
-                margin: float = 0.15, halo: float = 0.05) -> dict:
+                margin: float = 0.15, halo: float = 0.05, scale: float | None = None) -> dict:
     """The part of a focus plane around its target, for the Fig. 2 grid: cropped to the target's
     silhouette plus ``margin`` metres (square), and scaled to the brightest voxel within ``halo``
-    metres of the silhouette's bounding box, so that out-of-focus light from nearer objects
-    (single frequency: no time gating) saturates instead of hiding a dim target."""
+    metres of the silhouette's bounding box (or to ``scale``, another image's, to compare
+    images on one scale), so that out-of-focus light from nearer objects (single frequency: no
+    time gating) saturates instead of hiding a dim target. ``scale`` in the result is the one
+    used."""
     iy, ix = np.nonzero(mask)
     if len(ix) == 0:
         return {"image": metrics.normalised(image).astype(np.float32),
-                "extent": [float(x[0]), float(x[-1]), float(y[0]), float(y[-1])], "gain": 1.0}
+                "extent": [float(x[0]), float(x[-1]), float(y[0]), float(y[-1])], "gain": 1.0,
+                "scale": float(image.max()) or 1.0}
     x0, x1, y0, y1 = x[ix.min()], x[ix.max()], y[iy.min()], y[iy.max()]
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     half = max(x1 - x0, y1 - y0) / 2 + margin
@@ -45,11 +48,11 @@ def target_view(image: np.ndarray, x: np.ndarray, y: np.ndarray, mask: np.ndarra
     rows = (y >= cy - half) & (y <= cy + half)
     near = ((x >= x0 - halo) & (x <= x1 + halo))[None, :] & (
         (y >= y0 - halo) & (y <= y1 + halo))[:, None]
-    scale = float(image[near].max()) or 1.0
+    scale = (float(image[near].max()) or 1.0) if scale is None else scale
     crop = np.clip(image[np.ix_(rows, cols)] / scale, 0, 1).astype(np.float32)
     return {"image": crop, "extent": [float(x[cols][0]), float(x[cols][-1]),
                                       float(y[rows][0]), float(y[rows][-1])],
-            "gain": float(image.max()) / scale}
+            "gain": float(image.max()) / scale, "scale": scale}
 
 
 def target_record(column, index, capture, truth, recon, reference, raw_reference):
