@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import OptionError, point_capture, reconstruct
-from zpnlos_cl.physics.pulse_sum import ANCHOR_PLANES, even_step, resolve_pulse_sum
+from zpnlos_cl.physics.pulse_sum import (
+    ANCHOR_PLANES,
+    check_sum_mode,
+    even_step,
+    resolve_pulse_sum,
+)
 
 from test_cli import assert_user_error, zpnlos
 
@@ -95,7 +100,7 @@ def test_spectral_sum_over_groups_of_field_spectra_equals_the_whole_sum(confocal
     grouped = min((p for p in candidates if p.batch == plan.batch and 1 < p.group < nf),
                   key=lambda p: abs(p.group - nf // 2))
     assert grouped.fields_on_host and nf // grouped.group >= 2  # several groups
-    grouped.settings = plan.settings
+    grouped.model = plan.model
     engine = chosen.engine
     propagator = engine.propagator(grouped)
     propagator.generate()
@@ -108,30 +113,29 @@ def test_a_laser_points_pulse_keeps_one_inverse_fft_per_frequency(point_32, devi
                         depths=[0.45, 0.5, 0.55])
     assert recon.pulse_sum == "per-frequency"
     assert recon.inverse_ffts == 3 * len(recon.frequencies)
-    from zpnlos_cl import setup
-
-    chosen = setup(point_32, "rsd", storage="asm", cycles=4, device=device, depths=[0.5])
     with pytest.raises(OptionError, match="confocal pulse only"):
-        chosen.engine.plan(point_32, chosen.lens, "asm", chosen.geometry, chosen.frequencies,
-                           chosen.grid, pulse_sum="spectral")
+        check_sum_mode("spectral", is_pulse=True, confocal=False)
 
 
 def test_pulse_sum_is_refused_for_a_single_frequency_and_unknown_values(confocal_16):
     with pytest.raises(OptionError, match="virtual pulse only"):
-        reconstruct(confocal_16, "rsd", pulse_sum="auto")
+        reconstruct(confocal_16, "rsd", pulse_sum="per-frequency")
     with pytest.raises(OptionError, match="unknown pulse sum"):
         reconstruct(confocal_16, "rsd", cycles=4, pulse_sum="spectral-ish")
 
 
 def test_cli_refuses_pulse_sum_for_a_single_frequency_in_one_line(tmp_path):
-    missing = tmp_path / "absent.h5"  # refused before the capture is even opened
+    capture = tmp_path / "point.h5"
+    assert zpnlos("synth", "point", "-o", capture, "--wall-points", "8", "--quiet").returncode == 0
     out = tmp_path / "out.h5"
-    result = zpnlos("reconstruct", missing, "-o", out, "--lens", "rsd", "--pulse-sum",
-                    "per-frequency")
-    assert_user_error(result, "virtual pulse only")
-    assert not out.exists()
-    result = zpnlos("plan", missing, "--pulse-sum", "auto")
-    assert_user_error(result, "virtual pulse only")
+    for value in ("per-frequency", "auto"):  # the flag given at all, auto too
+        result = zpnlos("reconstruct", capture, "-o", out, "--lens", "rsd", "--pulse-sum", value)
+        assert_user_error(result, "virtual pulse only")
+        assert not out.exists()
+    assert_user_error(zpnlos("plan", capture, "--pulse-sum", "auto"), "virtual pulse only")
+    result = zpnlos("reconstruct", capture, "-o", out, "--lens", "rsd", "--cycles", "4",
+                    "--pulse-sum", "per-frequency", "--planes", "2", "--quiet")
+    assert result.returncode == 0, result.stderr
 
 
 def test_even_steps_are_recognised_and_uneven_ones_are_not():

@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from ..budget import Plan, choose
 from ..capture.model import laser_captures, laser_points
 from ..errors import OptionError
 from ..physics import lenses, storage
@@ -41,11 +42,10 @@ from ..physics.phasor_field import (
     time_chunks,
     voxel_phases,
 )
-from ..physics.pulse_sum import check_sum_mode
+from ..physics.pulse_sum import resolve_pulse_sum
 from ..physics.sampling import resample_field
 from ..volume.grid import VolumeGrid
-from . import PropagationReport
-from ..budget import Plan, choose
+from . import Model, PropagationReport
 
 BATCH_BYTES = 256 * 2**20  # host work bytes of one batch of planes
 DEFAULT_BUDGET = 2**30  # host bytes a reconstruction keeps within when no budget is given
@@ -87,20 +87,20 @@ class NumpyBackend:
         field = field.reshape((len(frequencies),) + capture.shape)
         shift = sensor_phase(capture, frequencies)
         field = field if shift is None else field * shift
-        geometry = None if plan is None else plan.settings["geometry"]
+        geometry = None if plan is None else plan.model.geometry
         if geometry is not None and geometry.resampled:
             field = resample_field(field, geometry.wall_shape)
         return field
 
     def plan(self, capture, lens: Lens, storage_mode: str, geometry: PlaneGeometry,
              frequencies: Frequencies, grid: VolumeGrid, budget: int | None = None,
-             batch_bytes: int = BATCH_BYTES, pulse_sum: str = "per-frequency") -> Plan:
+             batch_bytes: int = BATCH_BYTES, options=None) -> Plan:
         """The fastest plan whose host work memory fits ``budget`` (bytes; None: a batch of
-        about ``batch_bytes``); ``pulse_sum``: where a pulse's frequencies are summed,
-        ``per-frequency`` or ``spectral`` (a confocal pulse: :mod:`zpnlos_cl.physics.pulse_sum`)."""
+        about ``batch_bytes``); a pulse's frequencies are summed where ``options.pulse_sum``
+        says (:func:`zpnlos_cl.physics.pulse_sum.resolve_pulse_sum`)."""
         storage.check_storage(storage_mode, lens)
-        check_sum_mode(pulse_sum, frequencies.is_pulse, getattr(capture, "confocal", False))
-        summed = pulse_sum
+        summed = resolve_pulse_sum(getattr(options, "pulse_sum", None), frequencies.is_pulse,
+                                   bool(getattr(capture, "confocal", False)))
         nf = len(frequencies)
         lasers = laser_points(capture)
         fields = nf * (1 if lasers is None else len(lasers))  # one field per laser and frequency
@@ -130,9 +130,9 @@ class NumpyBackend:
             if budget is not None:
                 raise
             plan = choose(candidates, None, memory, memory, "this machine", what)
-        plan.settings = dict(lens=lens, storage=storage_mode, geometry=geometry,
-                             frequencies=frequencies, grid=grid, lasers=lasers,
-                             pulse_sum=summed)
+        plan.budget = budget
+        plan.model = Model(lens, storage_mode, geometry, frequencies, grid, lasers, self.fft,
+                           options, summed)
         return plan
 
     def propagator(self, plan: Plan) -> "NumpyPropagator":
@@ -198,17 +198,17 @@ class NumpyPropagator:
     laser j // F at frequency j % F."""
 
     def __init__(self, plan: Plan):
-        settings = plan.settings
+        model = plan.model
         self.plan = plan
-        self.lens, self.storage = settings["lens"], settings["storage"]
-        self.geometry, self.frequencies = settings["geometry"], settings["frequencies"]
-        self.grid, self.lasers = settings["grid"], settings["lasers"]
+        self.lens, self.storage = model.lens, model.storage
+        self.geometry, self.frequencies = model.geometry, model.frequencies
+        self.grid, self.lasers = model.grid, model.lasers
         self.batch, self.batches = plane_batches(len(self.grid.z), plan.batch)
         self.fields = len(self.frequencies) * (1 if self.lasers is None else len(self.lasers))
         self.keep_spectra = plan.group >= self.fields
         # a pulse's frequencies or several lasers are summed as complex fields
         self.coherent = self.frequencies.is_pulse or self.fields > len(self.frequencies)
-        self.pulse_sum = settings.get("pulse_sum", "per-frequency")
+        self.pulse_sum = model.pulse_sum
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total, allocated_bytes=plan.total)
         self.bank = None
@@ -278,6 +278,7 @@ class NumpyPropagator:
         """The volume |Φ| (or the pulse's |Σ_f …|), float32 ``[z, y, x]``, written a batch of
         planes at a time to ``out`` (an array or HDF5 dataset; default a new array)."""
         start = time.perf_counter()
+        self.report.inverse_ffts = 0
         volume = np.empty(self.grid.shape, np.float32) if out is None else out
         shape = self.geometry.fft_shape
         spectra = np.fft.fft2(fields, s=shape) if self.keep_spectra else None

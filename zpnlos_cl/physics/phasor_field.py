@@ -359,6 +359,18 @@ def voxel_phases(frequencies: Frequencies, f_index: int, laser: np.ndarray | Non
     return frequencies.weights[f_index] * np.exp(2j * np.pi * np.mod(turns, 1.0))
 
 
+def illumination_excess(laser: np.ndarray, x: np.ndarray, y: np.ndarray,
+                        depths: np.ndarray) -> np.ndarray:
+    """The illumination path beyond each voxel's depth, |x_l − x_v| − z = ρ²/(|x_l − x_v| + z)
+    (ρ the voxel's lateral distance from the laser point), formed without cancellation, metres,
+    float64 ``(P, Ny, Nx)``: what :func:`pulse_carriers` leaves of the path per voxel."""
+    z = np.asarray(depths, dtype=np.float64)[:, None, None]
+    rx = (np.asarray(x) - laser[0])[None, None, :]
+    ry = (np.asarray(y) - laser[1])[None, :, None]
+    rho2 = rx * rx + ry * ry
+    return rho2 / (np.sqrt(rho2 + z * z) + z)
+
+
 def illumination_paths(laser: np.ndarray, x: np.ndarray, y: np.ndarray,
                        depths: np.ndarray) -> np.ndarray:
     """The illumination path |x_l − x_v| of every voxel, metres, float64 ``(P, Ny, Nx)``."""

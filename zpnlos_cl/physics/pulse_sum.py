@@ -64,8 +64,8 @@ EVEN_TOLERANCE = 1e-6  # relative spread of the plane steps that still counts as
 
 
 def check_pulse_sum(mode: str | None, is_pulse: bool) -> None:
-    """Raise OptionError unless ``mode`` is None (the default: ``auto``) or one of PULSE_SUMS,
-    given only for a pulse (a single frequency has nothing to sum)."""
+    """Raise OptionError unless ``mode`` is None (not given) or one of PULSE_SUMS given for a
+    pulse (a single frequency has nothing to sum)."""
     if mode is None:
         return
     if mode not in PULSE_SUMS:
@@ -78,8 +78,10 @@ def check_pulse_sum(mode: str | None, is_pulse: bool) -> None:
 
 def resolve_pulse_sum(mode: str | None, is_pulse: bool, confocal: bool) -> str:
     """What runs for the requested ``mode``: ``spectral`` for a confocal pulse under ``auto``
-    (exact there, module notes), else ``per-frequency``."""
-    check_pulse_sum(mode, is_pulse)
+    (exact there, module notes), else ``per-frequency`` (a single frequency: the default has
+    nothing to sum; anything else is refused, :func:`check_pulse_sum`)."""
+    if mode not in (None, "auto"):
+        check_pulse_sum(mode, is_pulse)
     if (mode or "auto") == "auto" and is_pulse and confocal:
         return "spectral"
     return "per-frequency"

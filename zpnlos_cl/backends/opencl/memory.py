@@ -16,13 +16,13 @@ import weakref
 
 import numpy as np
 
+from ...budget import Plan
 from ...capture.model import laser_points
 from ...physics import storage
 from ...physics.geometry import PlaneGeometry, plane_batches
 from ...physics.lenses import Lens
 from ...physics.phasor_field import CHUNK_BYTES, Frequencies
 from ...volume.grid import VolumeGrid
-from ...budget import Plan
 
 COMPLEX64 = 8
 FLOAT32 = 4
@@ -69,8 +69,9 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
     VkFFT (``fft``) transforms in place and keeps no temporaries of ours (its own, none for
     frames up to 4096 per axis in single precision, are not counted). ``lasers`` > 1 (a
     multi-laser combination) adds one laser's fields while they are made (when every field
-    stays on the device) and the complex sum of a batch of planes. A spectral ``pulse_sum``
-    sums in the kernel-spectra frames and needs no complex sum of the planes."""
+    stays on the device) and the complex sum of a batch of planes. A pulse or a combination
+    holds that sum and each laser's illumination path beyond the planes' depths for a batch;
+    a spectral ``pulse_sum`` sums in the kernel-spectra frames and needs neither."""
     nf, planes = len(frequencies), len(grid.z)
     sy, sx = geometry.capture_shape  # the capture's sensors: the field is made there
     my, mx = geometry.voxel_shape
@@ -97,6 +98,7 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
     if frequencies.is_pulse or lasers > 1:
         if pulse_sum != "spectral":
             buffers["pulse sum"] = batch * my * mx * COMPLEX64
+            buffers["illumination paths"] = lasers * batch * my * mx * FLOAT32
         buffers["pulse carriers"] = nf * planes * COMPLEX64
     if storage_mode == "spatial":
         one = storage.spatial_bank_bytes(lens, planes, geometry.bank_kernel(lens))
@@ -189,6 +191,11 @@ class Allocator:
         self.thread = thread
         self.live = 0
         self.peak = 0
+
+    def use_thread(self, thread) -> None:
+        """Allocate on ``thread`` from now on and count its FFT temporaries (the thread the
+        reconstruction's computations were compiled on: :mod:`.cache`)."""
+        self.thread = thread
 
     def empty(self, shape, dtype):
         return self._count(self.thread.array(shape, np.dtype(dtype)))

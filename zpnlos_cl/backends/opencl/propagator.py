@@ -23,14 +23,15 @@ import time
 
 import numpy as np
 
+from ...budget import Plan
 from ...errors import DeviceError
 from ...physics import storage
 from ...physics.geometry import plane_batches
-from ...physics.phasor_field import pulse_carriers
+from ...physics.phasor_field import illumination_excess, pulse_carriers
 from .. import PropagationReport
-from ...budget import Plan
 from . import banks
 from .asm import AsmSum
+from .cache import Compiled, cache_of
 from .device import Device, first_build_error
 from .fft import compile_computations
 from .fft.graph import Layout
@@ -42,11 +43,11 @@ class OpenCLPropagator:
     """Propagation of phasor fields to depth planes on one OpenCL device, as ``plan`` says."""
 
     def __init__(self, device: Device, allocator: Allocator, plan: Plan):
-        settings = plan.settings
+        model = plan.model
         self.device, self.allocator, self.plan = device, allocator, plan
-        self.lens, self.storage = settings["lens"], settings["storage"]
-        self.geometry, self.frequencies = settings["geometry"], settings["frequencies"]
-        self.grid, self.lasers = settings["grid"], settings["lasers"]
+        self.lens, self.storage = model.lens, model.storage
+        self.geometry, self.frequencies = model.geometry, model.frequencies
+        self.grid, self.lasers = model.grid, model.lasers
         storage.check_storage(self.storage, self.lens)
         paired = pairs_planes(self.lens, self.geometry)
         self.batch, self.batches = plane_batches(len(self.grid.z), plan.batch,
@@ -55,7 +56,7 @@ class OpenCLPropagator:
         self.fields = nf * (1 if self.lasers is None else len(self.lasers))
         # a pulse's frequencies or several lasers are summed as complex fields
         self.coherent = self.frequencies.is_pulse or self.fields > nf
-        self.pulse_sum = settings.get("pulse_sum", "per-frequency")
+        self.pulse_sum = model.pulse_sum
         self.groups = [(g0, min(self.fields, g0 + plan.group))
                        for g0 in range(0, self.fields, plan.group)]
         self.layout = Layout(planes=len(self.grid.z), frequencies=nf, batch=self.batch,
@@ -63,28 +64,38 @@ class OpenCLPropagator:
                              paired=paired, spectral_sum=self.pulse_sum == "spectral")
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total)
-        start = time.perf_counter()
-        self.computations = self._compile()
+        key = (self.lens, self.storage, self.geometry, self.layout, model.fft)
+        cache = cache_of(device)
+        misses = cache.misses
+        compiled = cache.get(key, self._compile, exclusive=plan.budget is not None)
+        self.compiled = compiled  # held: the entry lives as long as this propagator
+        self.computations = compiled.computations
+        allocator.use_thread(compiled.thread)
         allocator.pack_temporaries()
-        self.report.compile_s = time.perf_counter() - start
+        self.report.compile_s = compiled.compile_s if cache.misses > misses else 0.0
         self.program = device.program("accumulate")
         self.zs = allocator.to_device(self.grid.z.astype(np.float32))
         self.asm = AsmSum(device, allocator, self.geometry, self.grid.z, self.zs,
                           self.frequencies.kernel_values) if self.storage == "asm" else None
         self.bank = None
 
-    def _compile(self):
-        """Compile the computations; a build failure names the device and its first error."""
+    def _compile(self) -> Compiled:
+        """Compile the computations on a reikna thread of their own; a build failure names
+        the device and its first error."""
         import pyopencl as cl
+        from reikna.cluda import ocl_api
 
+        start = time.perf_counter()
+        thread = ocl_api().Thread(self.device.queue)
         try:
-            return compile_computations(self.allocator.thread, self.lens, self.storage,
-                                        self.geometry, self.layout, self.plan.settings["fft"],
-                                        queue=self.device.queue)
+            computations = compile_computations(thread, self.lens, self.storage, self.geometry,
+                                                self.layout, self.plan.model.fft,
+                                                queue=self.device.queue)
         except cl.Error as error:
             raise DeviceError(f"OpenCL build of the {self.lens.label} {self.storage} pipeline "
                               f"failed on {self.device.name}: {first_build_error(str(error))}"
                               ) from error
+        return Compiled(thread, computations, time.perf_counter() - start)
 
     # -- generation ---------------------------------------------------------------------------
     def generate(self) -> None:
@@ -111,6 +122,7 @@ class OpenCLPropagator:
         finish (an array or an HDF5 dataset of the volume's shape; default a new array).
         """
         start = time.perf_counter()
+        self.report.inverse_ffts = 0
         fy, fx = self.geometry.fft_shape
         ny, nx = self.geometry.voxel_shape
         out = np.empty(self.grid.shape, np.float32) if out is None else out
@@ -152,31 +164,35 @@ class OpenCLPropagator:
         total = self.allocator.empty((self.batch, ny, nx), np.complex64)
         carriers = self.allocator.to_device(
             pulse_carriers(self.frequencies, self.grid.z).astype(np.complex64))
+        lasers = 1 if self.lasers is None else len(self.lasers)
+        excess = self.allocator.empty((lasers, self.batch, ny, nx), np.float32)
         for p0, p1 in self.batches:
             total.fill(0)
+            if self.lasers is not None:
+                excess.set(self._excess(p0))
             for g, (g0, g1) in enumerate(self.groups):
                 phat = spectra.group(g)
                 for j in range(g0, g1):
                     f_index = j % nf
                     frame = self._frame(frames, phat, p0, f_index, j - g0)
                     self.program.accumulate_frequency(
-                        self.batch * ny * nx, acc=total, frame=frame, carrier=carriers,
-                        zs=self.zs, f_index=f_index, p0=p0, planes=self.layout.planes,
-                        freq=self.frequencies.values[f_index], batch=self.batch,
-                        **self._illumination(j // nf), **self._crop())
+                        self.batch * ny, acc=total, frame=frame, carrier=carriers,
+                        excess=excess, laser=j // nf, f_index=f_index, p0=p0,
+                        planes=self.layout.planes, freq=self.frequencies.values[f_index],
+                        illuminate=int(self.lasers is not None), batch=self.batch,
+                        **self._crop())
             self.program.batch_magnitude((p1 - p0) * ny * nx, volume=planes, acc=total, p0=0,
                                          valid=p1 - p0, ny=ny, nx=nx)
             yield p0, p1
 
-    def _illumination(self, laser: int) -> dict:
-        """Where laser ``laser`` sits relative to the voxels (``illuminate`` 0: confocal, no
-        illumination term)."""
-        spacing = dict(sx=self.geometry.spacing[1], sy=self.geometry.spacing[0])
-        if self.lasers is None:
-            return dict(rel_x0=0.0, rel_y0=0.0, illuminate=0, **spacing)
-        point = self.lasers[laser]
-        return dict(rel_x0=self.grid.x[0] - point[0], rel_y0=self.grid.y[0] - point[1],
-                    illuminate=1, **spacing)
+    def _excess(self, p0: int) -> np.ndarray:
+        """Every laser's illumination path beyond the plane's depth, |x_l − x_v| − z =
+        ρ²/(|x_l − x_v| + z), for the batch from plane p0 (planes past the last repeat it),
+        metres, float32 ``(L, batch, My, Mx)`` (formed in double)."""
+        planes = np.minimum(np.arange(p0, p0 + self.batch), self.layout.planes - 1)
+        return np.stack([illumination_excess(point, self.grid.x, self.grid.y,
+                                             self.grid.z[planes])
+                         for point in self.lasers]).astype(np.float32)
 
     def _crop(self) -> dict:
         """Where the voxels sit in an inverse-FFT frame: sizes and offset, samples."""

@@ -1,0 +1,113 @@
+"""The fast-defaults experiment's findings as data (``experiments/defaults.py``): each target's
+numbers and verdict, derived from the results alone so that the report and the check read the
+same rule.
+
+Targets (ratios within one run):
+
+* the default 6-cycle RSD pulse on the benchmark capture: ≥ PULSE_VKFFT_GOAL × tal.pf_dev per
+  plane where VkFFT is installed, ≥ PULSE_REIKNA_GOAL × with ``--fft reikna``; focus RMSE ≤
+  PULSE_RMSE_GOAL against the exact model (native, ``fly``, per-frequency);
+* the confocal pulse: the default ≥ CONFOCAL_SPEEDUP_GOAL × faster end to end than the same
+  model summed per frequency, within CONFOCAL_RMSE_GOAL of it (whole volume), and no slower end
+  to end than f-k migration in NumPy (the float32 port);
+* single frequency: the default ≥ SINGLE_GOAL × faster end to end than ``--sampling native`` at
+  focus RMSE ≤ SINGLE_RMSE_GOAL;
+* VkFFT on the device: the gain of the measured launch parameters per 512² FFT.
+"""
+
+from __future__ import annotations
+
+PULSE_VKFFT_GOAL = 15.0
+PULSE_REIKNA_GOAL = 6.0
+PULSE_RMSE_GOAL = 0.01
+CONFOCAL_SPEEDUP_GOAL = 4.0
+CONFOCAL_RMSE_GOAL = 1e-3
+SINGLE_GOAL = 3.0
+SINGLE_RMSE_GOAL = 0.02
+FK_PORT = "f-k migration (NumPy float32 port)"
+
+
+def run_named(runs: list[dict], name: str) -> dict | None:
+    return next((r for r in runs if r["name"] == name), None)
+
+
+def pulse_findings(pulse: dict, vkfft: bool) -> dict:
+    """The pulse targets: default (VkFFT where installed) and default on reikna against tal."""
+    tal = pulse.get("tal", {}).get("per_plane_s")
+    out = {}
+    for key, name, goal in (("default", "default", PULSE_VKFFT_GOAL if vkfft else
+                             PULSE_REIKNA_GOAL),
+                            ("reikna", "default, --fft reikna", PULSE_REIKNA_GOAL)):
+        run = run_named(pulse["runs"], name)
+        if run is None or not tal:
+            continue
+        ratio = tal / run["propagation_per_plane_s"]
+        out[key] = {"name": name, "fft": run["fft"], "x_tal": ratio, "goal": goal,
+                    "focus_rmse": run["focus_rmse"],
+                    "met": ratio >= goal and run["focus_rmse"] <= PULSE_RMSE_GOAL}
+    return out
+
+
+def confocal_findings(confocal: dict) -> dict:
+    """The confocal targets: the default against its per-frequency twin and the f-k port."""
+    default = run_named(confocal["runs"], "default")
+    twin = run_named(confocal["runs"], "default, per-frequency")
+    port = run_named(confocal.get("peers", []), FK_PORT)
+    if default is None or twin is None:
+        return {}
+    out = {"speedup": twin["total_s"] / default["total_s"],
+           "speedup_propagation": twin["timings_s"]["propagation"]
+           / default["timings_s"]["propagation"],
+           "volume_rmse": default["volume_rmse_vs_per_frequency"],
+           "default_s": default["total_s"], "per_frequency_s": twin["total_s"],
+           "first_call_s": default.get("first_call_s"),
+           "inverse_ffts_per_plane": default["inverse_ffts_per_plane"],
+           "per_frequency_inverse_ffts_per_plane": twin["inverse_ffts_per_plane"]}
+    out["met_speedup"] = out["speedup"] >= CONFOCAL_SPEEDUP_GOAL
+    out["met_rmse"] = out["volume_rmse"] <= CONFOCAL_RMSE_GOAL
+    if port is not None:
+        out["fk_port_s"] = port["seconds"]
+        out["x_fk_port"] = port["seconds"] / default["total_s"]
+        out["met_fk"] = default["total_s"] <= port["seconds"]
+        if out.get("first_call_s"):
+            out["x_fk_port_first_call"] = port["seconds"] / out["first_call_s"]
+    return out
+
+
+def single_findings(single: dict) -> dict:
+    """The single-frequency target: the default against ``--sampling native``."""
+    native = run_named(single["runs"], "--sampling native")
+    default = run_named(single["runs"], "default")
+    if native is None or default is None:
+        return {}
+    return {"speedup": default["speedup_total"], "focus_rmse": default["focus_rmse"],
+            "sampling": default["sampling"], "native_s": native["timings_s"]["total"],
+            "default_s": default["timings_s"]["total"],
+            "met": default["speedup_total"] >= SINGLE_GOAL
+            and default["focus_rmse"] <= SINGLE_RMSE_GOAL}
+
+
+def fft_findings(fft: dict) -> dict:
+    """The measured launch parameters' gain per 512² VkFFT (the tuner's own and interleaved)."""
+    ms = fft.get("ms_per_frame", {})
+    entry = fft.get("tuning_entry") or {}
+    out = {}
+    if "VkFFT tuned" in ms and "VkFFT default" in ms:
+        out["gain_interleaved"] = ms["VkFFT default"] / ms["VkFFT tuned"]
+    if entry:
+        out["gain_tuner"] = entry.get("gain")
+        out["parameters"] = entry.get("parameters")
+        out["tuning_s"] = entry.get("tuning_s")
+    if "NumPy (complex64, 1 core)" in ms:
+        best = min(v for k, v in ms.items() if not k.startswith("NumPy"))
+        out["x_numpy"] = ms["NumPy (complex64, 1 core)"] / best
+    return out
+
+
+def derive_defaults(results: dict) -> dict:
+    """Every finding of the experiment (stored as ``results['findings']``)."""
+    vkfft = bool(results.get("meta", {}).get("vkfft"))
+    return {"pulse": pulse_findings(results["pulse"], vkfft),
+            "confocal": confocal_findings(results["confocal"]),
+            "single": single_findings(results["single"]),
+            "fft": fft_findings(results.get("fft", {}))}
