@@ -44,6 +44,18 @@ def test_resampling_a_band_limited_field_is_exact(shape):
     np.testing.assert_allclose(out, area * field(yn, xn), atol=1e-12)
 
 
+def test_device_fields_are_resampled_in_single_precision_as_the_float64_reference_is():
+    """complex64 fields (the device's) stay complex64, through scipy's single-precision FFTs,
+    and equal the float64 resampling of the same fields to float32 precision."""
+    rng = np.random.default_rng(4)
+    fields = (rng.standard_normal((3, 40, 36)) + 1j * rng.standard_normal((3, 40, 36))
+              ).astype(np.complex64)
+    single = resample_field(fields, (27, 25))
+    double = resample_field(fields.astype(np.complex128), (27, 25))
+    assert single.dtype == np.complex64 and double.dtype == np.complex128
+    assert np.abs(single - double).max() <= 1e-5 * np.abs(double).max()
+
+
 def test_resampling_low_passes_what_the_coarse_lattice_cannot_hold():
     """A component above the coarse Nyquist limit is removed, not aliased onto a lower one."""
     x = np.arange(32) / 32

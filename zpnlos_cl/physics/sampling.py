@@ -156,12 +156,14 @@ def choose_sampling(capture, lens: Lens, highest: float, depths, sampling="nativ
 def resample_axis(values: np.ndarray, count: int, axis: int) -> np.ndarray:
     """Band-limited resampling of ``values`` to ``count`` samples along ``axis`` over the same
     periodic extent, scaled by the spacing ratio (module notes): the inverse DFT of the cropped
-    or zero-padded spectrum."""
+    or zero-padded spectrum, in the precision of ``values`` (complex64 through scipy.fft on
+    every core, else complex128)."""
     n = values.shape[axis]
     if count == n:
         return values
-    spectrum = np.moveaxis(np.fft.fft(values, axis=axis), axis, -1)
-    out = np.zeros(spectrum.shape[:-1] + (count,), np.complex128)
+    fft, ifft, dtype = transforms(values.dtype)
+    spectrum = np.moveaxis(fft(values, axis=axis), axis, -1)
+    out = np.zeros(spectrum.shape[:-1] + (count,), dtype)
     m = min(n, count)
     keep = (m - 1) // 2  # bins 1 … keep on either side of 0, below the smaller Nyquist
     out[..., :keep + 1] = spectrum[..., :keep + 1]
@@ -173,14 +175,30 @@ def resample_axis(values: np.ndarray, count: int, axis: int) -> np.ndarray:
             out[..., half] = 0.5 * (spectrum[..., half] + spectrum[..., n - half])
         else:
             out[..., half] = out[..., count - half] = 0.5 * spectrum[..., half]
-    # np.fft.ifft divides by count: the interpolated values times count / n, times the cell's
-    # area ratio n / count on this axis.
-    return np.moveaxis(np.fft.ifft(out, axis=-1), -1, axis)
+    # the inverse DFT divides by count: the interpolated values times count / n, times the
+    # cell's area ratio n / count on this axis.
+    return np.moveaxis(ifft(out, axis=-1), -1, axis)
+
+
+def transforms(dtype):
+    """(fft, ifft, complex dtype) of one precision: scipy.fft on every core for complex64
+    (single precision, as the device works), NumPy's float64 FFT otherwise."""
+    if np.dtype(dtype) == np.complex64:
+        import os
+
+        from scipy import fft as sfft
+
+        workers = os.cpu_count() or 1
+        return (lambda a, axis: sfft.fft(a, axis=axis, workers=workers),
+                lambda a, axis: sfft.ifft(a, axis=axis, workers=workers), np.complex64)
+    return np.fft.fft, np.fft.ifft, np.complex128
 
 
 def resample_field(field: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     """Fields ``(..., Ny, Nx)`` resampled, band-limited, to ``(..., Ny', Nx')`` over the same wall,
-    scaled by the cell area ratio (module notes); complex128."""
-    out = np.asarray(field, dtype=np.complex128)
+    scaled by the cell area ratio (module notes); complex64 fields in single precision (the
+    device's phasor fields), anything else in complex128."""
+    single = np.asarray(field).dtype == np.complex64
+    out = np.asarray(field, dtype=np.complex64 if single else np.complex128)
     out = resample_axis(out, int(shape[0]), out.ndim - 2)
     return resample_axis(out, int(shape[1]), out.ndim - 1)

@@ -26,8 +26,8 @@ def phasor_field(device, allocator: Allocator, capture, frequencies: Frequencies
     fields it is part of.
 
     A field propagated on a lattice other than the capture's is resampled on the host
-    (:func:`zpnlos_cl.physics.sampling.resample_field`, float64 FFTs of the F wall fields: small beside
-    the propagation's) and sent back."""
+    (:func:`zpnlos_cl.physics.sampling.resample_field`, single-precision FFTs of the F wall fields
+    on every core: small beside the propagation's) and sent back."""
     import pyopencl as cl
 
     shape = tuple(plan.model.geometry.wall_shape)
