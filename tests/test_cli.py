@@ -353,9 +353,6 @@ def _bad_inputs():
         (folder / "g.mat").write_bytes(b"MATLAB 5.0 MAT-file" + bytes(range(256)) * 4)
         return folder / "g.mat", []
 
-    def sequence(folder):
-        return mat(folder, {"meas": np.ones((3, 4, 4, 16))}, *fk, "--rectified")
-
     return [
         ("truncated HDF5", lambda d: tal(d, truncate=True), ["truncated"]),
         ("truncated MATLAB", truncated_mat, ["cannot read"]),
@@ -374,7 +371,6 @@ def _bad_inputs():
         ("bin width in picoseconds", lambda d: mat(d, {"meas": np.ones((4, 4, 16))},
                                                    "--wall-size", "2", "--bin-width", "32",
                                                    "--rectified"), ["picoseconds"]),
-        ("a sequence without --frame", sequence, ["3 frames", "--frame K"]),
     ]
 
 

@@ -165,6 +165,40 @@ def test_fk_interactive_meas_is_a_lazy_sequence_of_one_geometry(tmp_path, versio
         sequence[3]
 
 
+def test_a_file_of_frames_reconstructs_into_one_file_with_a_frame_axis(tmp_path):
+    """``zpnlos reconstruct`` of the f-k interactive meas: every frame, on one set-up, into
+    volume [frame, z, y, x]; each frame is what ``--frame K`` gives on its own."""
+    from test_cli import zpnlos
+
+    from zpnlos_cl import read_reconstruction
+
+    x, y = fk_axes(WALL, N, N)
+    points = [(-0.15 + 0.15 * k, 0.1 - 0.05 * k, 0.45) for k in range(3)]  # a moving point
+    meas = np.stack([fk_meas(analytic_H(x, y, None, n_bins=90, points=[p])) for p in points])
+    path = save(tmp_path / "meas_32.mat", {"meas": meas}, "v5")
+    flags = ["--wall-size", str(WALL), "--bin-width", str(DT), "--rectified", "--lens", "rsd",
+             "--cycles", "4", "--z-min", "0.35", "--z-max", "0.55", "--planes", "9",
+             "--backend", "numpy"]
+    result = zpnlos("reconstruct", path, "-o", tmp_path / "all.h5", *flags)
+    assert result.returncode == 0, result.stderr
+    assert "3 frames of 9 planes" in result.stdout and "frames/s" in result.stdout
+    every = read_reconstruction(tmp_path / "all.h5")
+    assert every.volume.shape == (3, 9, N, N) and every.attrs["frames"] == 3
+    for k, point in enumerate(points):
+        one = tmp_path / f"f{k}.h5"
+        assert zpnlos("reconstruct", path, "-o", one, "--frame", str(k), "--quiet",
+                      *flags).returncode == 0
+        alone = read_reconstruction(one).volume
+        assert np.max(np.abs(every.volume[k] - alone)) <= 1e-6 * np.max(alone)
+        iz, iy, ix = np.unravel_index(np.argmax(every.volume[k]), alone.shape)
+        found = np.array([every.x[ix], every.y[iy], every.z[iz]])
+        assert np.abs(found - point).max() <= 1.01 * DELTA, (k, found)
+    shown = zpnlos("show", tmp_path / "all.h5", "-o", tmp_path / "all.png")
+    assert shown.returncode == 2 and "holds 3 frames; give --frame K" in shown.stderr
+    assert zpnlos("show", tmp_path / "all.h5", "-o", tmp_path / "f2.png", "--frame", "2",
+                  "--quiet").returncode == 0
+
+
 # --- Z-NLOS: data order, 4-D to 7-D, either laser order, normals ------------------------------
 
 BOUNCES = np.array([0.0, 0.7, 0.2, 0.1, 0.0, 0.0])  # element 0: the wall's own return

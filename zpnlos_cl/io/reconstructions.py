@@ -47,15 +47,20 @@ def write_reconstruction(path, recon, capture_path=None, attrs: dict | None = No
 
 
 class ReconstructionWriter:
-    """A reconstruction file being written: its ``volume`` dataset (float32 [z, y, x], chunked
-    one plane per chunk) is filled as planes are made, then :meth:`finish` adds the axes and
-    attributes of the finished Reconstruction."""
+    """A reconstruction file being written: its ``volume`` dataset (float32 [z, y, x], or
+    [frame, z, y, x] for a sequence of captures; chunked one plane per chunk) is filled as
+    planes are made, then :meth:`finish` adds the axes and attributes of the finished
+    Reconstruction."""
 
-    def __init__(self, handle, shape: tuple[int, int, int], capture_name, digest):
+    def __init__(self, handle, shape: tuple[int, ...], capture_name, digest):
         self.file, self.capture_name, self.digest = handle, capture_name, digest
-        self.volume = handle.create_dataset("volume", shape, dtype=np.float32,
-                                            chunks=(1,) + tuple(shape[1:]))
+        chunks = (1,) * (len(shape) - 2) + tuple(shape[-2:])
+        self.volume = handle.create_dataset("volume", shape, dtype=np.float32, chunks=chunks)
         self.finished = False
+
+    def frame(self, k: int) -> "FrameView":
+        """Frame ``k`` of a [frame, z, y, x] volume, as the ``out`` of one reconstruction."""
+        return FrameView(self.volume, k)
 
     def finish(self, recon, attrs: dict | None = None) -> None:
         """Write the axes and attributes of ``recon`` (whose volume is this file's), and the
@@ -76,8 +81,28 @@ class ReconstructionWriter:
         self.finished = True
 
 
+class FrameView:
+    """Frame k of a [frame, z, y, x] dataset as a [z, y, x] array a reconstruction writes its
+    planes to (``view[p0:p1] = planes``) and reads back."""
+
+    def __init__(self, dataset, k: int):
+        self.dataset, self.k = dataset, int(k)
+        self.shape = tuple(dataset.shape[1:])
+        self.dtype = dataset.dtype
+
+    def __setitem__(self, key, value) -> None:
+        self.dataset[(self.k,) + (key if isinstance(key, tuple) else (key,))] = value
+
+    def __getitem__(self, key):
+        return self.dataset[(self.k,) + (key if isinstance(key, tuple) else (key,))]
+
+    def __array__(self, dtype=None, copy=None):
+        frame = self.dataset[self.k]
+        return frame if dtype is None else frame.astype(dtype)
+
+
 @contextlib.contextmanager
-def reconstruction_writer(path, shape: tuple[int, int, int], capture_path=None):
+def reconstruction_writer(path, shape: tuple[int, ...], capture_path=None):
     """A :class:`ReconstructionWriter` for ``path``: the file appears, whole, only when the block
     ends after :meth:`~ReconstructionWriter.finish`; otherwise (an error, Ctrl-C, no finish)
     nothing is left. ``capture_path``: the capture the volume comes from (its name and SHA-256
@@ -103,16 +128,18 @@ JSON_ATTRS = ("timings_s",)
 
 
 def read_reconstruction(path) -> ReconstructionFile:
-    """Read a file written by :func:`write_reconstruction` (volume loaded into memory)."""
+    """Read a file written by :func:`write_reconstruction` or by ``zpnlos reconstruct`` of a
+    sequence of frames (volume [z, y, x] or [frame, z, y, x], loaded into memory)."""
     import h5py
 
     source = str(path)
     with open_hdf5(path) as f:
         volume = _dataset(f, "volume", source)
-        if volume.ndim != 3:
-            raise CaptureError(f"{source}: 'volume' has shape {volume.shape}; it must be [z, y, x]")
+        if volume.ndim not in (3, 4):
+            raise CaptureError(f"{source}: 'volume' has shape {volume.shape}; it must be [z, y, x] "
+                               "or [frame, z, y, x]")
         axes = [_array(f, n, source) for n in ("x", "y", "z")]
-        if tuple(len(a) for a in axes[::-1]) != volume.shape:
+        if tuple(len(a) for a in axes[::-1]) != volume.shape[-3:]:
             raise CaptureError(f"{source}: axes z, y, x of lengths "
                                f"{[len(a) for a in axes[::-1]]} do not match volume {volume.shape}")
         try:

@@ -102,9 +102,8 @@ def add_cleanup_options(parser) -> None:
 def load_capture(args, path, cleanup: bool = True, sequence_ok: bool = False):
     """The capture file ``path`` read with the command line's reading flags (and clean-up
     flags, when the command has them); returns ``(CaptureFile, capture)``. A file of frames
-    gives frame ``--frame``, else the whole CaptureSequence when ``sequence_ok``, else a
-    one-line error asking for ``--frame``."""
-    from ...capture.cleanup import clean
+    gives frame ``--frame``, else the whole CaptureSequence when ``sequence_ok`` (its frames
+    not cleaned: :func:`cleaned` each), else a one-line error asking for ``--frame``."""
     from ...capture.sequence import CaptureSequence
     from ...errors import CaptureError
     from ...io.formats import open_capture
@@ -126,8 +125,16 @@ def load_capture(args, path, cleanup: bool = True, sequence_ok: bool = False):
         raise CaptureError(f"{path} holds one capture, not a sequence of frames; leave --frame "
                            "out")
     if cleanup and not isinstance(capture, CaptureSequence):
-        t_range = None if args.t_range is None else [path_length(v, "--t-range")
-                                                     for v in args.t_range]
-        capture = clean(capture, t_range=t_range, remove_first_bounce=args.remove_first_bounce,
-                        subtract_background=args.subtract_background)
+        capture = cleaned(args, capture)
     return read, capture
+
+
+def cleaned(args, capture):
+    """``capture`` after the command line's clean-up flags (a lazy view; none set: itself)."""
+    from ...capture.cleanup import clean
+    from ...units import path_length
+
+    t_range = None if args.t_range is None else [path_length(v, "--t-range")
+                                                 for v in args.t_range]
+    return clean(capture, t_range=t_range, remove_first_bounce=args.remove_first_bounce,
+                 subtract_background=args.subtract_background)

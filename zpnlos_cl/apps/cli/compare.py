@@ -26,12 +26,35 @@ def comparison(a, b) -> dict:
             "z": [float(v) for v in a.z]}
 
 
-def cmd_compare(args) -> int:
-    """Compare two reconstruction files of the same grid."""
+def read_frame(path, frame: int | None):
+    """The reconstruction file ``path``, as one volume: frame ``frame`` of a file of frames
+    (``zpnlos reconstruct`` of a sequence), which needs it; a one-line error otherwise."""
+    import dataclasses
+
     from ...io.reconstructions import read_reconstruction
 
-    a = read_reconstruction(input_path(args.a))
-    b = read_reconstruction(input_path(args.b))
+    recon = read_reconstruction(input_path(path))
+    count = recon.volume.shape[0] if recon.volume.ndim == 4 else None
+    if count is None:
+        if frame is not None:
+            raise OptionError(f"{path} holds one volume, not frames; leave --frame out")
+        return recon
+    if frame is None:
+        raise OptionError(f"{path} holds {count} frames; give --frame K (0 to {count - 1})")
+    if not 0 <= frame < count:
+        raise OptionError(f"frame {frame} does not exist; {path} holds frames 0 to {count - 1}")
+    return dataclasses.replace(recon, volume=recon.volume[frame])
+
+
+def add_frame_option(parser) -> None:
+    parser.add_argument("--frame", type=int, default=None, metavar="K",
+                        help="frame K of a file of frames (a reconstructed sequence)")
+
+
+def cmd_compare(args) -> int:
+    """Compare two reconstruction files of the same grid."""
+    a = read_frame(args.a, args.frame)
+    b = read_frame(args.b, args.frame)
     result = comparison(a, b)
     if args.json:
         print_json(result)
@@ -46,9 +69,8 @@ def cmd_compare(args) -> int:
 def cmd_show(args) -> int:
     """Draw a reconstruction file: maximum projection, one plane, depth map."""
     from ...analysis.figures import nearest_plane, show_volume
-    from ...io.reconstructions import read_reconstruction
 
-    recon = read_reconstruction(input_path(args.reconstruction))
+    recon = read_frame(args.reconstruction, args.frame)
     out = output_path(args.out, (".png",))
     plane = None if args.z is None else nearest_plane(recon.z, args.z)
     shown = show_volume(recon.volume, recon.x, recon.y, recon.z, out, plane=plane,
@@ -64,6 +86,7 @@ def add_parser(commands, common) -> None:
                                   help="RMSE, PSNR, correlation of two reconstructions")
     compare.add_argument("a")
     compare.add_argument("b")
+    add_frame_option(compare)
     compare.set_defaults(func=cmd_compare)
 
 
@@ -74,4 +97,5 @@ def add_show_parser(commands, common) -> None:
     show.add_argument("-o", "--out", required=True, help="figure file (.png)")
     show.add_argument("--z", type=float, default=None, help="plane depth, metres "
                       "(default: the brightest)")
+    add_frame_option(show)
     show.set_defaults(func=cmd_show)

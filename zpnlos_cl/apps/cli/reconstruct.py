@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import time
+
 from .common import (
     add_cleanup_options,
     add_read_options,
@@ -12,7 +14,7 @@ from .common import (
     output_path,
     print_json,
 )
-from .reconstructing import add_arguments, command_setup, run_setup
+from .reconstructing import add_arguments, command_options, command_setup, run_setup
 
 
 def cmd_reconstruct(args) -> int:
@@ -23,10 +25,14 @@ def cmd_reconstruct(args) -> int:
     from ...analysis.figures import show_volume
     from ...io.reconstructions import reconstruction_writer
 
+    from ...capture.sequence import CaptureSequence
+
     source = input_path(args.capture)
     out = output_path(args.out, (".h5", ".hdf5"))
     png = output_path(args.png, (".png",)) if args.png else None
-    _, capture = load_capture(args, source)  # lazy: the block reads refuse NaN/inf
+    _, capture = load_capture(args, source, sequence_ok=True)  # lazy: reads refuse NaN/inf
+    if isinstance(capture, CaptureSequence):
+        return reconstruct_sequence(args, capture, source, out, png)
     chosen = command_setup(capture, args)
     with reconstruction_writer(out, chosen.grid.shape, source) as writer:
         recon = run_setup(chosen, capture, args, out=writer.volume)
@@ -58,3 +64,56 @@ def add_parser(commands, common) -> None:
     add_read_options(recon)
     add_cleanup_options(recon)
     recon.set_defaults(func=cmd_reconstruct)
+
+
+def reconstruct_sequence(args, sequence, source, out, png) -> int:
+    """Every frame of a file of frames into one file, ``volume`` [frame, z, y, x], on one
+    Reconstructor: set up once from the frames' geometry (depths given, or the time window's
+    reach), each frame's planes written as they finish, the next frame read while one
+    propagates."""
+    import numpy as np
+
+    from ...analysis.figures import show_volume
+    from ...io.reconstructions import reconstruction_writer
+    from ...pipeline.reconstructor import Reconstructor
+    from .common import cleaned, progress_bar
+
+    start = time.perf_counter()
+    rec = Reconstructor(sequence.first.geometry, options=command_options(args),
+                        device=args.device)
+    frames = (cleaned(args, frame) for frame in sequence)
+    update, close = progress_bar(len(sequence) * rec.shape[0], "frames", args.quiet)
+    times = []
+    try:
+        with rec, reconstruction_writer(out, (len(sequence),) + rec.shape, source) as writer:
+            outs = (writer.frame(k) for k in range(len(sequence)))
+            for recon in rec.stream(frames, outs=outs, progress=update):
+                times.append(recon.timings["total"])
+            writer.finish(recon, attrs={"frames": len(sequence),
+                                        "frame_seconds": json_list(times)})
+            if png is not None:
+                last = np.asarray(writer.frame(len(sequence) - 1))
+                show_volume(last, recon.x, recon.y, recon.z, png,
+                            title=f"{recon.lens.label}, frame {len(sequence) - 1}")
+    finally:
+        close()
+    elapsed = time.perf_counter() - start
+    summary = recon.summary() | {"output": str(out), "frames": len(sequence),
+                                 "frame_seconds": times, "elapsed_s": elapsed,
+                                 "png": None if png is None else str(png)}
+    if args.json:
+        print_json(summary)
+    elif not args.quiet:
+        later = times[1:] or times
+        print(recon.modelled_line())
+        print(f"wrote {out}: {len(sequence)} frames of {len(recon.z)} planes, {recon.lens.label}, "
+              f"{recon.storage} on {recon.device}; first frame {times[0]:.2f} s (set-up "
+              f"included), then {np.mean(later):.3f} s a frame; {len(sequence) / elapsed:.2f} "
+              "frames/s in all")
+    return 0
+
+
+def json_list(values) -> str:
+    import json
+
+    return json.dumps([round(float(v), 6) for v in values])
