@@ -8,7 +8,7 @@ import sys
 import traceback
 
 from ...errors import ZpnlosError
-from . import batch, bench, compare, demo, devices, info, plan, reconstruct, synth
+from . import batch, bench, compare, demo, devices, info, plan, reconstruct, synth, watch
 from .common import EXIT_USAGE, Parser
 
 BUG_REPORT = "this is a bug in zpnlos-cl; please report it with the command line and the traceback above"
@@ -26,7 +26,8 @@ def build_parser() -> Parser:
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     commands.required = True
     for add in (demo.add_parser, devices.add_parser, synth.add_parser, reconstruct.add_parser,
-                plan.add_parser, info.add_parser, batch.add_parser, compare.add_parser,
+                plan.add_parser, info.add_parser, batch.add_parser, watch.add_parser,
+                compare.add_parser,
                 compare.add_show_parser, bench.add_parser):
         add(commands, common)
     return parser
