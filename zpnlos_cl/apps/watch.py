@@ -230,15 +230,13 @@ class Run:
             self.report(frame)
 
     def reconstructor_for(self, capture):
-        """The watch's Reconstructor, set up from the first capture's geometry; a capture of
-        another geometry is refused (CaptureError naming the difference)."""
+        """The watch's Reconstructor, set up from the first capture's geometry (it refuses a
+        capture of another geometry, naming the difference)."""
         from ..pipeline.reconstructor import Reconstructor
 
         if self.reconstructor is None:
             self.reconstructor = Reconstructor(capture, options=self.options,
                                                device=self.device)
-        else:
-            self.reconstructor.check(capture)
         return self.reconstructor
 
 
