@@ -322,3 +322,23 @@ def test_command_mistakes_exit_2_with_one_line(tmp_path, args, words):
     assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
     assert all(word in lines[0] for word in words), lines[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_a_worker_sets_up_once_per_geometry_and_keeps_the_bank(tmp_path, device):
+    """Tasks of one worker reuse its Reconstructor: the spectral bank is made for the first
+    capture of a geometry only, and every output is the one-shot volume."""
+    (tmp_path / "in").mkdir()
+    captures = [write_capture(tmp_path / "in" / f"frame{k}.h5", point_capture(
+        [(-0.2 + 0.1 * k, 0.05 * k, 0.4 + 0.05 * k)], wall_points=16, n_bins=96))
+        for k in range(3)]  # one geometry: the same wall and bins, scenes of their own
+    small = make_captures(tmp_path / "small", 1, wall=8, prefix="small")[0]
+    options = Options.build(storage="spectral", **OPTIONS)
+    rows = [reconstruct_file(c, tmp_path / f"{Path(c).stem}.recon.h5", options, options.key())
+            for c in [*captures, small]]
+    assert [r["status"] for r in rows] == ["done"] * 4, [r["error"] for r in rows]
+    generation = [r["generation_s"] for r in rows]
+    assert generation[0] > 0 and generation[1] == 0 and generation[2] == 0
+    assert generation[3] > 0  # another geometry: a set-up of its own
+    for capture in [*captures, small]:
+        assert_same_as_one_process(capture, tmp_path / f"{Path(capture).stem}.recon.h5",
+                                   storage="spectral", **OPTIONS)

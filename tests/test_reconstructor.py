@@ -172,3 +172,22 @@ def test_a_budget_plans_for_the_bank_that_stays(device):
                          device=device, **DEPTHS)
     recon = fits(capture)
     assert recon.allocated_bytes <= whole.plan.total and recon.bank_bytes == bank
+
+
+def test_a_one_shot_reconstruction_reads_each_bin_of_its_file_once(tmp_path, device):
+    """Default depths come from the capture's signal (one pass over H) and the phasor field
+    needs H again: the file is read once, not twice."""
+    from zpnlos_cl import read_capture, write_capture
+
+    capture = read_capture(write_capture(tmp_path / "c.h5", scene(2)))
+    reads = np.zeros(capture.n_bins, int)
+    source = capture.H._read
+
+    def counting(k0, k1):
+        reads[k0:k1] += 1
+        return source(k0, k1)
+
+    capture.H._read = counting
+    recon = reconstruct(capture, "bzp", device=device)
+    assert recon.depth_source == "signal"
+    assert reads.min() == 1 and reads.max() == 1
