@@ -328,7 +328,12 @@ def check(results) -> list[str]:
 
 def check_results(out: Path) -> list[str]:
     """Problems with a results folder: ``check`` of its results.json, and its files."""
+    from .check_setup_once import check_setup_once_folder
+
     path = Path(out) / "results.json"
+    setup_once = check_setup_once_folder(Path(out))
+    if not path.is_file() and (Path(out) / "setup_once.json").is_file():
+        return setup_once
     if not path.is_file() and (Path(out) / "trimmings.json").is_file():
         return check_trimmings_folder(Path(out))
     if not path.is_file():
@@ -342,7 +347,7 @@ def check_results(out: Path) -> list[str]:
         problems.append("no charts listed")
     if not (Path(out) / "summary.md").is_file():
         problems.append("summary.md missing")
-    return problems
+    return problems + setup_once
 
 
 def check_trimmings_folder(out: Path) -> list[str]:

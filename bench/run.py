@@ -116,6 +116,13 @@ def parse(argv):
                         help="run only the sized-model experiment (issue 8: regions, auto "
                              "sampling, sized frequencies, tal.pf_dev) and write sized.json, "
                              "sized.md and sized_speed_accuracy.png to --out")
+    parser.add_argument("--skip-setup-once", action="store_true",
+                        help="no set-up-once runs (first and per-capture times of a stream)")
+    parser.add_argument("--only-setup-once", action="store_true",
+                        help="run only the set-up-once experiment (every lens × storage at "
+                             "64², 128² and 256²: the first capture of a fresh Reconstructor, "
+                             "then a stream of captures of its geometry) and write "
+                             "setup_once.json, setup_once.md and its chart to --out")
     parser.add_argument("--no-tal", action="store_true",
                         help="the sized-model experiment without tal.pf_dev")
     parser.add_argument("--only-budget", action="store_true",
@@ -157,6 +164,9 @@ def main(argv=None) -> int:
     if args.only_sized:
         run_sized_experiment(cfg, args, out)
         return 0
+    if args.only_setup_once:
+        run_setup_once_experiment(cfg, args, out)
+        return check.report(check.check_results(out), "check") if args.check else 0
     unknown = [s for s in cfg.scenes if s not in SCENES]
     if args.only_trimmings:
         if unknown:
@@ -228,6 +238,8 @@ def run(cfg, args, argv, out: Path) -> dict:
         results["budget"] = budget.run_budget(cfg, device, captures["R"])
     if not args.skip_sized:
         run_sized_experiment(cfg, args, out)
+    if not args.skip_setup_once:
+        run_setup_once_experiment(cfg, args, out)
     results["meta"]["elapsed_s"] = time.perf_counter() - start
     names = write_outputs(results, images, out)
     log(f"wrote {out / 'results.json'}, summary.md and {len(names)} charts in "
@@ -277,6 +289,23 @@ def run_sized_experiment(cfg, args, out: Path) -> dict:
     results = sized.run_sized(cfg.wall, cfg.planes, tal=not args.no_tal,
                               device=get_device(args.device))
     names = write_sized(results, out)
+    log(f"wrote {', '.join(names)} to {out}")
+    return results
+
+
+def run_setup_once_experiment(cfg, args, out: Path) -> dict:
+    """The set-up-once experiment (``experiments/setup_once.py``; ``--quick``: 32² and 64²),
+    its files written to ``out``."""
+    from zpnlos_cl.backends.opencl.device import get_device
+
+    from bench.experiments.setup_once import run_setup_once
+    from bench.report_setup_once import write_setup_once
+
+    out.mkdir(parents=True, exist_ok=True)
+    results = run_setup_once(get_device(args.device), quick=cfg.quick)
+    results["meta"].update(date=time.strftime("%Y-%m-%d %H:%M"), machine=socket.gethostname(),
+                           versions=versions(), load_average=list(os.getloadavg()))
+    names = write_setup_once(results, out)
     log(f"wrote {', '.join(names)} to {out}")
     return results
 
