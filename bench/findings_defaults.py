@@ -31,60 +31,77 @@ def run_named(runs: list[dict], name: str) -> dict | None:
     return next((r for r in runs if r["name"] == name), None)
 
 
+FLAGS = "auto + asm + VkFFT flags"  # the model of the last releases' fast flags
+REIKNA_FLAGS = "auto + asm flags, --fft reikna"
+
+
 def pulse_findings(pulse: dict, vkfft: bool) -> dict:
-    """The pulse targets: default (VkFFT where installed) and default on reikna against tal."""
+    """The pulse targets against tal.pf_dev per plane, for the default and the default on
+    reikna, and for the fast flags' model on each FFT library: {row name: finding}."""
     tal = pulse.get("tal", {}).get("per_plane_s")
     out = {}
-    for key, name, goal in (("default", "default", PULSE_VKFFT_GOAL if vkfft else
-                             PULSE_REIKNA_GOAL),
-                            ("reikna", "default, --fft reikna", PULSE_REIKNA_GOAL)):
+    for name, goal in (("default", PULSE_VKFFT_GOAL if vkfft else PULSE_REIKNA_GOAL),
+                       ("default, --fft reikna", PULSE_REIKNA_GOAL), (FLAGS, PULSE_VKFFT_GOAL),
+                       (REIKNA_FLAGS, PULSE_REIKNA_GOAL)):
         run = run_named(pulse["runs"], name)
         if run is None or not tal:
             continue
         ratio = tal / run["propagation_per_plane_s"]
-        out[key] = {"name": name, "fft": run["fft"], "x_tal": ratio, "goal": goal,
-                    "focus_rmse": run["focus_rmse"],
-                    "met": ratio >= goal and run["focus_rmse"] <= PULSE_RMSE_GOAL}
+        out[name] = {"fft": run["fft"], "storage": run["storage"], "sampling": run["sampling"],
+                     "x_tal": ratio, "goal": goal, "focus_rmse": run["focus_rmse"],
+                     "met": ratio >= goal and run["focus_rmse"] <= PULSE_RMSE_GOAL}
     return out
 
 
-def confocal_findings(confocal: dict) -> dict:
-    """The confocal targets: the default against its per-frequency twin and the f-k port."""
-    default = run_named(confocal["runs"], "default")
-    twin = run_named(confocal["runs"], "default, per-frequency")
+def confocal_finding(confocal: dict, name: str) -> dict | None:
+    """One model against its per-frequency twin and the f-k port."""
+    run = run_named(confocal["runs"], name)
+    twin = run_named(confocal["runs"], name + ", per-frequency")
     port = run_named(confocal.get("peers", []), FK_PORT)
-    if default is None or twin is None:
-        return {}
-    out = {"speedup": twin["total_s"] / default["total_s"],
+    if run is None or twin is None:
+        return None
+    out = {"speedup": twin["total_s"] / run["total_s"],
            "speedup_propagation": twin["timings_s"]["propagation"]
-           / default["timings_s"]["propagation"],
-           "volume_rmse": default["volume_rmse_vs_per_frequency"],
-           "default_s": default["total_s"], "per_frequency_s": twin["total_s"],
-           "first_call_s": default.get("first_call_s"),
-           "inverse_ffts_per_plane": default["inverse_ffts_per_plane"],
-           "per_frequency_inverse_ffts_per_plane": twin["inverse_ffts_per_plane"]}
+           / run["timings_s"]["propagation"],
+           "volume_rmse": run["volume_rmse_vs_per_frequency"], "seconds": run["total_s"],
+           "per_frequency_s": twin["total_s"], "first_call_s": run.get("first_call_s"),
+           "inverse_ffts_per_plane": run["inverse_ffts_per_plane"],
+           "per_frequency_inverse_ffts_per_plane": twin["inverse_ffts_per_plane"],
+           "storage": run["storage"], "fft": run["fft"], "sampling": run["sampling"]}
     out["met_speedup"] = out["speedup"] >= CONFOCAL_SPEEDUP_GOAL
     out["met_rmse"] = out["volume_rmse"] <= CONFOCAL_RMSE_GOAL
     if port is not None:
         out["fk_port_s"] = port["seconds"]
-        out["x_fk_port"] = port["seconds"] / default["total_s"]
-        out["met_fk"] = default["total_s"] <= port["seconds"]
+        out["x_fk_port"] = port["seconds"] / run["total_s"]
+        out["met_fk"] = run["total_s"] <= port["seconds"]
         if out.get("first_call_s"):
             out["x_fk_port_first_call"] = port["seconds"] / out["first_call_s"]
     return out
 
 
+def confocal_findings(confocal: dict) -> dict:
+    """The confocal targets for the default and for the fast flags' model: {row name: finding}."""
+    found = {name: confocal_finding(confocal, name) for name in ("default", FLAGS)}
+    return {name: f for name, f in found.items() if f is not None}
+
+
 def single_findings(single: dict) -> dict:
-    """The single-frequency target: the default against ``--sampling native``."""
-    native = run_named(single["runs"], "--sampling native")
-    default = run_named(single["runs"], "default")
-    if native is None or default is None:
-        return {}
-    return {"speedup": default["speedup_total"], "focus_rmse": default["focus_rmse"],
-            "sampling": default["sampling"], "native_s": native["timings_s"]["total"],
-            "default_s": default["timings_s"]["total"],
-            "met": default["speedup_total"] >= SINGLE_GOAL
-            and default["focus_rmse"] <= SINGLE_RMSE_GOAL}
+    """The single-frequency target, the default against ``--sampling native`` (and the fast
+    flags' model, auto against native): {row name: finding}."""
+    out = {}
+    for name, base in (("default", "--sampling native"),
+                       ("asm + VkFFT flags, --sampling auto", "asm + VkFFT flags, --sampling native")):
+        run, native = run_named(single["runs"], name), run_named(single["runs"], base)
+        if run is None or native is None:
+            continue
+        out[name] = {"against": base, "speedup": native["timings_s"]["total"]
+                     / run["timings_s"]["total"], "focus_rmse": run["focus_rmse"],
+                     "sampling": run["sampling"], "storage": run["storage"], "fft": run["fft"],
+                     "native_s": native["timings_s"]["total"],
+                     "seconds": run["timings_s"]["total"]}
+        out[name]["met"] = (out[name]["speedup"] >= SINGLE_GOAL
+                            and run["focus_rmse"] <= SINGLE_RMSE_GOAL)
+    return out
 
 
 def fft_findings(fft: dict) -> dict:

@@ -68,12 +68,10 @@ def pulse_lines(pulse: dict, found: dict) -> list[str]:
                    f"– | {fmt(tal.get('focus_rmse'), '.4f')} |")
     elif tal.get("error"):
         out += ["", f"tal.pf_dev did not run: {tal['error']}"]
-    for key in ("default", "reikna"):
-        f = found.get(key)
-        if f:
-            out += ["", f"{f['name']} ({f['fft']}): {f['x_tal']:.2f}× tal.pf_dev per plane, "
-                    f"focus RMSE {f['focus_rmse']:.4f} — goal ≥ {f['goal']:g}× at ≤ "
-                    f"{PULSE_RMSE_GOAL}: {verdict(f['met'])}."]
+    for name, f in found.items():
+        out += ["", f"{name} ({f['storage']}, {f['fft']}, {f['sampling']}): {f['x_tal']:.2f}× "
+                f"tal.pf_dev per plane, focus RMSE {f['focus_rmse']:.4f} — goal ≥ {f['goal']:g}× "
+                f"at ≤ {PULSE_RMSE_GOAL}: {verdict(f['met'])}."]
     return out
 
 
@@ -98,19 +96,19 @@ def confocal_lines(confocal: dict, found: dict) -> list[str]:
             continue
         out.append(f"| {p['name']} | – | – | {p['seconds']:.2f} | – | {p['focus_rmse']:.4f} | – "
                    f"| {fmt(p.get('gt_corr'), '.3f')} | {p['peak_depth_m']:.3f} |")
-    if found:
-        out += ["", f"Default against its per-frequency sum: {found['speedup']:.2f}× end to end "
-                f"({found['per_frequency_s']:.2f} s → {found['default_s']:.2f} s; propagation "
-                f"{found['speedup_propagation']:.2f}×), {found['inverse_ffts_per_plane']:.3g} "
-                f"inverse FFT per plane instead of "
-                f"{found['per_frequency_inverse_ffts_per_plane']:.3g}, whole-volume RMSE "
-                f"{found['volume_rmse']:.1e} — goal ≥ {CONFOCAL_SPEEDUP_GOAL:g}× within "
-                f"{CONFOCAL_RMSE_GOAL:g}: {verdict(found['met_speedup'] and found['met_rmse'])}."]
-        if "x_fk_port" in found:
-            out += ["", f"Against f-k migration in NumPy (float32 port, {found['fk_port_s']:.2f} s): "
-                    f"the default is {found['x_fk_port']:.2f}× as fast end to end (first call "
-                    f"{fmt(found.get('x_fk_port_first_call'), '.2f')}×) — goal: no slower: "
-                    f"{verdict(found['met_fk'])}."]
+    for name, f in found.items():
+        out += ["", f"{name} ({f['storage']}, {f['fft']}, {f['sampling']}) against its "
+                f"per-frequency sum: {f['speedup']:.2f}× end to end ({f['per_frequency_s']:.2f} s → "
+                f"{f['seconds']:.2f} s; propagation {f['speedup_propagation']:.2f}×), "
+                f"{f['inverse_ffts_per_plane']:.3g} inverse FFT per plane instead of "
+                f"{f['per_frequency_inverse_ffts_per_plane']:.3g}, whole-volume RMSE "
+                f"{f['volume_rmse']:.1e} — goal ≥ {CONFOCAL_SPEEDUP_GOAL:g}× within "
+                f"{CONFOCAL_RMSE_GOAL:g}: {verdict(f['met_speedup'] and f['met_rmse'])}."]
+        if "x_fk_port" in f:
+            out += ["", f"… against f-k migration in NumPy (float32 port, {f['fk_port_s']:.2f} s): "
+                    f"{f['x_fk_port']:.2f}× as fast end to end (first call "
+                    f"{fmt(f.get('x_fk_port_first_call'), '.2f')}×) — goal: no slower: "
+                    f"{verdict(f['met_fk'])}."]
     return out
 
 
@@ -128,11 +126,11 @@ def single_lines(single: dict, found: dict) -> list[str]:
                    f"{t['total']:.2f} | {fmt(r.get('first_call_s'), '.2f')} | "
                    f"{fmt(r.get('speedup_total'), '.2f')} | {r['focus_rmse']:.4f} | "
                    f"{r['volume_rmse']:.4f} |")
-    if found:
-        out += ["", f"Default ({found['sampling']} sampling): {found['speedup']:.2f}× end to end "
-                f"({found['native_s']:.2f} s → {found['default_s']:.2f} s), focus RMSE "
-                f"{found['focus_rmse']:.4f} — goal ≥ {SINGLE_GOAL:g}× at ≤ {SINGLE_RMSE_GOAL}: "
-                f"{verdict(found['met'])}."]
+    for name, f in found.items():
+        out += ["", f"{name} ({f['storage']}, {f['fft']}, {f['sampling']} sampling) against "
+                f"{f['against']}: {f['speedup']:.2f}× end to end ({f['native_s']:.2f} s → "
+                f"{f['seconds']:.2f} s), focus RMSE {f['focus_rmse']:.4f} — goal ≥ "
+                f"{SINGLE_GOAL:g}× at ≤ {SINGLE_RMSE_GOAL}: {verdict(f['met'])}."]
     return out
 
 
@@ -151,44 +149,53 @@ def defaults_text(results: dict) -> str:
     return "\n".join(head + body) + "\n"
 
 
+def scatter_runs(panel, points, markers="osD^v<>PXh8p") -> None:
+    """(x, y, label, marker or None) points, each its own marker and a legend entry."""
+    panel.top = max([y for _, y, _, _ in points] + [0])
+    for i, (x, y, label, marker) in enumerate(points):
+        panel.scatter(x, y, s=70 if marker is None else 130,
+                      marker=marker or markers[i % len(markers)],
+                      color="k" if marker else None, label=label)
+
+
 def chart_defaults(results: dict, out: Path) -> None:
-    """Time against focus accuracy, one panel per capture, every mode and peer on it."""
+    """Time against focus accuracy, one panel per capture, every mode and peer on it; the
+    accuracy axis is linear near 0 and logarithmic above 1e-4 (the exact model sits at 0)."""
     plt = pyplot()
-    figure, panels = plt.subplots(1, 3, figsize=(17, 5.2))
-    markers = "osD^v<>PX*h"
+    figure, panels = plt.subplots(1, 3, figsize=(18, 7.5))
     pulse, confocal, single = results["pulse"], results["confocal"], results["single"]
-    for i, r in enumerate(pulse["runs"]):
-        panels[0].scatter(r["propagation_per_plane_s"], r["focus_rmse"], s=60,
-                          marker=markers[i % len(markers)], label=f"{r['name']} "
-                          f"({r['inverse_ffts_per_plane']:.0f} iFFT/plane)")
+    points = [(r["propagation_per_plane_s"], r["focus_rmse"],
+               f"{r['name']} ({r['inverse_ffts_per_plane']:.0f} iFFT/plane)", None)
+              for r in pulse["runs"]]
     tal = pulse.get("tal", {})
     if tal.get("per_plane_s"):
-        panels[0].scatter(tal["per_plane_s"], tal.get("focus_rmse") or 0, s=90, marker="*",
-                          color="k", label="tal.pf_dev")
-    panels[0].set_xlabel("propagation seconds per plane (log)")
-    panels[0].set_title(f"laser point, 6-cycle pulse, {results['meta']['wall']}²")
-    for i, r in enumerate(confocal["runs"]):
-        panels[1].scatter(r["total_s"], r["focus_rmse"], s=60, marker=markers[i % len(markers)],
-                          label=f"{r['name']} ({r['pulse_sum']}, "
-                          f"{r['inverse_ffts_per_plane']:.0f} iFFT/plane)")
-    for p, marker in zip(confocal.get("peers", []), "*X"):
-        if "seconds" in p:
-            panels[1].scatter(p["seconds"], p["focus_rmse"], s=110, marker=marker, color="k",
-                              label=p["name"])
-    panels[1].set_xlabel("end-to-end seconds (log)")
+        points.append((tal["per_plane_s"], tal.get("focus_rmse") or 0, "tal.pf_dev", "*"))
+    scatter_runs(panels[0], points)
+    panels[0].set_xlabel("propagation seconds per plane")
+    panels[0].set_title(f"laser point, 6-cycle pulse, {results['meta']['wall']}², "
+                        f"{pulse['planes']} planes")
+    points = [(r["total_s"], r["focus_rmse"], f"{r['name']} ({r['pulse_sum']}, "
+               f"{r['inverse_ffts_per_plane']:.0f} iFFT/plane)", None) for r in confocal["runs"]]
+    points += [(p["seconds"], p["focus_rmse"], p["name"], marker)
+               for p, marker in zip(confocal.get("peers", []), "*X") if "seconds" in p]
+    scatter_runs(panels[1], points)
+    panels[1].set_xlabel("end-to-end seconds")
     panels[1].set_title(f"confocal, 6-cycle pulse, {confocal['wall']}², {confocal['planes']} "
                         "planes")
-    for i, r in enumerate(single["runs"]):
-        panels[2].scatter(r["timings_s"]["total"], r["focus_rmse"], s=60,
-                          marker=markers[i % len(markers)],
-                          label=f"{r['name']} ({r['sampling']}, {r['storage']})")
-    panels[2].set_xlabel("end-to-end seconds (log)")
+    scatter_runs(panels[2], [(r["timings_s"]["total"], r["focus_rmse"],
+                              f"{r['name']} ({r['sampling']}, {r['storage']}, {r['fft']})", None)
+                             for r in single["runs"]])
+    panels[2].set_xlabel("end-to-end seconds")
     panels[2].set_title(f"single frequency, {single['planes']} planes")
-    for panel, goal in zip(panels, (PULSE_RMSE_GOAL, CONFOCAL_RMSE_GOAL, SINGLE_RMSE_GOAL)):
+    for panel, goal in zip(panels, (PULSE_RMSE_GOAL, None, SINGLE_RMSE_GOAL)):
         panel.set_xscale("log")
-        panel.axhline(goal, color="grey", ls=":", label=f"RMSE {goal:g}")
-        panel.set_ylabel("focus-plane RMSE vs the exact model")
-        panel.legend(fontsize=6)
+        panel.set_yscale("symlog", linthresh=1e-4)
+        panel.set_ylim(-1e-5, 2 * max(panel.top, goal or 0, 1e-3))
+        if goal is not None:
+            panel.axhline(goal, color="grey", ls=":", label=f"goal: RMSE ≤ {goal:g}")
+        panel.set_ylabel("focus-plane RMSE against the exact model")
+        panel.grid(alpha=0.3)
+        panel.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1)
     figure.tight_layout()
     save(figure, out / CHART)
 

@@ -94,9 +94,9 @@ def test_a_spectral_sum_far_from_its_reference_is_a_wrong_result():
 
 def test_findings_follow_from_the_numbers():
     results = copy.deepcopy(committed_defaults())
-    found = derive_defaults(results)["confocal"]
+    found = derive_defaults(results)["confocal"]["default"]
     runs = {r["name"]: r for r in results["confocal"]["runs"]}
     assert found["speedup"] == pytest.approx(runs["default, per-frequency"]["total_s"]
                                              / runs["default"]["total_s"])
     runs["default"]["total_s"] = runs["default, per-frequency"]["total_s"]  # no faster
-    assert derive_defaults(results)["confocal"]["met_speedup"] is False
+    assert derive_defaults(results)["confocal"]["default"]["met_speedup"] is False

@@ -64,13 +64,23 @@ def run_single(capture, planes: int, device) -> dict:
     native = timed(capture, "rsd", depths, device=device, sampling="native")
     runs = [mode_record("--sampling native", native, native, dict(sampling="native"),
                         volume_rmse=0.0)]
-    for name, flags in (("default", {}), ("--sampling auto", dict(sampling="auto"))):
+    modes = [("default", {}), ("--sampling auto", dict(sampling="auto"))]
+    if has_vkfft():  # the fast flags' model, native against auto
+        modes += [("asm + VkFFT flags, --sampling native",
+                   dict(storage="asm", fft="vkfft", sampling="native")),
+                  ("asm + VkFFT flags, --sampling auto",
+                   dict(storage="asm", fft="vkfft", sampling="auto"))]
+    reference = {}
+    for name, flags in modes:
         log(f"single: {name}")
         recon = timed(capture, "rsd", depths, device=device, **flags)
+        base = reference.get(flags.get("storage"), native)  # the same model, native
+        if flags.get("sampling") == "native":
+            reference[flags.get("storage")] = recon
         runs.append(mode_record(name, recon, native, flags,
                                 volume_rmse=volume_rmse(recon, native),
-                                speedup_total=native.timings["total"] / recon.timings["total"],
-                                speedup_propagation=native.timings["propagation"]
+                                speedup_total=base.timings["total"] / recon.timings["total"],
+                                speedup_propagation=base.timings["propagation"]
                                 / recon.timings["propagation"]))
     return {"planes": planes, "z_range": list(SINGLE_Z), "runs": runs}
 

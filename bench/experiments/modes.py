@@ -14,18 +14,31 @@ import numpy as np
 from ..common import log, nearest
 from .sized import FOCUS_Z, has_vkfft, quiet, record
 
+QUICK_S = 10.0  # a model faster than this end to end is timed twice after its first call
+
+
 def timed(capture, lens, depths, **options):
-    """reconstruct() twice with the same options: the first call compiles (PoCL's binaries
-    cached on disk, VkFFT's launch parameters measured once per frame shape), the second — the
-    one returned, its first call's seconds in ``first_call_s`` — finds the computations
-    compiled in this process, as every later reconstruction of that size does."""
+    """reconstruct() with the same options until timed: the first call compiles (PoCL's
+    binaries cached on disk, VkFFT's launch parameters measured once per frame shape); the
+    next finds the computations compiled in this process, as every later reconstruction of that
+    size does, and one faster than QUICK_S runs once more (the other jobs on the machine make a
+    single timing noisy). The fastest of those is returned, the first call's seconds in
+    ``first_call_s`` and the calls timed in ``timed_calls``."""
     first = quiet(capture, lens, depths=depths, **options)
     recon = quiet(capture, lens, depths=depths, **options)
+    calls = 1
+    if recon.timings["total"] < QUICK_S:
+        again = quiet(capture, lens, depths=depths, **options)
+        calls = 2
+        recon = again if again.timings["total"] < recon.timings["total"] else recon
     recon.first_call_s = first.timings["total"]
+    recon.timed_calls = calls
     return recon
 
 
 TUNED_FLAGS = dict(sampling="auto", storage="asm", fft="vkfft")  # the last releases' fast flags
+FLAGS_NAME = "auto + asm + VkFFT flags"
+REIKNA_FLAGS_NAME = "auto + asm flags, --fft reikna"
 EXACT = dict(sampling="native", storage="fly", fft="reikna", pulse_sum="per-frequency")
 
 
@@ -52,6 +65,7 @@ def mode_record(name: str, recon, reference, flags: dict, **extra) -> dict:
     """:func:`.sized.record` with the pulse sum, the inverse FFTs per plane and the flags."""
     return record(name, recon, reference, flags=flags, pulse_sum=recon.pulse_sum,
                   first_call_s=getattr(recon, "first_call_s", None),
+                  timed_calls=getattr(recon, "timed_calls", 1),
                   inverse_ffts_per_plane=recon.inverse_ffts / len(recon.z),
                   options=recon.options.changed() if recon.options is not None else {},
                   **extra)
@@ -62,10 +76,10 @@ def pulse_modes() -> list[tuple[str, dict]]:
     modes = [("exact (native, fly, per-frequency)", EXACT), ("default", {}),
              ("default, per-frequency", dict(pulse_sum="per-frequency")),
              ("default, --fft reikna", dict(fft="reikna"))]
+    modes += [(REIKNA_FLAGS_NAME, dict(TUNED_FLAGS, fft="reikna"))]
     if has_vkfft():
-        modes += [("auto + asm + VkFFT flags", TUNED_FLAGS),
-                  ("auto + asm + VkFFT flags, per-frequency",
-                   dict(TUNED_FLAGS, pulse_sum="per-frequency"))]
+        modes += [(FLAGS_NAME, TUNED_FLAGS),
+                  (FLAGS_NAME + ", per-frequency", dict(TUNED_FLAGS, pulse_sum="per-frequency"))]
     return modes
 
 
@@ -80,7 +94,7 @@ def run_modes(capture, depths, device, **base) -> tuple[list[dict], dict]:
         recons[name] = recon
         runs.append(mode_record(name, recon, next(iter(recons.values())), flags, tuned=True))
     if has_vkfft():
-        name = "auto + asm + VkFFT flags, VkFFT untuned"
+        name = FLAGS_NAME + ", VkFFT untuned"
         with vkfft_tuning(False, device):
             log(name)
             recons[name] = timed(capture, "rsd", depths, device=device, **base, **TUNED_FLAGS)
