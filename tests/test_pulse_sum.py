@@ -9,6 +9,8 @@ per-frequency sum. On evenly spaced planes the ``asm`` transfer function is step
 plane by a multiplication; it equals its direct evaluation to float32 precision.
 """
 
+import json
+
 import numpy as np
 import pytest
 
@@ -56,7 +58,9 @@ def test_a_confocal_pulse_needs_one_inverse_fft_per_plane(confocal_16, device, b
     assert reference.pulse_sum == "per-frequency"
     assert reference.inverse_ffts == planes * frequencies
     assert summed.modelled()["inverse_ffts_per_plane"] == 1
-    assert "spectral pulse sum, 1 inverse FFTs per plane" in summed.modelled_line()
+    assert "spectral pulse sum, 1 inverse FFT per plane" in summed.modelled_line()
+    assert f"per-frequency pulse sum, {frequencies} inverse FFTs per plane" in \
+        reference.modelled_line()
 
 
 @pytest.mark.parametrize("fft", ["reikna", "vkfft"])
@@ -122,6 +126,17 @@ def test_pulse_sum_is_refused_for_a_single_frequency_and_unknown_values(confocal
         reconstruct(confocal_16, "rsd", pulse_sum="per-frequency")
     with pytest.raises(OptionError, match="unknown pulse sum"):
         reconstruct(confocal_16, "rsd", cycles=4, pulse_sum="spectral-ish")
+
+
+def test_plan_says_where_a_pulse_is_summed(tmp_path):
+    capture = tmp_path / "confocal.h5"
+    assert zpnlos("synth", "point", "-o", capture, "--wall-points", "8", "--confocal",
+                  "--quiet").returncode == 0
+    summed = zpnlos("plan", capture, "--lens", "rsd", "--cycles", "4")
+    assert summed.returncode == 0 and "spectral pulse sum (1 inverse FFT per plane)" in summed.stdout
+    reference = zpnlos("plan", capture, "--lens", "rsd", "--cycles", "4", "--pulse-sum",
+                       "per-frequency", "--json")
+    assert json.loads(reference.stdout)["pulse_sum"] == "per-frequency"
 
 
 def test_cli_refuses_pulse_sum_for_a_single_frequency_in_one_line(tmp_path):

@@ -133,7 +133,8 @@ class Reconstruction:
                    if self.frequency_step else "; ")
                 + f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}"
                 + (f"; {self.pulse_sum} pulse sum, {m['inverse_ffts_per_plane']:.3g} inverse "
-                   "FFTs per plane" if self.cycles else ""))
+                   f"FFT{'' if m['inverse_ffts_per_plane'] == 1 else 's'} per plane"
+                   if self.cycles else ""))
 
     def summary(self) -> dict:
         """Everything but the arrays, as plain JSON-ready values (:meth:`modelled` included)."""

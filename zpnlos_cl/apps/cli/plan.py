@@ -39,7 +39,8 @@ def cmd_plan(args) -> int:
               "planes": len(chosen.grid.z), "frequencies": len(chosen.frequencies),
               "confocal": bool(getattr(chosen.capture, "confocal", False)),
               "lasers": len(getattr(chosen.capture, "captures", [None])),
-              "fft_shape": list(chosen.geometry.fft_shape), "rows": rows, "pick": pick}
+              "fft_shape": list(chosen.geometry.fft_shape), "rows": rows, "pick": pick,
+              "pulse_sum": pulse_sum(chosen)}
     if args.json:
         print_json(report)
         return 0 if pick else EXIT_USAGE
@@ -49,6 +50,9 @@ def cmd_plan(args) -> int:
              f" × {report['lasers']} lasers" if report["lasers"] > 1 else "")
           + f", FFT frame {chosen.geometry.fft_shape[1]}x"
           f"{chosen.geometry.fft_shape[0]}, on {report['device']}"
+          + (f", {report['pulse_sum']} pulse sum ({inverse_ffts(report)} inverse FFT"
+             f"{'' if inverse_ffts(report) == 1 else 's'} per plane)"
+             if chosen.frequencies.is_pulse else "")
           + ("" if budget is None else f", budget {human_bytes(report['budget_bytes'])}"))
     print(f"{'lens':<14}{'storage':<10}{'device memory':>15}{'bank':>12}{'batch':>7}"
           f"{'group':>7}{'time':>7}")
@@ -66,6 +70,22 @@ def cmd_plan(args) -> int:
     print(f"would pick: {pick['lens']} {pick['storage']}, batch {pick['batch']}, "
           f"{pick['group']} frequencies at a time, {human_bytes(pick['device_bytes'])}")
     return 0
+
+
+def pulse_sum(chosen) -> str:
+    """Where the set-up's pulse frequencies would be summed (``spectral`` or ``per-frequency``;
+    :func:`zpnlos_cl.physics.pulse_sum.resolve_pulse_sum`)."""
+    from ...physics.pulse_sum import resolve_pulse_sum
+
+    return resolve_pulse_sum(chosen.options.pulse_sum, chosen.frequencies.is_pulse,
+                             bool(getattr(chosen.capture, "confocal", False)))
+
+
+def inverse_ffts(report: dict) -> int:
+    """Inverse FFTs per plane of the report's pulse sum (one per laser and frequency, or one)."""
+    from ...physics.pulse_sum import inverse_ffts_per_plane
+
+    return inverse_ffts_per_plane(report["pulse_sum"], report["frequencies"] * report["lasers"])
 
 
 def plan_row(chosen, lens, mode: str, budget) -> dict:
