@@ -182,7 +182,7 @@ def test_a_task_skips_only_a_matching_output(tmp_path, device):
     assert "\n" not in row["error"] and not (tmp_path / "bad.recon.h5").exists()
 
 
-def test_a_task_passes_every_reconstruction_option_on(tmp_path, device):
+def test_a_task_passes_a_region_and_sampling_on(tmp_path, device):
     """Region and sampling options reach reconstruct(): the output is the region's volume."""
     capture = make_captures(tmp_path, 1, wall=32)[0]
     out = tmp_path / "region.recon.h5"
@@ -222,6 +222,107 @@ def test_two_workers_reconstruct_as_one_process_and_a_rerun_skips(cluster, tmp_p
     assert [row.status for row in again.rows] == ["skipped"] * 6
     assert {p.name: p.stat().st_mtime_ns for p in out.glob("*.recon.h5")} == stamps
     assert json.loads((out / "summary.json").read_text())["skipped"] == 6
+
+
+# Every reconstruction option with a value other than its default, in three sets (some options
+# exclude others: a lens's own options, the wavelength in metres or in Δ, depths or a range, the
+# NumPy backend or an FFT library). Each set's capture is written to a file and run as a batch.
+EVERY_OPTION = {
+    "pulse, multi-laser": ("two lasers", dict(
+        lens="pzp", bits=3, packed=False, storage="spatial", wavelength_delta=5, cycles=3,
+        frequencies="window", planes=5, z_auto=True, x_range=(-0.3, 0.2), y_range=(-0.2, 0.25),
+        laser=1, memory_budget="BINDING")),
+    "trimmed, numpy": ("one laser", dict(
+        lens="trimmed", window=5, storage="spectral", backend="numpy", wavelength_m=0.3,
+        depths=[0.35, 0.45, 0.55], memory_budget="BINDING")),
+    "rsd, auto lattice": ("one laser", dict(
+        lens="rsd", storage="asm", sampling="auto", z_min=0.35, z_max=0.6, planes=6,
+        fft="vkfft")),
+}
+IGNORED = ("timings_s", "device", "allocated_bytes")  # what may differ from run to run
+
+
+def reconstruction_options() -> dict:
+    """The options reconstruct() takes besides the capture, the device, an output array and a
+    progress callback (the ones a batch cannot pass on), with their defaults."""
+    import inspect
+
+    return {name: p.default for name, p in inspect.signature(reconstruct).parameters.items()
+            if name not in ("capture", "device", "out", "progress")}
+
+
+def quiet_reconstruct(capture, **options):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return reconstruct(capture, **options)
+
+
+def json_values(value):
+    """A summary value as JSON would hold it (arrays and tuples as lists)."""
+    from zpnlos_cl.io.files import json_ready
+
+    return json.loads(json.dumps(json_ready(np.asarray(value).tolist()
+                                            if isinstance(value, np.ndarray) else value)))
+
+
+def outcome(recon) -> tuple[np.ndarray, dict]:
+    """What a reconstruction produced: its volume and its summary, less the run-to-run parts."""
+    summary = {k: json_values(v) for k, v in recon.summary().items() if k not in IGNORED}
+    return np.asarray(recon.volume), summary
+
+
+def same_outcome(a, b) -> bool:
+    (va, sa), (vb, sb) = a, b
+    return (va.shape == vb.shape and np.max(np.abs(va - vb)) <= 1e-6 * np.max(vb)
+            and sa.keys() == sb.keys() and all(
+                sa[k] == pytest.approx(sb[k]) if isinstance(sb[k], (int, float, list))
+                and not isinstance(sb[k], bool) else sa[k] == sb[k] for k in sb))
+
+
+def test_every_option_set_gives_every_reconstruction_option_a_non_default_value():
+    defaults = reconstruction_options()
+    given = set().union(*(options for _, options in EVERY_OPTION.values()))
+    assert given == set(defaults)
+    for _, options in EVERY_OPTION.values():
+        assert all(value != defaults[name] for name, value in options.items())
+
+
+@pytest.mark.parametrize("name", list(EVERY_OPTION))
+def test_a_batch_passes_every_reconstruction_option_on(cluster, tmp_path, name):
+    """A batch's output is what reconstruct() gives with the same options: its volume and its
+    summary (lens, storage, backend, FFT library, wavelength, frequencies, voxels, laser, bank and
+    planned bytes...). Each option matters here: left at its default, reconstruct() gives
+    another volume or summary (or refuses the rest), so a batch that dropped one would fail."""
+    kind, options = EVERY_OPTION[name]
+    if options.get("fft") == "vkfft":
+        from zpnlos_cl.backends.opencl.fft.vkfft import can_import_pyvkfft
+
+        if not can_import_pyvkfft():
+            pytest.skip("pyvkfft is not installed (the vkfft extra)")
+    point = (0.05, -0.1, 0.45)
+    capture = (point_capture([point], wall_points=16, lasers=[(-0.3, 0.0), (0.3, 0.1)])
+               if kind == "two lasers" else point_capture([point], wall_points=16))
+    options = dict(options)
+    if options.get("memory_budget") == "BINDING":  # a budget below what the run plans freely
+        free = quiet_reconstruct(capture, **{k: v for k, v in options.items()
+                                             if k != "memory_budget"})
+        options["memory_budget"] = free.planned_bytes * 3 // 4
+    expected = outcome(quiet_reconstruct(capture, **options))
+    for option in options:
+        try:
+            dropped = outcome(quiet_reconstruct(capture, **{k: v for k, v in options.items()
+                                                            if k != option}))
+        except zpnlos_cl.ZpnlosError:
+            continue  # the others are refused without it: it matters
+        assert not same_outcome(dropped, expected), f"{option} changes nothing here"
+    path = write_capture(tmp_path / "capture.h5", capture)
+    summary = run_batch([str(path)], tmp_path / "out", scheduler=cluster.address, **options)
+    assert summary.counts["done"] == 1, [row.error for row in summary.failed]
+    got = read_reconstruction(summary.rows[0].output)
+    attrs = {k: json_values(got.attrs[k]) for k in expected[1]}
+    assert same_outcome((got.volume, attrs), expected)
 
 
 def output(capture: Path) -> str:

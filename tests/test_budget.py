@@ -1,10 +1,14 @@
 """Specification of memory budgets: sizes as people write them, plans chosen before any work,
-every device byte within the budget, the volume streamed to the host or a file, the same result."""
+every device byte within the budget, the volume streamed to the host or a file, the same result.
+
+Device bytes are counted where pyopencl allocates them (``device_buffers``), host bytes by
+tracemalloc: neither trusts the library's own counter."""
 
 import h5py
 import numpy as np
 import pytest
 
+from device_buffers import counted_buffers
 from zpnlos_cl import OptionError, point_capture, reconstruct
 from zpnlos_cl.budget import parse_size
 
@@ -31,8 +35,10 @@ def test_a_budget_no_plan_meets_is_refused_naming_the_smallest_that_works(pulse_
     with pytest.raises(OptionError, match=r"smallest plan needs .*--memory-budget (\d+)") as error:
         reconstruct(pulse_capture, "rsd", cycles=4, memory_budget="10kB", device=device)
     smallest = int(str(error.value).split("--memory-budget ")[1].split()[0])
-    recon = reconstruct(pulse_capture, "rsd", cycles=4, memory_budget=smallest, device=device)
-    assert recon.allocated_bytes <= recon.planned_bytes <= smallest
+    with counted_buffers() as held:
+        recon = reconstruct(pulse_capture, "rsd", cycles=4, memory_budget=smallest, device=device)
+    assert held.peak <= recon.planned_bytes <= smallest
+    assert recon.allocated_bytes == held.peak  # the counter it reports is the real one
     assert recon.group < len(recon.frequencies) and recon.batch == 1  # fields waited on the host
     free = reconstruct(pulse_capture, "rsd", cycles=4, device=device)
     assert free.group == len(free.frequencies) and free.batch > 1
@@ -46,18 +52,21 @@ def test_every_device_byte_stays_within_the_budget_and_the_volume_is_the_same(
         pulse_capture, device, lens, storage, cycles):
     free = reconstruct(pulse_capture, lens, storage=storage, cycles=cycles, device=device)
     budget = free.planned_bytes // 3
-    tight = reconstruct(pulse_capture, lens, storage=storage, cycles=cycles,
-                        memory_budget=budget, device=device)
+    with counted_buffers() as held:
+        tight = reconstruct(pulse_capture, lens, storage=storage, cycles=cycles,
+                            memory_budget=budget, device=device)
     assert tight.batch < free.batch
-    assert tight.allocated_bytes <= tight.planned_bytes <= budget < free.allocated_bytes
+    assert held.peak <= tight.planned_bytes <= budget < free.allocated_bytes
+    assert tight.allocated_bytes == held.peak
     assert np.abs(tight.volume - free.volume).max() <= 1e-6 * free.volume.max()
 
 
 def test_the_device_never_holds_the_volume(device):
     capture = point_capture([(0.0, 0.0, 0.4)], wall_points=16)
-    recon = reconstruct(capture, "bzp", depths=np.linspace(0.1, 1.0, 2000),
-                        memory_budget="1MB", device=device)
-    assert recon.volume.nbytes > 2 * recon.allocated_bytes
+    with counted_buffers() as held:
+        recon = reconstruct(capture, "bzp", depths=np.linspace(0.1, 1.0, 2000),
+                            memory_budget="1MB", device=device)
+    assert recon.volume.nbytes > 2 * held.peak and held.peak <= 10**6
 
 
 def test_planes_stream_into_an_hdf5_dataset_as_they_finish(pulse_capture, device, tmp_path):
@@ -77,9 +86,37 @@ def test_an_output_of_the_wrong_shape_is_refused(pulse_capture, device):
                     device=device)
 
 
-def test_the_numpy_backend_keeps_its_host_work_within_the_budget(pulse_capture):
-    free = reconstruct(pulse_capture, "rsd", cycles=4, backend="numpy")
-    tight = reconstruct(pulse_capture, "rsd", cycles=4, backend="numpy",
-                        memory_budget=free.planned_bytes // 4)
-    assert tight.planned_bytes <= free.planned_bytes // 4 and tight.batch < free.batch
+def traced_peak(run) -> tuple[object, int]:
+    """``run()``'s result and the most host memory it held at once beyond what was held before
+    (tracemalloc: every NumPy array and Python object)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        result = run()
+        return result, tracemalloc.get_traced_memory()[1] - before
+    finally:
+        tracemalloc.stop()
+
+
+@pytest.mark.parametrize("lens, storage, cycles", [("rsd", "fly", 4), ("bzp", "fly", 0),
+                                                   ("rsd", "asm", 4), ("pzp", "spatial", 3),
+                                                   ("szp", "spectral", 0)])
+def test_the_numpy_backend_keeps_its_host_work_within_the_budget(pulse_capture, lens, storage,
+                                                                 cycles):
+    """Every host byte of the reconstruction (the phasor field's table, blocks and fields, the
+    batch's kernels and FFT frames, the banks), measured, stays within the budget; the output
+    array is the caller's."""
+    depths = np.linspace(0.35, 0.65, 14)  # given: no pass over H for the depths
+
+    def run(budget=None):
+        out = np.empty((len(depths),) + pulse_capture.shape, np.float32)
+        return reconstruct(pulse_capture, lens, storage=storage, cycles=cycles, backend="numpy",
+                           depths=depths, memory_budget=budget, out=out)
+
+    free = run()
+    budget = free.planned_bytes // 4
+    tight, held = traced_peak(lambda: run(budget))
+    assert held <= tight.planned_bytes <= budget and tight.batch < free.batch
     assert np.abs(tight.volume - free.volume).max() <= 1e-9 * free.volume.max()

@@ -63,7 +63,7 @@ def bounced(scene):
 
 
 def test_removing_the_first_bounce_recovers_the_hidden_object(bounced):
-    assert lateral_error(bounced) > 2  # the first bounce hides it
+    assert lateral_error(bounced) >= 3  # the first bounce hides it (measured 4.1 voxels off)
     cleaned = clean(bounced, remove_first_bounce=True)
     assert lateral_error(cleaned) <= 1
     assert cleaned.scene_info["cleanup"]["first_return_end_median_m"] < 0.9
@@ -83,7 +83,7 @@ def test_subtracting_the_background_recovers_the_hidden_object(scene):
     rng = np.random.default_rng(2)
     ambient = 10 * signal.max() * (0.5 + rng.random(base.shape))
     capture = with_H(base, rng.poisson(signal + ambient[None]))
-    assert lateral_error(capture) > 2
+    assert lateral_error(capture) >= 3  # measured 7.9 voxels off
     cleaned = clean(capture, subtract_background=True)
     assert lateral_error(cleaned) <= 1
     level = np.asarray(cleaned.H)[:20].mean(axis=0)  # bins before the patch's first return

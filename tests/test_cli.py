@@ -120,14 +120,32 @@ def test_reconstruct_with_numpy_and_a_pulse(capture_file, tmp_path):
 
 
 def test_compare_reports_the_papers_metric(recon_file, capture_file, tmp_path):
+    """The RMSE of the max-normalised volumes (the paper's Table 1 metric), per plane too, PSNR
+    and correlation, checked on two different volumes against the formulas written out here."""
+    from zpnlos_cl.analysis.metrics import rmse
+    from zpnlos_cl.io.reconstructions import read_reconstruction
+
     same = json.loads(zpnlos("compare", recon_file, recon_file, "--json").stdout)
     assert same["rmse"] == 0 and same["correlation"] == pytest.approx(1)
-    assert len(same["plane_rmse"]) == 12
     other = tmp_path / "szp.h5"
     assert zpnlos("reconstruct", capture_file, "-o", other, "--lens", "szp", "--planes", "12",
                   "--quiet").returncode == 0
-    result = zpnlos("compare", recon_file, other)
-    assert result.returncode == 0 and "RMSE" in result.stdout and "PSNR" in result.stdout
+    a = read_reconstruction(recon_file).volume.astype(np.float64)
+    b = read_reconstruction(other).volume.astype(np.float64)
+    difference = a / a.max() - b / b.max()
+    expected = np.sqrt(np.mean(difference ** 2))
+    assert expected > 0.01  # two different volumes: bZP against sZP
+    got = json.loads(zpnlos("compare", recon_file, other, "--json").stdout)
+    assert got["rmse"] == pytest.approx(expected, rel=1e-9)
+    assert got["rmse"] == pytest.approx(rmse(a, b), rel=1e-9)
+    assert got["plane_rmse"] == pytest.approx(np.sqrt(np.mean(difference ** 2, axis=(1, 2))),
+                                              rel=1e-9)
+    assert got["psnr_db"] == pytest.approx(20 * np.log10(1 / expected), rel=1e-9)
+    assert got["correlation"] == pytest.approx(np.corrcoef(a.ravel(), b.ravel())[0, 1], rel=1e-9)
+    text = zpnlos("compare", recon_file, other)
+    assert text.returncode == 0
+    assert f"RMSE (max-normalised) {expected:.5f}" in text.stdout
+    assert f"PSNR {20 * np.log10(1 / expected):.2f} dB" in text.stdout
 
 
 def test_compare_refuses_different_grids(recon_file, capture_file, tmp_path):

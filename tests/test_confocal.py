@@ -1,19 +1,21 @@
 """Confocal captures: laser and sensor at every wall point, every hidden path travelled twice.
 
-The direct sum of PHYSICS.md ("Confocal and multi-laser captures"), for every voxel x_v, written
-out here in float64 independently of the library's propagation code:
+The direct sum of docs/conventions.md ("Confocal captures"), for every voxel x_v, written out
+here in float64 independently of the library's propagation code:
 
     I(x_v) = | Σ_f W(f) Σ_s P_f(x_s) e^{+2πi f · 2|x_v − x_s|} / |x_v − x_s| |,
     P_f(x_s) = Σ_k H[k, x_s] e^{−2πi f t_k},
 
-the non-confocal kernel at λ/2 and no illumination term.
+the non-confocal kernel at λ/2 and no illumination term; a pulse's frequencies (the window's DFT
+bins) and weights W(f) are written out from their formulas in ``pulse_reference``.
 """
 
 import numpy as np
 import pytest
 
+import pulse_reference as pulse
+
 from zpnlos_cl import Lens, OptionError, depth_planes, peak_position, point_capture, reconstruct
-from zpnlos_cl.physics.phasor_field import virtual_pulse
 from zpnlos_cl.physics.storage import storages_for
 
 POINT = (0.1, -0.05, 0.4)
@@ -91,12 +93,17 @@ def test_confocal_fft_convolution_equals_the_direct_sum(device, backend, cycles)
     capture = point_capture([(-0.1, 0.15, 0.35), (0.2, 0.05, 0.45)], wall_points=12,
                             confocal=True)
     wavelength = 8 * capture.delta
-    freqs = (virtual_pulse(capture, wavelength, cycles) if cycles else None)
-    values, weights = (freqs.values, freqs.weights) if cycles else ([1 / wavelength], [1.0])
-    assert not cycles or len(values) >= 4
+    if cycles:
+        values = pulse.window_band(capture.n_bins, capture.delta_t, wavelength, cycles)
+        weights = pulse.weights(values, wavelength, cycles)
+        # the kernels' frequencies 2f stay below the wall's limit 1/(2Δ): nothing trimmed
+        assert len(values) >= 4 and 2 * values.max() < 1 / (2 * capture.delta)
+    else:
+        values, weights = np.array([1 / wavelength]), [1.0]
     depths = np.array([0.35, 0.45])
     recon = reconstruct(capture, "rsd", backend=backend, device=device, cycles=cycles,
                         frequencies="window", depths=depths)
+    np.testing.assert_allclose(recon.frequencies, values, rtol=1e-12)
     direct = confocal_direct_volume(capture, depths, values, weights)
     assert max_error(recon.volume, direct) <= TOLERANCE
     # the doubled path matters: the kernel at λ instead of λ/2 gives another volume

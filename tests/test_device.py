@@ -1,5 +1,7 @@
 """Device choice follows --device, then PYOPENCL_CTX, then the first GPU, then PoCL's CPU."""
 
+from types import SimpleNamespace
+
 import pytest
 
 from zpnlos_cl import DeviceError
@@ -18,15 +20,58 @@ def test_explicit_device_wins_over_the_environment(monkeypatch):
     assert "--device" in choice.reason
 
 
-def test_environment_is_followed_without_an_explicit_device(monkeypatch):
-    monkeypatch.setenv("PYOPENCL_CTX", "0")
-    assert "PYOPENCL_CTX" in devices.choose_device().reason
+def fake_device(name: str, platform: str, gpu: bool):
+    """A stand-in for a pyopencl.Device: its name, platform and type are all the choice reads."""
+    import pyopencl as cl
+
+    kind = cl.device_type.GPU if gpu else cl.device_type.CPU
+    return SimpleNamespace(name=name, type=kind, platform=SimpleNamespace(name=platform))
 
 
-def test_device_by_name_part(monkeypatch):
+@pytest.fixture
+def two_devices(monkeypatch):
+    """Two platforms: PoCL's CPU device first (0:0), then a GPU (1:0)."""
+    cpu = fake_device("cpu-haswell", "Portable Computing Language", gpu=False)
+    gpu = fake_device("Radeon Pro W7800", "AMD Accelerated Parallel Processing", gpu=True)
+    monkeypatch.setattr(devices, "list_devices", lambda: [(0, 0, cpu), (1, 0, gpu)])
     monkeypatch.delenv("PYOPENCL_CTX", raising=False)
-    first = devices.list_devices()[0][2]
-    assert devices.choose_device(first.name.split()[0]).device == first
+    return cpu, gpu
+
+
+def test_without_anything_set_the_first_gpu_is_chosen(two_devices):
+    cpu, gpu = two_devices
+    choice = devices.choose_device()
+    assert choice.device is gpu and (choice.platform_index, choice.device_index) == (1, 0)
+    assert choice.reason == "first GPU"
+
+
+def test_without_a_gpu_pocl_is_chosen(two_devices, monkeypatch):
+    cpu, _ = two_devices
+    other = fake_device("some accelerator", "Vendor CL", gpu=False)
+    monkeypatch.setattr(devices, "list_devices", lambda: [(0, 0, other), (1, 0, cpu)])
+    assert devices.choose_device().device is cpu
+
+
+def test_environment_is_followed_without_an_explicit_device(two_devices, monkeypatch):
+    cpu, gpu = two_devices
+    monkeypatch.setenv("PYOPENCL_CTX", "0:0")  # the CPU, although a GPU is there
+    choice = devices.choose_device()
+    assert choice.device is cpu and "PYOPENCL_CTX" in choice.reason
+    monkeypatch.setenv("PYOPENCL_CTX", "amd")  # part of a platform name
+    assert devices.choose_device().device is gpu
+
+
+def test_an_explicit_device_wins_over_the_environment_of_two(two_devices, monkeypatch):
+    cpu, gpu = two_devices
+    monkeypatch.setenv("PYOPENCL_CTX", "1:0")
+    choice = devices.choose_device("0:0")
+    assert choice.device is cpu and "--device" in choice.reason
+
+
+def test_device_by_name_part(two_devices):
+    cpu, gpu = two_devices
+    assert devices.choose_device("radeon").device is gpu
+    assert devices.choose_device("Haswell").device is cpu
 
 
 @pytest.mark.parametrize("spec", ["7:3", "no-such-device-name"])

@@ -1,23 +1,24 @@
 """Reconstructions against direct sums written out here in float64, independent of the library's
 propagation code: an off-centre laser with a virtual pulse, and a non-square wall.
 
-The direct sum of PHYSICS.md, for every voxel x_v:
+The direct sum of docs/conventions.md, for every voxel x_v:
 
     I(x_v) = | Σ_f W(f) e^{+2πi f |x_l − x_v|} Σ_s P_f(x_s) e^{+2πi f |x_v − x_s|} / |x_v − x_s| |,
     P_f(x_s) = Σ_k H[k, x_s] e^{−2πi f t_k},
 
-with the frequencies, weights and summed bins k of ``virtual_pulse`` (every bin) or
-``volume_pulse`` (the bins the volume's paths can receive) (one frequency 1/λ, weight 1, every
-bin, for a single frequency: the illumination phase then has modulus 1 and drops out of |·|).
+with a pulse's frequencies, weights W(f) and summed bins k written out from their formulas in
+``pulse_reference`` (the window's DFT bins, every bin; or the step and bins sized to the
+volume's paths), and one frequency 1/λ, weight 1, every bin, for a single frequency (the
+illumination phase then has modulus 1 and drops out of |·|).
 """
 
 import numpy as np
 import pytest
 
+import pulse_reference as pulse
+
 from zpnlos_cl import Capture, reconstruct
-from zpnlos_cl.physics.phasor_field import pulse_frequencies
 from zpnlos_cl.physics.storage import KERNEL_STORAGES
-from zpnlos_cl.volume.grid import volume_grid
 
 TOLERANCE = 1e-4  # of the volume maximum
 
@@ -78,19 +79,25 @@ def off_centre():
 @pytest.mark.parametrize("mode", ["volume", "window"])
 @pytest.mark.parametrize("backend", ["numpy", "opencl"])
 def test_pulse_with_an_off_centre_laser_equals_the_direct_sum(off_centre, device, backend, mode):
-    wavelength = 4 * off_centre.delta
+    wavelength, cycles = 4 * off_centre.delta, 4
     depths = np.array([0.35, 0.45])
-    pulse = pulse_frequencies(off_centre, wavelength, 4, volume_grid(off_centre, depths), mode)
-    assert len(pulse.values) >= 8
-    recon = reconstruct(off_centre, "rsd", backend=backend, device=device, cycles=4,
+    if mode == "window":
+        values, bins = pulse.window_band(off_centre.n_bins, off_centre.delta_t, wavelength,
+                                         cycles), None
+    else:
+        values, bins = pulse.volume_band(off_centre, depths, wavelength, cycles)
+        assert bins[1] - bins[0] < off_centre.n_bins  # the volume's bins, not every one
+    assert len(values) >= 8 and values.max() < 1 / (2 * off_centre.delta)  # nothing trimmed
+    weights = pulse.weights(values, wavelength, cycles)
+    recon = reconstruct(off_centre, "rsd", backend=backend, device=device, cycles=cycles,
                         wavelength_delta=4, depths=depths, frequencies=mode)
-    np.testing.assert_allclose(recon.frequencies, pulse.values)
-    direct = direct_volume(off_centre, depths, pulse.values, pulse.weights, pulse.bins)
+    np.testing.assert_allclose(recon.frequencies, values, rtol=1e-12)
+    direct = direct_volume(off_centre, depths, values, weights, bins)
     assert max_error(recon.volume, direct) <= TOLERANCE
     # the illumination phase matters here: the sum without it is a different volume
     blind = direct_volume(Capture(off_centre.H, off_centre.sensor_x, off_centre.sensor_y,
-                                  (-0.3, 0.2, 0.0), off_centre.delta_t), depths, pulse.values,
-                          pulse.weights)
+                                  (-0.3, 0.2, 0.0), off_centre.delta_t), depths, values,
+                          weights, bins)
     assert max_error(blind, direct) > 100 * TOLERANCE
 
 

@@ -190,10 +190,12 @@ def test_cli_unaffected_by_warnings(tmp_path):
     assert out.is_file() and '"lens": "bzp"' in result.stdout  # stdout is the JSON, untouched
     warned = [line for line in result.stderr.splitlines() if "harmonic" in line]
     assert len(warned) == 1 and "bZP" in warned[0]  # once, on stderr only
-    # a quiet lens and geometry: nothing on stderr
+    # a quiet lens and geometry: nothing on stderr, with every message and warning shown
+    # (no --quiet; stderr is not a terminal, so there is no progress bar either)
     result = zpnlos("reconstruct", capture, "-o", tmp_path / "rsd.h5", "--lens", "rsd",
-                    "--z-min", "0.5", "--z-max", "1.5", "--planes", "6", "--quiet")
+                    "--z-min", "0.5", "--z-max", "1.5", "--planes", "6")
     assert result.returncode == 0 and result.stderr == "", result.stderr
+    assert result.stdout.startswith("modelled")  # not quiet: it spoke, on stdout
     # a user error is still one line on stderr, exit 2, even for a lens that would warn
     result = zpnlos("reconstruct", capture, "-o", tmp_path / "x.h5", "--lens", "fzp",
                     "--planes", "0", "--quiet")

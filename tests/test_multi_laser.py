@@ -1,18 +1,22 @@
 """Multi-laser captures: one non-confocal capture per laser point, reconstructed one laser at a
 time (``laser=K``) or combined coherently, each laser's fields with its own illumination phase
-exp(+2πi f |x_l − x_v|), summed before the magnitude (``shared/PHYSICS.md``)."""
+exp(+2πi f |x_l − x_v|), summed before the magnitude (docs/conventions.md); a pulse's
+frequencies (the window's DFT bins) and weights W(f) in the direct sum are written out from their
+formulas in ``pulse_reference``."""
 
 import numpy as np
 import pytest
 
+import pulse_reference as pulse
+
 from zpnlos_cl import Lens, MultiLaserCapture, OptionError, point_capture, reconstruct, setup
 from zpnlos_cl.analysis.metrics import peak_area
-from zpnlos_cl.physics.phasor_field import virtual_pulse
 from zpnlos_cl.physics.storage import storages_for
 
 POINT = (0.1, -0.05, 0.5)
 LASERS = [(-0.4, 0.0), (0.4, 0.0)]
 TOLERANCE = 1e-4  # of the volume maximum
+FOCAL_SPOT_RATIO = 0.6  # docs/reconstruction.md: the combined spot at most 0.6 of either alone
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +41,8 @@ def test_two_lasers_combined_focus_sharper_than_either_alone(two_lasers, device,
         peak = np.unravel_index(np.argmax(recon.volume), recon.volume.shape)
         assert abs(recon.x[peak[2]] - POINT[0]) <= recon.x[1] - recon.x[0]
         assert abs(recon.y[peak[1]] - POINT[1]) <= recon.y[1] - recon.y[0]
-    assert focus_area(both) < 0.75 * min(focus_area(r) for r in alone)
+    # measured 0.58 (single frequency) and 0.60 (4-cycle pulse) of the smaller lone spot
+    assert focus_area(both) <= FOCAL_SPOT_RATIO * min(focus_area(r) for r in alone)
 
 
 def test_one_laser_of_a_multi_laser_capture_is_that_laser_alone(two_lasers, device):
@@ -77,13 +82,16 @@ def test_the_combination_equals_the_direct_sum(device, backend, cycles):
                             lasers=[(0.3, -0.2), (-0.25, 0.1), (0.0, 0.3)])
     wavelength = 4 * capture.delta
     if cycles:
-        pulse = virtual_pulse(capture.first, wavelength, cycles)
-        values, weights = pulse.values, pulse.weights
+        values = pulse.window_band(capture.first.n_bins, capture.first.delta_t, wavelength,
+                                   cycles)
+        weights = pulse.weights(values, wavelength, cycles)
+        assert len(values) >= 4 and values.max() < 1 / (2 * capture.delta)  # nothing trimmed
     else:
-        values, weights = [1 / wavelength], [1.0]
+        values, weights = np.array([1 / wavelength]), [1.0]
     depths = np.array([0.35, 0.45])
     recon = reconstruct(capture, "rsd", backend=backend, device=device, cycles=cycles,
                         frequencies="window", depths=depths)
+    np.testing.assert_allclose(recon.frequencies, values, rtol=1e-12)
     direct = direct_combination(capture, depths, values, weights)
     error = np.abs(recon.volume / recon.volume.max() - direct / direct.max()).max()
     assert error <= TOLERANCE

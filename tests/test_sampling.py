@@ -3,6 +3,7 @@ is exact for band-limited fields, ``auto`` propagates at λ/2 and matches the na
 keeps a point in focus at its position, never picks a lattice on which a quantised lens's
 harmonic aliases, and every reconstruction says what it modelled."""
 
+import math
 import warnings
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 
 from zpnlos_cl import Lens, point_capture, reconstruct, setup
 from zpnlos_cl.errors import OptionError
-from zpnlos_cl.physics.limits import alias_free_spacing, first_harmonic
+from zpnlos_cl.physics.limits import alias_free_spacing
 from zpnlos_cl.physics.sampling import largest_sine, resample_field
 
 AUTO_RMSE = 0.02  # of max-normalised volumes at shared voxels (measured 0.005 on 32², 64²)
@@ -89,6 +90,20 @@ def test_a_point_reflector_focuses_at_its_position_on_the_auto_lattice(lens):
 
 QUANTISED = [Lens("bzp"), Lens("fzp"), Lens("pzp", bits=1), Lens("pzp", bits=2),
              Lens("pzp", bits=3), Lens("pzp", bits=4)]
+# the order of each quantised lens's first spurious harmonic, written out: the square wave of bZP
+# and FZP has odd harmonics (3 first); a b-bit phase zone plate's are n = 1 + k·2^b, the lowest
+# besides the twin image −1 of b = 1 being 3 for b = 1, 2 and 2^b − 1 above
+FIRST_HARMONIC = {"bZP": 3, "FZP": 3, "1-bit PZP": 3, "2-bit PZP": 3, "3-bit PZP": 7,
+                  "4-bit PZP": 15}
+
+
+def largest_sine_of_the_geometry(capture, z_min):
+    """sinθ of the steepest ray between a wall sample and a voxel, from the geometry alone: the
+    voxels of a whole-wall volume sit on the wall's lattice, so the longest lateral offset is
+    the wall's diagonal, first sample to last, seen from the nearest plane."""
+    r = np.hypot(capture.sensor_x[-1] - capture.sensor_x[0],
+                 capture.sensor_y[-1] - capture.sensor_y[0])
+    return r / np.hypot(r, z_min)
 
 
 @pytest.mark.parametrize("wavelength_delta", [2.5, 4, 8, 16, 32])
@@ -96,16 +111,22 @@ QUANTISED = [Lens("bzp"), Lens("fzp"), Lens("pzp", bits=1), Lens("pzp", bits=2),
 @pytest.mark.parametrize("lens", QUANTISED, ids=lambda lens: lens.label)
 def test_auto_never_picks_a_lattice_on_which_a_quantised_lens_aliases(lens, z_min,
                                                                        wavelength_delta):
+    """Harmonic n aliases on spacing s where n·sinθ > λ/(2s). ``auto`` takes the coarsest lattice
+    of the wall (N' = ceil(N·Δ/s) samples) on which the first harmonic aliases nowhere, and the
+    field's own limit λ/2; where no coarser lattice is safe it stays native."""
     capture = point_capture([(0.0, 0.0, 0.5)], wall_points=32)
     chosen = setup(capture, lens, backend="numpy", wavelength_delta=wavelength_delta,
                    depths=[z_min, z_min + 0.5], sampling="auto")
+    wavelength = wavelength_delta * capture.delta
+    order = FIRST_HARMONIC[lens.label]
+    sine = largest_sine_of_the_geometry(capture, z_min)
+    safe = min(wavelength / (2 * order * sine), wavelength / 2)
     spacing = max(chosen.geometry.spacing)
-    if spacing > capture.delta * (1 + 1e-9):  # coarser: its first harmonic must not alias
-        sine = largest_sine(capture, chosen.grid.z)
-        order = first_harmonic(lens)
-        assert order * sine <= chosen.frequencies.wavelength_m / (2 * spacing) * (1 + 1e-9)
-    else:
-        assert chosen.geometry.wall_shape == capture.shape
+    if chosen.geometry.wall_shape != capture.shape:  # coarser: the harmonic stays within λ/(2s)
+        assert order * sine <= wavelength / (2 * spacing) * (1 + 1e-9)
+        assert chosen.geometry.wall_shape == (math.ceil(32 * capture.delta / safe - 1e-9),) * 2
+    else:  # native: no coarser lattice of this wall is safe
+        assert math.ceil(32 * capture.delta / safe - 1e-9) >= 32
 
 
 def test_auto_coarsens_a_quantised_lens_only_where_its_harmonic_allows():

@@ -6,9 +6,11 @@ transfer function, :func:`zpnlos_cl.physics.lenses.rsd_transfer`) times the padd
 sum over frequencies of W(f) · exp(2πi f (z + |x_l − x_v|)) · Φ_f (the lens's factored-out plane
 carrier and the illumination path) before the magnitude.
 
-Host memory is bounded by the plan: a batch's work arrays (kernels, three FFT frames and a pulse's
-accumulator per plane) fit in it whatever the number of frequencies, and the fields' spectra are
-kept for the whole reconstruction only when they fit in it too.
+Host memory is bounded by the plan: the phasor fields, the DFT table and one block of histograms
+(read a block of bins at a time, as many as the plan allows), a batch's work arrays (kernels, FFT
+frames and a pulse's accumulator per plane, whatever the number of frequencies), and the fields'
+spectra, kept for the whole reconstruction only when they fit too. The tests measure the peak with
+tracemalloc against the plan.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from ..physics.geometry import (
 )
 from ..physics.lenses import Lens
 from ..physics.phasor_field import (
+    CHUNK_BYTES,
     Frequencies,
     dft_table,
     read_bins,
@@ -77,8 +80,13 @@ class NumpyBackend:
         complex128 ``(F, Ny, Nx)`` on the plan's lattice."""
         table = dft_table(capture, frequencies)
         field = np.zeros((len(frequencies), capture.shape[0] * capture.shape[1]), np.complex128)
-        for k0, k1 in time_chunks(capture, span=frequencies.bins):
-            field += table[:, k0:k1] @ read_bins(capture, k0, k1).astype(np.float64)
+        block_bins = None if plan is None or not plan.block_bins else plan.block_bins
+        for k0, k1 in time_chunks(capture, bins=block_bins, span=frequencies.bins):
+            block = read_bins(capture, k0, k1).astype(np.float64)
+            # real products: no complex copy of the block
+            field.real += table[:, k0:k1].real @ block
+            field.imag += table[:, k0:k1].imag @ block
+            del block
         field = field.reshape((len(frequencies),) + capture.shape)
         shift = sensor_phase(capture, frequencies)
         field = field if shift is None else field * shift
@@ -100,18 +108,34 @@ class NumpyBackend:
         largest = max(1, (batch_bytes if budget is None else budget) // per_plane)
         bank = storage.bank_bytes(lens, storage_mode, len(grid.z), geometry.bank_kernel(lens),
                                   geometry.fft_shape, nf)
+        stage = field_bytes(capture, geometry, frequencies, fields)
+        if storage_mode == "asm":  # one frequency's RsdTransfer: its band, phases and amplitudes
+            stage["asm transfer"] = 4 * COMPLEX128 * geometry.frame_size
+        sensors = capture.shape[0] * capture.shape[1]
+        summed = (frequencies.bins[1] - frequencies.bins[0] if frequencies.bins is not None
+                  else capture.n_bins)
+        blocks = sorted({min(summed, max(1, CHUNK_BYTES // (FLOAT32 * sensors))), 1},
+                        reverse=True)
+        batches_to_try = sorted({plane_batches(len(grid.z), size)[0] for size in
+                                 (largest, largest // 2, largest // 4, 1) if size >= 1},
+                                reverse=True)
         candidates = []
-        for batch in sorted({plane_batches(len(grid.z), size)[0] for size in
-                             (largest, largest // 2, largest // 4, 1) if size >= 1}, reverse=True):
+        for batch in batches_to_try:
             for group in sorted({fields, 1}, reverse=True):
-                buffers = {"kernel bank": bank, "batch work": batch * per_plane,
-                           "field spectra": COMPLEX128 * group * geometry.frame_size}
-                batches = -(-len(grid.z) // batch)
-                ffts = batch + 1 if storage_mode in ("asm", "spectral") else 2 * batch + 2
-                passes = (batches * fields * ffts
-                          + (fields if group == fields else batches * fields))
-                candidates.append(Plan(batch=batch, group=group, fields_on_host=True,
-                                       block_bins=0, buffers=buffers, passes=float(passes)))
+                for block_bins in blocks:
+                    # a block as read (float32, with its finiteness check) and its float64 copy
+                    buffers = {"kernel bank": bank, "batch work": batch * per_plane,
+                               "field spectra": COMPLEX128 * group * geometry.frame_size,
+                               "histogram block": block_bins * sensors * (FLOAT32 + 1 + FLOAT64)
+                               } | stage
+                    batches = -(-len(grid.z) // batch)
+                    ffts = batch + 1 if storage_mode in ("asm", "spectral") else 2 * batch + 2
+                    passes = (batches * fields * ffts
+                              + (fields if group == fields else batches * fields)
+                              + DFT_BLOCK * -(-summed // block_bins) * fields)
+                    candidates.append(Plan(batch=batch, group=group, fields_on_host=True,
+                                           block_bins=block_bins, buffers=buffers,
+                                           passes=float(passes)))
         what = f"the {lens.label} {storage_mode} reconstruction (NumPy)"
         memory = host_memory()
         try:  # without a budget: within DEFAULT_BUDGET where any plan fits
@@ -131,14 +155,36 @@ class NumpyBackend:
 
 
 COMPLEX128 = 16
+FLOAT64 = 8
+FLOAT32 = 4
+DFT_BLOCK = 0.1  # relative time of one block of the phasor field's sum, in FFT-frame passes
 
 
 def plane_bytes(geometry: PlaneGeometry) -> int:
-    """Host work bytes per plane of a batch: its kernel, three FFT frames and the coherent sum
-    of a pulse's frequencies or several lasers' fields."""
+    """Host work bytes per plane of a batch, as measured with tracemalloc: its kernel and the
+    sampled lens's temporaries (two kernel lattices), four FFT frames (the padded kernels, their
+    spectra, the product and its inverse transform) and two voxel planes (the phase and the
+    coherent sum of a pulse's frequencies or several lasers' fields)."""
     ny, nx = geometry.voxel_shape
     ky, kx = geometry.kernel_shape
-    return COMPLEX128 * (ky * kx + 3 * geometry.frame_size + ny * nx)
+    return COMPLEX128 * (2 * ky * kx + 4 * geometry.frame_size + 2 * ny * nx)
+
+
+def field_bytes(capture, geometry: PlaneGeometry, frequencies: Frequencies,
+                fields: int) -> dict[str, int]:
+    """Host bytes of the phasor-field stage that the propagation still holds or that a
+    reconstruction holds beside a histogram block: every field (one per laser and frequency,
+    complex128, on the capture's lattice and again on a resampled one), one laser's DFT table
+    and its sum of one block."""
+    sensors = capture.shape[0] * capture.shape[1]
+    nf = len(frequencies)
+    out = {"phasor fields": COMPLEX128 * fields * sensors,
+           "DFT table": COMPLEX128 * nf * capture.n_bins,
+           "block sum": 2 * FLOAT64 * nf * sensors}
+    if geometry.resampled:
+        wy, wx = geometry.wall_shape
+        out["resampled fields"] = 2 * COMPLEX128 * fields * wy * wx
+    return out
 
 
 def host_memory() -> int:

@@ -83,6 +83,17 @@ def _fill_from(row: BatchRow, summary: dict) -> None:
     row.device = str(summary.get("device") or "")
 
 
+def close_files(capture) -> None:
+    """Close the capture file(s) a capture's lazy H reads from (every laser's, for a
+    multi-laser capture)."""
+    from ...capture.model import laser_captures
+
+    for one in laser_captures(capture):
+        file = getattr(one.H, "file", None)
+        if file is not None:
+            file.close()
+
+
 def reconstruct_file(capture, output, options: dict, key: str, device=None) -> dict:
     """Reconstruct one capture file into ``output`` (the task of a batch; runs anywhere).
 
@@ -131,9 +142,7 @@ def reconstruct_file(capture, output, options: dict, key: str, device=None) -> d
                     "batch_options": json.dumps(options, sort_keys=True),
                     "batch_options_key": key})
             finally:
-                file = getattr(data.H, "file", None)
-                if file is not None:
-                    file.close()
+                close_files(data)
             row.status = "done"
             _fill_from(row, recon.summary())
     except ZpnlosError as error:
