@@ -8,7 +8,11 @@
     report.py          summary.md, formatted from results and findings; its timing section in
                        report_timing.py, the failure sweeps in report_sweeps.py
     check.py           what ``--check`` verifies: complete and *right* (bank bytes, backends,
-                       focusing)
+                       focusing, provenance) and the docs' numbers (docs_numbers.py)
+    provenance.py      what every result file records of its run: commit, clean tree,
+                       versions, device, load before and after, command
+    docs_numbers.py    every measured number of the README and docs/ against the committed
+                       result file and key it links to
     run.py             the command line (``python bench/run.py``, ``zpnlos bench``)
 
 Importing the package sets the one bench-wide default of ``POCL_CACHE_DIR``: compiled OpenCL

@@ -13,13 +13,14 @@ points, planes from 0.05 m to 1.5 m. Writes ``asm_accuracy.json`` and ``asm_accu
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 from zpnlos_cl import point_capture, reconstruct, rmse
 from zpnlos_cl.analysis.metrics import plane_rmse
+
+from . import provenance
 
 POINTS = [(0.25, -0.2, 0.7), (-0.3, 0.1, 1.0), (0.05, 0.3, 1.3)]
 DEPTHS = (0.05, 0.1, 0.2, 0.35, 0.5, 0.8, 1.0, 1.25, 1.5)
@@ -72,11 +73,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", "-o", required=True)
     args = parser.parse_args(argv)
+    began = provenance.begin(device="NumPy (float64, host)")
     rows = measure()
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "asm_accuracy.json").write_text(json.dumps(rows, indent=1))
-    (out / "asm_accuracy.md").write_text(markdown(rows))
+    record = provenance.write_json(out / "asm_accuracy.json", rows, began)["provenance"]
+    (out / "asm_accuracy.md").write_text(markdown(rows) + "\n" + provenance.line(record) + "\n")
     print(markdown(rows))
     return 0
 

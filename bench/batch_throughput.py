@@ -25,7 +25,6 @@ other load disturbs less. Medians over ``--repeats``; other load goes straight i
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import statistics
@@ -40,6 +39,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
 import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
+from bench import provenance  # noqa: E402
 
 ONE_THREAD = {"POCL_MAX_PTHREAD_COUNT": "1", "POCL_CPU_MAX_CU_NUM": "1"}
 
@@ -147,6 +147,9 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", default=None, help="also write the numbers to this file")
     args = parser.parse_args(argv)
+    from zpnlos_cl.backends.opencl.device import choose_device
+
+    began = provenance.begin(device=f"{choose_device().name}, each worker on its own context")
     with tempfile.TemporaryDirectory(prefix="zpnlos-throughput-") as tmp:
         work = Path(tmp)
         captures = make_captures(work / "in", args.captures, args.wall)
@@ -188,7 +191,7 @@ def main(argv=None) -> int:
           f"{result['overhead_beyond_tasks_per_task_s'] * 1000:.1f} ms per task "
           f"({100 * result['overhead_beyond_tasks_share']:.1f} %)")
     if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=1))
+        provenance.write_json(args.json, result, began)
     return 0
 
 

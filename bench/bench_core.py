@@ -17,7 +17,6 @@ The helpers live in the package: ``bench.experiments.timing`` (``fft_floor``, ``
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
@@ -31,6 +30,7 @@ sys.path.insert(0, str(_HERE.parent))
 import numpy as np  # noqa: E402
 
 import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
+from bench import provenance  # noqa: E402
 from bench.config import CORE_LENSES, STORAGES, generation_lenses, stored_name  # noqa: E402
 from bench.experiments.timing import bank_generation, floor_for  # noqa: E402
 from zpnlos_cl.analysis import metrics
@@ -56,6 +56,7 @@ def main(argv=None) -> int:
                             wall_size=2.0, wall_points=wall)
     depths = np.linspace(0.5, 1.5, planes)
     device = get_device()
+    began = provenance.begin(device=device.name)
     print(f"# {wall}² wall, {planes} planes, λ = 4Δ, device: {device.name}", flush=True)
     results = {"wall": wall, "planes": planes, "device": device.name,
                "machine": platform.node(), "cpu_count": os.cpu_count(),
@@ -101,8 +102,7 @@ def main(argv=None) -> int:
               + (f"; NumPy {fly['numpy']:.2f} s ({fly['numpy'] / fly['opencl']:.1f}x slower)"
                  if "numpy" in fly else ""))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(results, indent=1))
+        provenance.write_json(args.json, results, began)
     return 0
 
 

@@ -11,7 +11,7 @@ says which fraction was measured. Both backends render that subset; their differ
     python bench/bench_render.py --numpy-every 1     # time NumPy on every sample (minutes)
     python bench/bench_render.py --json out.json
 
-Targets (issue 3): the OpenCL render under 60 s and at least 10x faster than NumPy.
+Targets: the OpenCL render under 60 s and at least 10x faster than NumPy.
 Timings are wall-clock seconds on a shared machine: compare ratios measured in the same run.
 """
 
@@ -32,6 +32,7 @@ sys.path.insert(0, str(_HERE.parent))
 import numpy as np  # noqa: E402
 
 import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
+from bench import provenance  # noqa: E402
 
 from zpnlos_cl.capture.model import wall_axis  # noqa: E402
 from zpnlos_cl.backends.opencl.device import get_device  # noqa: E402
@@ -59,6 +60,7 @@ def main() -> int:
     args = parser.parse_args()
 
     device = get_device(args.device)
+    began = provenance.begin(device=device.name)
     render(args.scene, wall_points=8, device=device)  # warm-up: kernel build
 
     start = time.perf_counter()
@@ -109,10 +111,9 @@ def main() -> int:
         "target_speedup_at_least_10": min(numpy_s / opencl_s,
                                           (numpy_s + render_s - opencl_s) / render_s) >= 10.0,
     }
-    text = json.dumps(summary, indent=1)
-    print(text)
+    print(json.dumps(summary, indent=1))
     if args.json:
-        Path(args.json).write_text(text + "\n")
+        provenance.write_json(args.json, summary, began)
     return 0
 
 

@@ -1,10 +1,12 @@
 """``--check``: is a results folder complete, and are its results right?
 
-Complete: every scene, lens, storage and backend present, every number finite, every chart and
-summary.md written. Right (each a "wrong result" problem):
+Complete: the run's provenance recorded (commit, clean tree, versions, device, load before and
+after, command), every scene, lens, storage and backend present, every number finite, every
+chart and summary.md written. Right (each a "wrong result" problem):
 
 - every timing run's ``bank_bytes`` equals ``predicted_bank_bytes``, and that prediction is
-  PHYSICS.md's formula (``config.predicted_bank_bytes``) for the run's lens;
+  the formula of docs/conventions.md, "Memory" (``config.predicted_bank_bytes``) for the run's
+  lens;
 - for every lens × storage run on both backends, max |V_OpenCL − V_NumPy| / max V_NumPy is at most
   ``BACKEND_TOLERANCE`` (1e-4);
 - a point reflector off-centre focuses within ``FOCUS_TOLERANCE_VOXELS`` (one voxel) in x and y
@@ -26,6 +28,7 @@ from .config import (BACKEND_TOLERANCE, FOCUS_TOLERANCE_VOXELS, STORAGES, TARGET
                      accuracy_lenses, lens_key, predicted_bank_bytes, timing_lenses)
 
 WRONG = "wrong result: "
+DOCS = "docs: "
 
 
 class Problems(list):
@@ -41,7 +44,21 @@ class Problems(list):
         self.append(WRONG + text)
 
 
+PROVENANCE = ("commit", "clean", "versions", "device", "load_before", "load_after", "command")
+
+
+def check_provenance(record, where: str, problems) -> None:
+    """A result file's provenance (:mod:`bench.provenance`): every field there."""
+    if not isinstance(record, dict):
+        problems.append(f"{where}.provenance missing (the commit, versions, device and load)")
+        return
+    for field in PROVENANCE:
+        if field not in record:
+            problems.append(f"{where}.provenance.{field} missing")
+
+
 def check_meta(results, problems) -> None:
+    check_provenance(results.get("provenance"), "results", problems)
     meta = results.get("meta", {})
     for field in ("device", "versions", "wall", "planes", "scenes", "backends", "date"):
         if field not in meta:
@@ -121,7 +138,7 @@ def check_timing(results, problems) -> None:
                                                r.get("fft_shape") or (0, 0))
                 if r.get("predicted_bank_bytes") != formula:
                     problems.wrong(f"{where}: recorded prediction {r.get('predicted_bank_bytes')} "
-                                   f"is not PHYSICS.md's formula ({formula})")
+                                   f"is not the documented formula ({formula})")
             if {"opencl", "numpy"} <= set(backends):
                 pair = agreement.get((key, storage))
                 where = f"timing {key}/{storage}: OpenCL against NumPy"
@@ -238,7 +255,18 @@ def check_results(out: Path) -> list[str]:
         problems.append("no charts listed")
     if not (Path(out) / "summary.md").is_file():
         problems.append("summary.md missing")
+    sized = Path(out) / "sized.json"
+    if sized.is_file():
+        check_provenance(json.loads(sized.read_text()).get("provenance"), "sized", problems)
     return problems
+
+
+def check_docs(root=None) -> list[str]:
+    """The README's and docs/' numbers against their committed sources
+    (:mod:`bench.docs_numbers`), each problem a line starting with ``DOCS``."""
+    from . import docs_numbers
+
+    return [DOCS + p for p in docs_numbers.check_docs(*(() if root is None else (root,)))]
 
 
 def report(problems, where: str) -> int:
@@ -246,7 +274,7 @@ def report(problems, where: str) -> int:
     import sys
 
     for p in problems:
-        print(p if p.startswith(WRONG) else f"incomplete: {p}", file=sys.stderr)
+        print(p if p.startswith((WRONG, DOCS)) else f"incomplete: {p}", file=sys.stderr)
     wrong = sum(p.startswith(WRONG) for p in problems)
     print(f"{where}: " + ("complete and right" if not problems else
                           f"{len(problems)} problem(s), {wrong} wrong result(s)"))

@@ -4,36 +4,16 @@ cleaning, logging, the sweeps' letter scene."""
 from __future__ import annotations
 
 import math
-import platform
 import time
 import warnings
 
 import numpy as np
 
-import zpnlos_cl
 from zpnlos_cl import ZpnlosWarning, reconstruct
 from zpnlos_cl.io.files import json_ready as clean  # noqa: F401 (results.json values)
 from zpnlos_cl.synth.scenes import Scene, flat_triangles, letter_outline
 
 from .config import LETTER_HEIGHT
-
-
-def versions() -> dict:
-    """Versions of Python and the libraries that decide the numbers."""
-    from importlib import metadata
-
-    import pyopencl
-
-    def dist(name):
-        try:
-            return metadata.version(name)
-        except metadata.PackageNotFoundError:
-            return None
-
-    return {"python": platform.python_version(), "numpy": np.__version__,
-            "pyopencl": pyopencl.VERSION_TEXT, "reikna": dist("reikna"),
-            "pocl": dist("pocl-binary-distribution"), "matplotlib": dist("matplotlib"),
-            "zpnlos_cl": zpnlos_cl.__version__}
 
 
 def run_recon(capture, lens, **options):

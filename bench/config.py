@@ -150,7 +150,7 @@ def sweep_lenses() -> list[Lens]:
         Lens("pzp", bits=b) for b in (2, 3, 4)]
 
 
-# -- what a spatial bank stores: written out from PHYSICS.md's "Memory", not taken from the
+# -- what a spatial bank stores: written out from docs/conventions.md's "Memory", not taken from the
 # library, so that comparing the library's bank bytes with these is a check ----------------------
 
 def stored_type(lens: Lens) -> str:
@@ -166,8 +166,8 @@ def stored_name(lens: Lens) -> str:
 
 def predicted_bank_bytes(lens: Lens, storage_mode: str, wall: int, planes: int,
                          fft_shape) -> int:
-    """The bank bytes ``zpnlos_cl.physics.storage`` predicts (PHYSICS.md: P × (2N − 1)² × bits per value
-    / 8, trimmed K² values per plane, packed codes rounded up over the whole bank; ``spectral``
+    """The bank bytes ``zpnlos_cl.physics.storage`` predicts (docs/conventions.md, "Memory":
+    P × (2N − 1)² × bits per value / 8, trimmed K² values per plane, packed codes rounded up over the whole bank; ``spectral``
     one complex64 FFT frame per plane; ``fly`` none), checked against the bytes of the arrays
     each backend actually holds."""
     side = 2 * wall - 1

@@ -16,14 +16,13 @@ One run, one device (the default: ``PYOPENCL_CTX``, else the first GPU, else PoC
 3. a 6-cycle pulse, same wall, ``--pulse-planes`` planes 0.8–1.2 m, the same lenses and paths
    (once each): time per plane.
 
-Writes ``fft_check.json`` and ``fft_check.md`` (tables, the ratios of the issue's targets) to
+Writes ``fft_check.json`` and ``fft_check.md`` (tables, and the target ratios) to
 ``--out`` and prints the tables.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import time
 from pathlib import Path
@@ -35,6 +34,8 @@ from zpnlos_cl.backends.opencl.fft.vkfft import can_import_pyvkfft, require_vkff
 from zpnlos_cl.backends.opencl.device import get_device
 from zpnlos_cl.physics.geometry import next_power_of_two
 from zpnlos_cl.errors import ZpnlosError
+
+from . import provenance
 
 WALL_SIZE_M = 2.0
 POINTS = [(0.25, -0.2, 0.7), (-0.3, 0.1, 1.0), (0.05, 0.3, 1.3)]  # hidden point reflectors, m
@@ -160,7 +161,7 @@ def measure(planes: int, pulse_planes: int, wall_points: int) -> dict:
 
 
 def ratios(rows: list[dict]) -> dict:
-    """The issue's target ratios, from one run's rows (propagation times)."""
+    """The target ratios, from one run's rows (propagation times)."""
     by = {(r["mode"], r["path"], r["lens"], r["storage"]): r for r in rows}
     out = {}
     for mode in ("single", "pulse"):
@@ -203,6 +204,7 @@ def markdown(result: dict) -> str:
                      f"{r['rmse_vs_rsd_fly']:.1e} |")
     lines += ["", "| ratio (one run) | value |", "|---|---:|"]
     lines += [f"| {k} | {v:.3g} |" for k, v in result["ratios"].items()]
+    lines += ["", provenance.line(result.get("provenance"))]
     return "\n".join(lines) + "\n"
 
 
@@ -213,12 +215,12 @@ def main(argv=None) -> int:
     parser.add_argument("--pulse-planes", type=int, default=4, help="pulse planes")
     parser.add_argument("--wall-points", type=int, default=256)
     args = parser.parse_args(argv)
+    began = provenance.begin(device=get_device().name)
     start = time.perf_counter()
     result = measure(args.planes, args.pulse_planes, args.wall_points)
     result["seconds"] = time.perf_counter() - start
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "fft_check.json").write_text(json.dumps(result, indent=1))
+    result = provenance.write_json(out / "fft_check.json", result, began)
     (out / "fft_check.md").write_text(markdown(result))
     print(markdown(result))
     print(f"wrote {out}/fft_check.json and fft_check.md in {result['seconds']:.0f} s")

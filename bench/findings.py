@@ -220,7 +220,7 @@ def rule_bank_bytes(results) -> dict | None:
             "backend": r["backend"], "bank_bytes": r["bank_bytes"],
             "predicted": r["predicted_bank_bytes"]}
            for r in runs if r["bank_bytes"] != r["predicted_bank_bytes"]]
-    return {"claim": "bank bytes equal PHYSICS.md's formula", "runs": len(runs),
+    return {"claim": "bank bytes equal the documented formula", "runs": len(runs),
             "matched": len(runs) - len(bad), "mismatches": bad,
             "verdict": HOLDS if not bad else FAILS}
 
@@ -289,7 +289,7 @@ def rule_recommendation(results) -> dict | None:
 
 
 def rule_budget(results) -> dict | None:
-    """Issue 9's targets: within the budget, a time ratio for the single-frequency case of at
+    """The budget targets: within the budget, a time ratio for the single-frequency case of at
     most ``BUDGET_TIME_TARGET``, and every budgeted volume equal to the unbudgeted one."""
     budget = results.get("budget")
     if not budget or not budget.get("runs"):

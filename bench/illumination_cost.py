@@ -23,7 +23,6 @@ held at the peak (measured) and planned. Single frequency and a 4-cycle pulse.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 from pathlib import Path
@@ -33,6 +32,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
 import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
+from bench import provenance  # noqa: E402
 
 POINT = (0.2, -0.1, 1.0)
 LASER_SETS = {2: [(-0.5, 0.0), (0.5, 0.0)], 4: [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)]}
@@ -107,11 +107,14 @@ def main(argv=None) -> int:
                         help="pulse lengths to measure (0: single frequency)")
     parser.add_argument("--json", default=None, help="also write the rows to this file")
     args = parser.parse_args(argv)
+    from zpnlos_cl.backends.opencl.device import get_device
+
+    began = provenance.begin(device=get_device().name)
     print(HEADER, flush=True)
     rows = measure(args.wall, args.planes, args.repeats, args.cycles,
                    show=lambda row: print(line(row), flush=True))
     if args.json:
-        Path(args.json).write_text(json.dumps(rows, indent=1))
+        provenance.write_json(args.json, rows, began)
     return 0
 
 

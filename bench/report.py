@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import provenance
 from .config import COLUMNS, GT_TOLERANCE_M, PAPER_TABLE1, SCENES, WALL_SIZE_M
 from .findings import labels, present_targets, target_table
 from .report_budget import budget_text
@@ -39,6 +40,7 @@ def header(results) -> list[str]:
             f"Device: **{meta['device']}** ({meta['cpu_count']} CPU cores, shared: timings are "
             "noisy, compare ratios within this run). Versions: "
             + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()) + ".", "",
+            provenance.line(results.get("provenance")), "",
             f"Setup: {wall}² points on a 2 × 2 m wall (Δ = {WALL_SIZE_M / wall * 1000:.2f} mm), "
             f"laser at its centre, single frequency λ = 4Δ, {planes} planes from {meta['z_min']} m "
             f"to {meta['z_max']} m, scenes rendered by `zpnlos_cl.render` (three-bounce "
@@ -148,7 +150,7 @@ def volume_table(results) -> list[str]:
               "target itself." + (
                   " In RSD's own focus plane, light from other, out-of-focus objects is "
                   + ", ".join(f"{g:.1f}× brighter than {c}" for c, g in dim.items())
-                  + ": a single frequency has no time gating (PHYSICS.md), so a far, dim target "
+                  + ": a single frequency has no time gating (docs/conventions.md), so a far, dim target "
                   "is hidden in a plane normalised to its maximum, and its Table 1 column and "
                   "ground-truth correlation are dominated by that light for every lens." if dim
                   else ""), "",

@@ -4,9 +4,9 @@ results structure alone; ``write_sized`` writes them with ``sized.json``."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from . import provenance
 from .charts import pyplot, save
 from .common import clean
 
@@ -54,7 +54,7 @@ def pulse_lines(pulse: dict) -> list[str]:
                 f"({best['storage']}), {ratio:.2f}× tal.pf_dev per plane — goal ≥ "
                 f"{PULSE_GOAL_TAL:g}×: **{'met' if ratio >= PULSE_GOAL_TAL else 'not met'}**."]
     if not pulse.get("sized_frequencies_available"):
-        out += ["", "Frequencies sized to the volume (issue 8 item 3) were not in this build: "
+        out += ["", "Frequencies sized to the volume were not in this build: "
                 "every model uses the window's DFT bins."]
     return out
 
@@ -104,13 +104,14 @@ def region_lines(region: dict) -> list[str]:
 
 def sized_text(results: dict) -> str:
     meta = results["meta"]
-    head = [f"# Sized models (issue 8), {meta['date']}", "",
+    head = [f"# Sized models, {meta['date']}", "",
             f"Letter R 1 m from a 2 m wall of {meta['wall']}² points, {meta['bins']} bins of "
             f"{meta['bin_width_m'] * 1e3:g} mm; PoCL CPU device, {meta['cpu_count']} cores "
             f"shared (load average {meta['load_average'][0]:.1f} at the start, "
             f"{meta['load_average_end'][0]:.1f} at the end: timings are of a loaded machine; "
             f"ratios are within one run). RMSE: max-normalised planes on the sized model's "
-            f"voxels (the native volume interpolated bilinearly where they are not shared).", ""]
+            f"voxels (the native volume interpolated bilinearly where they are not shared).", "",
+            provenance.line(results.get("provenance")), ""]
     body = (pulse_lines(results["pulse"]) + [""] + single_lines(results["single"]) + [""]
             + region_lines(results["region"]))
     return "\n".join(head + body) + "\n"
@@ -157,11 +158,10 @@ def chart_sized(results: dict, out: Path) -> None:
     save(figure, out / "sized_speed_accuracy.png")
 
 
-def write_sized(results: dict, out: Path) -> list[str]:
-    """sized.json, sized.md and the chart in ``out``; their names."""
-    out.mkdir(parents=True, exist_ok=True)
-    results = clean(results)
-    (out / "sized.json").write_text(json.dumps(results, indent=1, allow_nan=False))
+def write_sized(results: dict, out: Path, began: dict) -> list[str]:
+    """sized.json (with its provenance, ``began`` from :func:`bench.provenance.begin`), sized.md
+    and the chart in ``out``; their names."""
+    results = provenance.write_json(out / "sized.json", clean(results), began, allow_nan=False)
     (out / "sized.md").write_text(sized_text(results))
     chart_sized(results, out)
     return ["sized.json", "sized.md", "sized_speed_accuracy.png"]

@@ -44,11 +44,11 @@ def floor_text(results) -> list[str]:
 
 def bank_text(results) -> list[str]:
     runs, meta, f = results["timing"]["runs"], results["meta"], results["findings"]["bank_bytes"]
-    out = ["### Bank bytes against PHYSICS.md", "",
+    out = ["### Bank bytes against the documented formula", "",
            "Predicted: `fly` none; `spatial` P × (2N − 1)² × bytes per value (complex64 8, float32 "
            "4, int8 1, b-bit packed b/8 rounded up over the whole bank; trimmed: K² values per "
-           "plane); `spectral` one complex64 FFT frame per plane, P × F² × 8 (PHYSICS.md does not "
-           "list the spectral bank; this is its definition in the library).", "",
+           "plane); `spectral` one complex64 FFT frame per plane, P × F² × 8 (docs/"
+           "conventions.md, \"Memory\").", "",
            f"**{f['matched']} of {f['runs']} runs match exactly**"
            + (" (every lens, storage and backend)." if not f["mismatches"] else
               ": mismatches " + ", ".join(f"{r['label']} {r['storage']} {r['backend']} "
@@ -67,7 +67,7 @@ def bank_text(results) -> list[str]:
                    f"{by[('spectral', 'opencl')]['bank_bytes']:,} | "
                    + " / ".join(fmt_bytes(by[(s, 'opencl')]['allocated_bytes']) for s in STORAGES)
                    + " |")
-    out += ["", "PHYSICS.md's paper figures for N = 256, P = 256 (RSD complex128 ≈ 1 GB, sZP float64 "
+    out += ["", "The paper's figures for N = 256, P = 256 (RSD complex128 ≈ 1 GB, sZP float64 "
             "≈ 512 MB, bZP int8 ≈ 64 MB, trimmed 64 MB) are for 16- and 8-byte values; ours are "
             "complex64 and float32, half of those; int8 bZP is the same "
             f"({'66,846,976 B at 256²' if meta['wall'] == 256 else 'at this wall size'}).", ""]

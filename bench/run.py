@@ -5,6 +5,7 @@ lens fails.
     python bench/run.py --quick          # 64² wall, 64 planes, small sweeps (a few minutes)
     python bench/run.py --quick --check  # ... then verify results.json: complete and right
     python bench/run.py --check-only -o DIR        # only verify an earlier run's results
+    python bench/run.py --check-docs               # only verify the docs' numbers
     python bench/run.py --summary-only -o DIR      # redo summary.md, findings and charts
     python bench/run.py --scheduler tcp://head:8786  # the failure sweeps' points on Dask
     zpnlos bench [same options]
@@ -19,7 +20,7 @@ What it runs (see ``summary.md`` in the results folder for what it found; the pa
    focus plane with the scene's ground-truth silhouette, and the paper's own metric: RMSE of the
    raw |Φ| against a complex128 RSD (the NumPy backend's).
 2. Timing (``experiments/timing.py``), on scene R: every lens × storage (fly, spatial, spectral) ×
-   backend (OpenCL, NumPy): bank bytes (against the PHYSICS.md formula), allocated bytes,
+   backend (OpenCL, NumPy): bank bytes (against the documented formula), allocated bytes,
    generation, propagation and end-to-end time, the reikna FFT floor beside every OpenCL fly run,
    and the OpenCL-against-NumPy difference of each lens and storage.
 3. Focusing (``experiments/focus.py``): a point reflector off-centre, every timing lens.
@@ -52,14 +53,16 @@ sys.path.insert(0, str(_HERE.parent))
 
 import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
 from bench import charts, check, findings  # noqa: E402
-from bench.common import clean, log, versions  # noqa: E402
+from bench import provenance  # noqa: E402
+from bench.common import clean, log  # noqa: E402
 from bench.config import BACKENDS, SCENES, Config  # noqa: E402
 from bench.report import summary_text  # noqa: E402
 
 
-def write_outputs(results, images, out: Path) -> list[str]:
+def write_outputs(results, images, out: Path, began: dict | None = None) -> list[str]:
     """Derived numbers and findings, charts, results.json and summary.md; without ``images`` (a
-    rerun of the summary from results.json) the Fig. 2 grid is left as it is."""
+    rerun of the summary from results.json) the Fig. 2 grid is left as it is. ``began``: the
+    run's provenance (:func:`bench.provenance.begin`); None keeps the one results.json holds."""
     findings.derive(results)
     names = []
     if results.get("timing"):
@@ -75,8 +78,10 @@ def write_outputs(results, images, out: Path) -> list[str]:
         names += ["rmse_vs_wavelength.png", "limits_near.png", "limits_offset.png",
                   "limits_trimmed.png", "limits_photons.png"]
     results["charts"] = names
+    if began is not None:
+        results["provenance"] = provenance.finish(began)
     results = clean(results)
-    (out / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False))
+    (out / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
     (out / "summary.md").write_text(summary_text(results))
     return names
 
@@ -97,8 +102,8 @@ def parse(argv):
     parser.add_argument("--skip-budget", action="store_true", help="no memory-budget runs")
     parser.add_argument("--skip-sized", action="store_true", help="no sized-model runs")
     parser.add_argument("--only-sized", action="store_true",
-                        help="run only the sized-model experiment (issue 8: regions, auto "
-                             "sampling, sized frequencies, tal.pf_dev) and write sized.json, "
+                        help="run only the sized-model experiment (regions, auto sampling, "
+                             "sized frequencies, tal.pf_dev) and write sized.json, "
                              "sized.md and sized_speed_accuracy.png to --out")
     parser.add_argument("--no-tal", action="store_true",
                         help="the sized-model experiment without tal.pf_dev")
@@ -112,9 +117,14 @@ def parse(argv):
                              "all); the results equal the serial run's")
     parser.add_argument("--check", action="store_true",
                         help="after the run, verify results.json is complete and right (bank "
-                             "bytes, OpenCL against NumPy, focusing); exit 1 if not")
+                             "bytes, OpenCL against NumPy, focusing) and the docs' numbers "
+                             "match their committed sources; exit 1 if not")
     parser.add_argument("--check-only", action="store_true",
-                        help="only verify the results already in --out")
+                        help="only verify the results already in --out (and the docs' numbers)")
+    parser.add_argument("--check-docs", action="store_true",
+                        help="only verify that every measured number of the README and docs/ "
+                             "links to the committed result file and key it comes from, and "
+                             "equals it")
     parser.add_argument("--summary-only", action="store_true",
                         help="rewrite summary.md, the findings and the charts (all but "
                              "fig2_grid.png, which needs the volumes) from the results.json "
@@ -136,17 +146,22 @@ def main(argv=None) -> int:
     args = parse(argv)
     cfg = Config(args)
     out = output_folder(args)
+    if args.check_docs:
+        return check.report(check.check_docs(), "docs")
     if args.check_only:
-        return check.report(check.check_results(out), str(out))
+        return check.report(check.check_results(out) + check.check_docs(), str(out))
     if args.only_sized:
         run_sized_experiment(cfg, args, out)
         return 0
     if args.summary_only or args.only_budget:
         results = json.loads((out / "results.json").read_text())
         if args.only_budget:
+            began = provenance.begin(device=results.get("meta", {}).get("device"))
             results["budget"] = run_budget_experiment(cfg, args)
+            results["budget"]["provenance"] = provenance.finish(began)
         write_outputs(results, None, out)
-        return check.report(check.check_results(out), "check") if args.check else 0
+        return (check.report(check.check_results(out) + check.check_docs(), "check")
+                if args.check else 0)
     unknown = [s for s in cfg.scenes if s not in SCENES]
     if unknown or "R" not in cfg.scenes and not args.skip_timing:
         print(f"scenes must be among {', '.join(SCENES)} and include R for the timing runs",
@@ -161,7 +176,7 @@ def main(argv=None) -> int:
         print(f"bench/run.py: {error}", file=sys.stderr)
         return 2
     if args.check:
-        return check.report(check.check_results(out), "check")
+        return check.report(check.check_results(out) + check.check_docs(), "check")
     return 0
 
 
@@ -173,11 +188,12 @@ def run(cfg, args, argv, out: Path) -> dict:
     from bench.experiments import accuracy, budget, focus, sweeps, timing
 
     device = get_device(args.device)
+    began = provenance.begin(device=device.name, command="python bench/run.py " + " ".join(argv))
     start = time.perf_counter()
     results = {"meta": {
         "date": time.strftime("%Y-%m-%d %H:%M"), "machine": socket.gethostname(),
         "platform": platform.platform(), "cpu_count": os.cpu_count(), "device": device.name,
-        "versions": versions(), "wall": cfg.wall, "planes": cfg.planes, "z_min": cfg.z_min,
+        "versions": began["versions"], "wall": cfg.wall, "planes": cfg.planes, "z_min": cfg.z_min,
         "z_max": cfg.z_max, "wavelength_delta": 4.0, "scenes": cfg.scenes,
         "backends": [] if args.skip_timing else cfg.backends, "quick": cfg.quick,
         "sweeps": not args.skip_sweeps, "sweep_wall": cfg.sweep_wall, "repeats": cfg.repeats,
@@ -209,7 +225,7 @@ def run(cfg, args, argv, out: Path) -> dict:
     if not args.skip_sized:
         run_sized_experiment(cfg, args, out)
     results["meta"]["elapsed_s"] = time.perf_counter() - start
-    names = write_outputs(results, images, out)
+    names = write_outputs(results, images, out, began)
     log(f"wrote {out / 'results.json'}, summary.md and {len(names)} charts in "
         f"{results['meta']['elapsed_s']:.0f} s")
     return results
@@ -223,9 +239,10 @@ def run_sized_experiment(cfg, args, out: Path) -> dict:
     from bench.experiments import sized
     from bench.report_sized import write_sized
 
-    results = sized.run_sized(cfg.wall, cfg.planes, tal=not args.no_tal,
-                              device=get_device(args.device))
-    names = write_sized(results, out)
+    device = get_device(args.device)
+    began = provenance.begin(device=device.name)
+    results = sized.run_sized(cfg.wall, cfg.planes, tal=not args.no_tal, device=device)
+    names = write_sized(results, out, began)
     log(f"wrote {', '.join(names)} to {out}")
     return results
 

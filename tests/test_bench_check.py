@@ -1,9 +1,10 @@
 """``bench/run.py --check`` fails on a wrong result, not only on a missing one.
 
 A small results structure is built by hand (no benchmark runs): the good one passes, and each
-deliberately wrong one — a bank whose size is not the prediction, a prediction that is not
-PHYSICS.md's formula, OpenCL and NumPy volumes that disagree, a point that does not focus — fails
-with a "wrong result" problem.
+deliberately wrong one — a bank whose size is not the prediction, a prediction that is not the
+documented formula (docs/conventions.md, "Memory"), OpenCL and NumPy volumes that disagree, a
+point that does not focus — fails with a "wrong result" problem; results without their
+provenance are incomplete.
 """
 
 import copy
@@ -45,6 +46,9 @@ def good_results() -> dict:
             pairs.append({"lens": key, "label": key, "storage": storage, "relative": 3e-7})
         focused.append({"lens": key, "label": key, "offset_voxels": [0.5, 0.3, 1.0]})
     return {
+        "provenance": {"commit": "0" * 40, "clean": True, "versions": {"numpy": "1"},
+                       "device": "test", "load_before": [0.5, 0.5, 0.5],
+                       "load_after": [0.6, 0.5, 0.5], "command": "python bench/run.py"},
         "meta": {"device": "test", "date": "today", "wall": WALL, "planes": PLANES,
                  "scenes": [], "backends": BACKENDS, "sweeps": False,
                  "versions": {k: "1" for k in ("numpy", "pyopencl", "reikna", "python",
@@ -84,10 +88,19 @@ def test_a_wrong_prediction_fails_even_when_the_bank_matches_it():
     run = run_of(results, "pzp2", "spatial", "numpy")
     run["bank_bytes"] = run["predicted_bank_bytes"] = run["predicted_bank_bytes"] * 2
     problems = wrong(check.check(results))
-    assert len(problems) == 1 and "not PHYSICS.md's formula" in problems[0], problems
+    assert len(problems) == 1 and "not the documented formula" in problems[0], problems
 
 
-def test_the_prediction_is_physics_md_for_a_known_bank():
+@pytest.mark.parametrize("field", check.PROVENANCE)
+def test_results_without_their_provenance_are_incomplete(field):
+    results = good_results()
+    del results["provenance"][field]
+    assert check.check(results) == [f"results.provenance.{field} missing"]
+    del results["provenance"]
+    assert "results.provenance missing" in check.check(results)[0]
+
+
+def test_the_prediction_is_the_documented_formula_for_a_known_bank():
     # 8² wall, 4 planes of 15² values: 2-bit PZP 900 × 2 bits = 225 bytes; int8 900; complex64 7200
     assert config.predicted_bank_bytes(config.Lens("pzp", bits=2), "spatial", 8, 4, FFT) == 225
     assert config.predicted_bank_bytes(config.Lens("bzp", packed=False), "spatial", 8, 4, FFT) == 900

@@ -1,4 +1,4 @@
-"""Depth from the signal (issue 8, item 4): ``z_auto`` finds the depths that hold the capture's
+"""Depth from the signal: ``z_auto`` finds the depths that hold the capture's
 hidden-scene light, after the first bounce and above the noise floor, with a margin.
 
 Specifications: it never cuts an object away (the paper's scenes, clean and with Poisson noise
@@ -74,7 +74,7 @@ def test_a_window_longer_than_the_scene_does_not_lengthen_the_auto_range(device,
     capture = render(name, wall_points=32, device=device, n_bins=600, **NOISE[noise])
     lo, hi = object_depths(name)
     near, far = depth_range(capture, auto=True)
-    assert near <= lo and hi <= far < hi + 1.0
+    assert near <= lo and hi <= far < hi + 0.8  # measured: at most 0.77 m beyond (nlos, clean)
     assert depth_range(capture)[1] > 9.0  # what the window alone can reach
 
 

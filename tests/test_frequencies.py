@@ -1,4 +1,4 @@
-"""A virtual pulse's frequencies sized to the requested volume (issue 8, item 3).
+"""A virtual pulse's frequencies sized to the requested volume.
 
 Specifications: the span of paths is the shortest and longest laser -> voxel -> wall path over
 every voxel and wall point; the pulse repeats no sooner than the paths it keeps can wrap onto the
@@ -73,6 +73,8 @@ def test_the_paper_sized_capture_needs_fewer_frequencies():
     volume = pf.volume_pulse(capture, 4 * capture.delta, 6, grid)
     assert (len(window), len(volume)) == (107, 63)
     assert volume.bins == (301, 700)
+    later = Capture(H, axis, axis, (0.0, 0.0, 0.0), 0.005, 1.0)  # the window 1–4.5 m
+    assert len(pf.volume_pulse(later, 4 * capture.delta, 6, grid)) == 95
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from zpnlos_cl.physics.storage import (FORMATS, bank_bytes, bank_format, decode,
 GEOMETRY = PlaneGeometry((8, 8), (1 / 16, 1 / 16), (16, 16))
 
 
-def test_bank_bytes_follow_physics_md():
+def test_bank_bytes_follow_the_documented_formula():
     planes, kernel = 256, (511, 511)
     values = planes * 511 * 511
     assert spatial_bank_bytes(Lens("rsd"), planes, kernel) == values * 8

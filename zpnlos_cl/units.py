@@ -1,6 +1,6 @@
 """Lengths of optical path from the command line: metres, or a time that light travels.
 
-Every time in zpnlos-cl is metres of optical path (c = 1, ``PHYSICS.md``). A user may give a
+Every time in zpnlos-cl is metres of optical path (c = 1, docs/conventions.md). A user may give a
 bin width or a time as the instrument states it: ``32ps``, ``4ns``, ``0.5e-9s``, or as a path:
 ``0.0096``, ``9.6mm``, ``1.2m``.
 """

@@ -1,4 +1,4 @@
-"""Experiment: reconstructions within a device-memory budget (issue 9's targets).
+"""Experiment: reconstructions within a device-memory budget.
 
 Three cases on the R scene of Table 1's wall, each run without a budget and within one, on OpenCL:
 

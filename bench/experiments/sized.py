@@ -1,4 +1,4 @@
-"""Experiment: model no more than a scene needs (issue 8's targets).
+"""Experiment: model no more than a scene needs.
 
 On the letter R (1 m from a 2 m wall; paper size 256², 700 bins of 5 mm, laser at the centre):
 
@@ -62,7 +62,7 @@ def has_vkfft() -> bool:
 
 
 def has_sized_frequencies() -> bool:
-    """Whether reconstruct() takes ``frequencies="volume"|"window"`` (issue 8 item 3)."""
+    """Whether reconstruct() takes ``frequencies="volume"|"window"`` (frequencies sized to the volume)."""
     return "frequencies" in inspect.signature(reconstruct).parameters
 
 

@@ -1,4 +1,4 @@
-"""Experiment 3, PHYSICS.md's "Where methods fail", on a smaller wall: near planes and wide
+"""Experiment 3, where each method fails (docs/conventions.md), on a smaller wall: near planes and wide
 offsets (point reflectors and a 0.35 m letter R), λ from 2Δ to 8Δ, trimmed windows, photon noise.
 
 The sweeps are a list of independent points (:func:`sweep_jobs`: one near depth, one offset, one

@@ -1,5 +1,5 @@
 """Experiment 2: every timing lens × storage × backend on scene R — bank bytes against
-PHYSICS.md, allocated bytes, generation, propagation and end-to-end time, the FFT floor beside
+the documented formula, allocated bytes, generation, propagation and end-to-end time, the FFT floor beside
 every OpenCL fly run, and how far the OpenCL and NumPy volumes of the same lens and storage
 disagree.
 

@@ -1,6 +1,6 @@
 """The capture: a time-resolved measurement of the relay wall.
 
-Three kinds of capture (``shared/PHYSICS.md``, "Confocal and multi-laser captures"):
+Three kinds of capture (docs/conventions.md, "Confocal captures" and "Several lasers"):
 
 * :class:`Capture` with ``confocal=False``: one laser point x_l, every wall point x_s sensed;
   hidden path t = |x_l − x_v| + |x_v − x_s|.
@@ -9,7 +9,7 @@ Three kinds of capture (``shared/PHYSICS.md``, "Confocal and multi-laser capture
 * :class:`MultiLaserCapture`: several non-confocal captures of the same wall, one per laser
   point, reconstructed one at a time or combined coherently.
 
-Conventions (``shared/PHYSICS.md``): lengths and times are metres of optical path (c = 1); the wall
+Conventions (docs/conventions.md): lengths and times are metres of optical path (c = 1); the wall
 is the plane z = 0 and the hidden scene lies at z > 0; the sensor grid is a regular lattice of
 pixel centres; time bin k covers path length ``t_start + k * delta_t``.
 
@@ -87,7 +87,7 @@ class Capture:
 
     @property
     def spacing(self) -> tuple[float, float]:
-        """Sensor spacing ``(dy, dx)`` in metres (Δ of PHYSICS.md)."""
+        """Sensor spacing ``(dy, dx)`` in metres (Δ of docs/conventions.md)."""
         return (_step(self.sensor_y), _step(self.sensor_x))
 
     @property

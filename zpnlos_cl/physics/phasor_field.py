@@ -19,7 +19,7 @@ there, with a warning that says how much of its weight was lost. Two choices of 
 When the capture's ``t`` includes the device paths, the per-sensor phase exp(+2πi f d_s) removes
 them. Frequencies are in cycles per metre of optical path.
 
-Confocal captures (laser and sensor at each wall point x_s; ``shared/PHYSICS.md``). A reflector
+Confocal captures (laser and sensor at each wall point x_s; docs/conventions.md). A reflector
 at x_v returns to x_s after the hidden path t = 2 |x_v − x_s| = 2R, so its phasor field is
 P_f(x_s) = Σ_k H[k, x_s] e^{−2πi f t_k} ∝ e^{−2πi f · 2R}, and the voxel value that undoes it is
 
@@ -207,7 +207,7 @@ def volume_pulse(capture: Capture, wavelength: float, cycles: float, grid) -> Fr
     """A virtual pulse of central λ (m) and ``cycles`` periods sized to the paths that the
     voxels of ``grid`` (a :class:`~zpnlos_cl.volume.grid.VolumeGrid`) can receive.
 
-    Why a window and a step (all in metres of path, PHYSICS.md conventions). Summed over its
+    Why a window and a step (all in metres of path, docs/conventions.md). Summed over its
     frequencies, the pulse's image of voxel v is Σ_s Σ_k H[k, s] g(τ_vs − t_k) / R_vs with the
     hidden path τ_vs = |x_l − x_v| + |x_v − x_s| and the pulse g(τ) = Σ_f W(f) e^{2πi f τ}: a
     Gaussian envelope of half-length 3σ around τ = 0, repeated every 1/Δf on a grid of step

@@ -99,7 +99,7 @@ def bank_format(lens: Lens) -> BankFormat:
 
 
 def spatial_bank_bytes(lens: Lens, planes: int, kernel_shape: tuple[int, int]) -> int:
-    """Exact bytes of a ``spatial`` bank of ``planes`` planes (PHYSICS.md, "Memory")."""
+    """Exact bytes of a ``spatial`` bank of ``planes`` planes (docs/conventions.md, "Memory")."""
     wy, wx = lens.window_for(kernel_shape)
     return -(-planes * wy * wx * bank_format(lens).value_bits(lens) // 8)
 

@@ -2,7 +2,7 @@
 
 Captures store their sensor grid, laser points and device positions in the frame of whoever
 made them (Z-NLOS scenes may put the wall anywhere). A reconstruction needs the wall to be the
-plane z = 0 with the hidden scene at z > 0 and the lattice along x and y (``PHYSICS.md``). The
+plane z = 0 with the hidden scene at z > 0 and the lattice along x and y (docs/conventions.md). The
 rigid transform here does that from the stored positions and normals alone:
 
 * the wall plane is fitted to the sensor points (a least-squares plane; points more than
