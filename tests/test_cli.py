@@ -53,6 +53,16 @@ def recon_file(capture_file):
     return path
 
 
+@pytest.mark.parametrize("command", ["reconstruct", "plan", "batch", "info", "synth", "compare",
+                                     "show", "demo", "devices"])
+def test_every_command_prints_its_help(command):
+    from zpnlos_cl.apps.cli.main import main
+
+    with pytest.raises(SystemExit) as done:
+        main([command, "--help"])
+    assert done.value.code == 0
+
+
 def test_devices_lists_every_device_and_the_default():
     result = zpnlos("devices")
     assert result.returncode == 0 and "default:" in result.stdout

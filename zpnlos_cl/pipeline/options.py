@@ -310,7 +310,9 @@ def add_arguments(parser, exclude: tuple[str, ...] = ()) -> None:
         group = kwargs.pop("group", None)
         target = parser
         if group is not None:
-            target = groups.setdefault(group, parser.add_mutually_exclusive_group())
+            if group not in groups:  # one group per name (an empty group breaks --help)
+                groups[group] = parser.add_mutually_exclusive_group()
+            target = groups[group]
         flag = meta["flag"] or "--" + spec.name.replace("_", "-")
         if kwargs.get("action") == "store_true":
             kwargs.update(action="store_const", const=True)
