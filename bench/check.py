@@ -1,10 +1,12 @@
 """``--check``: is a results folder complete, and are its results right?
 
-Complete: every scene, lens, storage and backend present, every number finite, every chart and
-summary.md written. Right (each a "wrong result" problem):
+Complete: the run's provenance recorded (commit, clean tree, versions, device, load before and
+after, command), every scene, lens, storage and backend present, every number finite, every
+chart and summary.md written. Right (each a "wrong result" problem):
 
 - every timing run's ``bank_bytes`` equals ``predicted_bank_bytes``, and that prediction is
-  PHYSICS.md's formula (``config.predicted_bank_bytes``) for the run's lens;
+  the formula of docs/conventions.md, "Memory" (``config.predicted_bank_bytes``) for the run's
+  lens;
 - for every lens × storage run on both backends, max |V_OpenCL − V_NumPy| / max V_NumPy is at most
   ``BACKEND_TOLERANCE`` (1e-4);
 - a point reflector off-centre focuses within ``FOCUS_TOLERANCE_VOXELS`` (one voxel) in x and y
@@ -37,6 +39,7 @@ from .check_defaults import check_defaults_folder as defaults_folder_problems
 from .findings_trimmings import derive_trimmings
 
 WRONG = "wrong result: "
+DOCS = "docs: "
 # the trimmings' float64 bZP and centred-window focus errors against the accuracy runs' (OpenCL
 # float32 volumes against the same complex128 reference), relative
 TRIMMING_TOLERANCE = 1e-4
@@ -56,7 +59,21 @@ class Problems(list):
         self.append(WRONG + text)
 
 
+PROVENANCE = ("commit", "clean", "versions", "device", "load_before", "load_after", "command")
+
+
+def check_provenance(record, where: str, problems) -> None:
+    """A result file's provenance (:mod:`bench.provenance`): every field there."""
+    if not isinstance(record, dict):
+        problems.append(f"{where}.provenance missing (the commit, versions, device and load)")
+        return
+    for field in PROVENANCE:
+        if field not in record:
+            problems.append(f"{where}.provenance.{field} missing")
+
+
 def check_meta(results, problems) -> None:
+    check_provenance(results.get("provenance"), "results", problems)
     meta = results.get("meta", {})
     for field in ("device", "versions", "wall", "planes", "scenes", "backends", "date"):
         if field not in meta:
@@ -136,7 +153,7 @@ def check_timing(results, problems) -> None:
                                                r.get("fft_shape") or (0, 0))
                 if r.get("predicted_bank_bytes") != formula:
                     problems.wrong(f"{where}: recorded prediction {r.get('predicted_bank_bytes')} "
-                                   f"is not PHYSICS.md's formula ({formula})")
+                                   f"is not the documented formula ({formula})")
             if {"opencl", "numpy"} <= set(backends):
                 pair = agreement.get((key, storage))
                 where = f"timing {key}/{storage}: OpenCL against NumPy"
@@ -361,7 +378,18 @@ def check_results(out: Path) -> list[str]:
         for name in ("defaults.md", *results.get("defaults", {}).get("charts", [])):
             if not (Path(out) / name).is_file():
                 problems.append(f"{name} missing")
+    sized = Path(out) / "sized.json"
+    if sized.is_file():
+        check_provenance(json.loads(sized.read_text()).get("provenance"), "sized", problems)
     return problems + setup_once
+
+
+def check_docs(root=None) -> list[str]:
+    """The README's and docs/' numbers against their committed sources
+    (:mod:`bench.docs_numbers`), each problem a line starting with ``DOCS``."""
+    from . import docs_numbers
+
+    return [DOCS + p for p in docs_numbers.check_docs(*(() if root is None else (root,)))]
 
 
 def check_defaults_folder(out: Path) -> list[str]:
@@ -375,6 +403,7 @@ def check_trimmings_folder(out: Path) -> list[str]:
     """Problems with a folder of the trimmed-kernel experiment alone (``--only-trimmings``)."""
     trimmings = json.loads((out / "trimmings.json").read_text())
     problems = Problems()
+    check_provenance(trimmings.get("provenance"), "trimmings", problems)
     check_trimmings(trimmings, problems)
     for name in trimmings.get("charts", []) + ["trimmings.md"]:
         if not (out / name).is_file():
@@ -389,7 +418,7 @@ def report(problems, where: str) -> int:
     import sys
 
     for p in problems:
-        print(p if p.startswith(WRONG) else f"incomplete: {p}", file=sys.stderr)
+        print(p if p.startswith((WRONG, DOCS)) else f"incomplete: {p}", file=sys.stderr)
     wrong = sum(p.startswith(WRONG) for p in problems)
     print(f"{where}: " + ("complete and right" if not problems else
                           f"{len(problems)} problem(s), {wrong} wrong result(s)"))

@@ -79,6 +79,9 @@ def check_focus(defaults: dict, problems) -> None:
 
 def check_defaults(defaults: dict, problems) -> None:
     """Problems of the experiment's results structure (``defaults.json``)."""
+    from .check import check_provenance
+
+    check_provenance(defaults.get("provenance"), "defaults", problems)
     missing = [s for s in SECTIONS if s not in defaults]
     if missing:
         problems.append(f"defaults: sections missing: {', '.join(missing)}")

@@ -61,5 +61,8 @@ def check_setup_once_folder(out: Path) -> list[str]:
     out = Path(out)
     if not (out / FILES[0]).is_file():
         return []
-    problems = check_setup_once(json.loads((out / FILES[0]).read_text()))
+    results = json.loads((out / FILES[0]).read_text())
+    problems = check_setup_once(results)
+    if not isinstance(results.get("provenance"), dict):
+        problems.append("setup_once.provenance missing (the commit, versions, device and load)")
     return problems + [f"{name} missing" for name in FILES[1:] if not (out / name).is_file()]

@@ -136,7 +136,9 @@ def single_lines(single: dict, found: dict) -> list[str]:
 
 def defaults_text(results: dict) -> str:
     meta, found = results["meta"], results["findings"]
-    head = [f"# Fast by default, {meta['date']}", "",
+    from .provenance import line
+
+    head = [f"# Fast by default, {meta['date']}", "", line(results.get("provenance")), "",
             f"PoCL on {meta['device']}, {meta['cpu_count']} cores shared with other jobs (load "
             f"average {meta['load_average'][0]:.1f} at the start, {meta['load_average_end'][0]:.1f}"
             " at the end): compare ratios within this run. Focus RMSE: max-normalised planes "
@@ -200,13 +202,19 @@ def chart_defaults(results: dict, out: Path) -> None:
     save(figure, out / CHART)
 
 
-def write_defaults(results: dict, out: Path) -> list[str]:
-    """defaults.json (with the findings), defaults.md and the chart in ``out``; their names."""
+def write_defaults(results: dict, out: Path, began: dict | None = None) -> list[str]:
+    """defaults.json (with the findings and the run's provenance, :mod:`.provenance`; ``began``
+    None keeps the one ``results`` holds), defaults.md and the chart in ``out``; their names."""
+    from . import provenance
+
     out.mkdir(parents=True, exist_ok=True)
     results = clean(results)
     results["findings"] = clean(derive_defaults(results))
     results["charts"] = [CHART]
-    (out / "defaults.json").write_text(json.dumps(results, indent=1, allow_nan=False))
+    if began is None:
+        (out / "defaults.json").write_text(json.dumps(results, indent=1, allow_nan=False))
+    else:
+        results = provenance.write_json(out / "defaults.json", results, began, allow_nan=False)
     (out / "defaults.md").write_text(defaults_text(results))
     chart_defaults(results, out)
     return ["defaults.json", "defaults.md", CHART]

@@ -4,11 +4,11 @@ captures, where each bank overtakes ``fly``)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
+from . import provenance
 from .common import clean
 
 CAPTURE_COUNTS = np.unique(np.round(np.logspace(0, 3, 120)).astype(int))  # 1 … 1000 captures
@@ -69,6 +69,7 @@ def markdown(results: dict) -> str:
              f"{meta['depths_m'][0]}–{meta['depths_m'][1]} m, λ = 4Δ, {meta['bins']} bins; the "
              f"first capture of a fresh Reconstructor with nothing compiled, then "
              f"{meta['captures']} captures of the same geometry (a point that moves) as a stream.\n",
+             provenance.line(results.get("provenance")) + "\n",
              "## Targets\n", "| target | goal | measured | met |", "|---|---:|---:|---|"]
     for t in results["targets"]:
         measured = "–" if t["measured"] is None else f"{t['measured']:.3g}"
@@ -92,10 +93,10 @@ def markdown(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_setup_once(results: dict, out: Path) -> list[str]:
-    """Write the experiment's three files to ``out``; their names."""
+def write_setup_once(results: dict, out: Path, began: dict) -> list[str]:
+    """Write the experiment's three files to ``out`` (setup_once.json with the run's
+    provenance, ``began`` from :func:`bench.provenance.begin`); their names."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "setup_once.json").write_text(json.dumps(clean(results), indent=1) + "\n")
+    results = provenance.write_json(out / "setup_once.json", clean(results), began)
     (out / "setup_once.md").write_text(markdown(results))
     return ["setup_once.json", "setup_once.md", chart(results, out)]

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import provenance
 from .charts import pyplot, save
 from .common import clean
 from .findings_trimmings import NO_FOCUS, derive_trimmings
@@ -158,7 +159,8 @@ def trimmings_text(trimmings) -> str:
                "them: RSD's brightest voxel on and around the target, brighter light saturating "
                "(×k: up to k times brighter); title: ratio to bZP, correlation with RSD, the "
                "panel's peak against RSD's; chair: the maximum over its focus planes."])
-    return "\n".join(head + body) + "\n"
+    record = provenance.line(trimmings.get("provenance"))
+    return "\n".join(head[:2] + ([record, ""] if record else []) + head[2:] + body) + "\n"
 
 
 def trimmings_section(trimmings) -> list[str]:
@@ -238,9 +240,11 @@ def chart_focus(trimmings, views: dict, out: Path) -> None:
     save(figure, out / FOCUS_CHART)
 
 
-def write_trimmings(trimmings: dict, views: dict | None, out: Path) -> list[str]:
-    """Derive the finding, then trimmings.json, trimmings.md and the charts in ``out`` (without
-    the experiment's ``views``, the focus chart is left as it is); their names."""
+def write_trimmings(trimmings: dict, views: dict | None, out: Path,
+                    began: dict | None = None) -> list[str]:
+    """Derive the finding, then trimmings.json (with the run's provenance, ``began`` from
+    :func:`bench.provenance.begin`; None keeps the one it holds), trimmings.md and the charts in
+    ``out`` (without the experiment's ``views``, the focus chart is left as it is); their names."""
     out.mkdir(parents=True, exist_ok=True)
     derive_trimmings(trimmings)
     chart_ratios(trimmings, out)
@@ -249,6 +253,9 @@ def write_trimmings(trimmings: dict, views: dict | None, out: Path) -> list[str]
     written = ["trimmings.json", "trimmings.md", RATIO_CHART, FOCUS_CHART]
     trimmings["charts"] = written[2:]
     data = clean(trimmings)
-    (out / "trimmings.json").write_text(json.dumps(data, indent=1, allow_nan=False))
+    if began is not None:
+        data = provenance.write_json(out / "trimmings.json", data, began, allow_nan=False)
+    else:
+        (out / "trimmings.json").write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
     (out / "trimmings.md").write_text(trimmings_text(data))
     return written
