@@ -1,11 +1,17 @@
-"""The phasor field on the device: the DFT of the histograms at the reconstruction's frequencies.
+"""The phasor field of the OpenCL backend: the DFT of the histograms at the reconstruction's
+frequencies.
 
-The histograms go to the device one block of ``plan.block_bins`` bins at a time (only the bins
-that the frequencies' ``bins`` span, every bin for the window's DFT) into one reused
-buffer, so H is never held whole on the device; the DFT table exp(−2πi f t_k) and the
-device-path phase are computed on the host in double precision. When the plan holds the fields of
-a group of frequencies at a time, each group is one pass over H and waits on the host
-(complex64) until propagation sends it back a group at a time.
+The histograms are read one block of ``plan.block_bins`` bins at a time (only the bins that the
+frequencies' ``bins`` span, every bin for the window's DFT), so H is never held whole; the DFT
+table exp(−2πi f t_k) and the device-path phase are computed in double precision. Where the DFT
+runs is decided once, by the device (:func:`dft_on_host`): on a GPU each block goes to the
+device into one reused buffer and ``kernels_cl/phasor_field.cl`` adds its products there; on a
+CPU device (PoCL) the device *is* the host's cores, and the DFT is the float32 matrix product
+table · H of each block done by the host's BLAS — two real products, the same float32 sums —
+which runs there an order of magnitude faster than the kernel (measured on PoCL's CPU device:
+``tests/test_phasor_field.py`` holds the two equal). When the plan holds the fields of a group of
+frequencies at a time, each group is one pass over H and waits on the host (complex64) until
+propagation sends it back a group at a time.
 """
 
 from __future__ import annotations
@@ -39,7 +45,14 @@ def phasor_field(device, allocator: Allocator, capture, frequencies: Frequencies
     def on_lattice(fields):
         return fields if not resampled else resample_field(fields, shape).astype(np.complex64)
 
-    if not plan.fields_on_host and not resampled:
+    host = dft_on_host(device)
+
+    def piece(one, f0, f1):
+        if host:
+            return host_field_group(one, frequencies, f0, f1, plan)
+        return field_group(device, allocator, one, frequencies, f0, f1, plan).get()
+
+    if not plan.fields_on_host and not resampled and not host:
         if len(captures) == 1:
             return field_group(device, allocator, captures[0], frequencies, 0, nf, plan)
         out = allocator.empty((count,) + shape, np.complex64)
@@ -59,9 +72,38 @@ def phasor_field(device, allocator: Allocator, capture, frequencies: Frequencies
                 continue  # a piece starts at the group's start or at a laser's first frequency
             f0 = j0 % nf
             f1 = min(nf, f0 + g1 - j0)
-            out[j0:j0 + f1 - f0] = on_lattice(field_group(
-                device, allocator, captures[j0 // nf], frequencies, f0, f1, plan).get())
+            out[j0:j0 + f1 - f0] = on_lattice(piece(captures[j0 // nf], f0, f1))
     return out if plan.fields_on_host else allocator.to_device(out)
+
+
+def dft_on_host(device) -> bool:
+    """Whether the DFT of H runs as the host's BLAS (a CPU device: the same cores, where an
+    optimised matrix product is far faster than our kernel) rather than on the device."""
+    import pyopencl as cl
+
+    return bool(device.device.type & cl.device_type.CPU)
+
+
+def host_field_group(capture, frequencies: Frequencies, g0: int, g1: int,
+                     plan: Plan) -> np.ndarray:
+    """The phasor field of frequencies g0 … g1 − 1, complex64 ``(n, Ny, Nx)`` on the host, one
+    pass over H: per block, Re and Im of the float32 table times the block's bins (BLAS), summed
+    in float32 as the device kernel sums; then the device-path phase."""
+    n_sensors = capture.shape[0] * capture.shape[1]
+    table = dft_table(capture, frequencies)[g0:g1]
+    real = np.ascontiguousarray(table.real, np.float32)
+    imag = np.ascontiguousarray(table.imag, np.float32)
+    field_re = np.zeros((g1 - g0, n_sensors), np.float32)
+    field_im = np.zeros((g1 - g0, n_sensors), np.float32)
+    for k0, k1 in time_chunks(capture, plan.block_bins, frequencies.bins):
+        block = read_bins(capture, k0, k1)
+        field_re += real[:, k0:k1] @ block
+        field_im += imag[:, k0:k1] @ block
+    field = (field_re + 1j * field_im).astype(np.complex64).reshape((g1 - g0,) + capture.shape)
+    shift = sensor_phase(capture, frequencies)
+    if shift is not None:
+        field *= shift[g0:g1].astype(np.complex64)
+    return field
 
 
 def field_group(device, allocator: Allocator, capture, frequencies: Frequencies, g0: int, g1: int,
