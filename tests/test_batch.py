@@ -236,6 +236,8 @@ EVERY_OPTION = {
     "rsd, auto lattice": ("one laser", dict(
         lens="rsd", storage="asm", sampling="auto", z_min=0.35, z_max=0.6, planes=6,
         fft="vkfft")),
+    "confocal pulse, summed per frequency": ("confocal", dict(
+        lens="rsd", cycles=4, pulse_sum="per-frequency", depths=[0.4, 0.45])),
 }
 IGNORED = ("timings_s", "device", "allocated_bytes")  # what may differ from run to run
 
@@ -302,7 +304,9 @@ def test_a_batch_passes_every_reconstruction_option_on(cluster, tmp_path, name):
             pytest.skip("pyvkfft is not installed (the vkfft extra)")
     point = (0.05, -0.1, 0.45)
     capture = (point_capture([point], wall_points=16, lasers=[(-0.3, 0.0), (0.3, 0.1)])
-               if kind == "two lasers" else point_capture([point], wall_points=16))
+               if kind == "two lasers" else
+               point_capture([point], wall_points=16, confocal=True) if kind == "confocal" else
+               point_capture([point], wall_points=16))
     options = dict(options)
     if options.get("memory_budget") == "BINDING":  # a budget below what the run plans freely
         free = quiet_reconstruct(capture, **{k: v for k, v in options.items()
