@@ -37,8 +37,8 @@ def measure() -> list[dict]:
     for n in WALLS:
         capture = point_capture(POINTS, wall_points=n, wall_size=2.0)
         depths = np.array(DEPTHS)
-        asm = reconstruct(capture, "rsd", storage="asm", backend="numpy", depths=depths)
-        fly = reconstruct(capture, "rsd", storage="fly", backend="numpy", depths=depths)
+        asm = reconstruct(capture, "rsd", storage="asm", backend="numpy", depths=depths, sampling="native")
+        fly = reconstruct(capture, "rsd", storage="fly", backend="numpy", depths=depths, sampling="native")
         per_plane = plane_rmse(asm.volume, fly.volume)
         own = [rmse(a[None], f[None]) for a, f in zip(asm.volume, fly.volume)]
         reach = (n - 1) * capture.delta

@@ -42,6 +42,7 @@ def timed(capture, depths, cycles, repeats, device, **options):
     """Median total and propagation seconds and the memory of ``repeats`` runs (after a warm-up)."""
     from zpnlos_cl import reconstruct
 
+    options = {"sampling": "native", "storage": "fly"} | options  # the paper's model
     reconstruct(capture, "bzp", depths=depths, cycles=cycles, device=device, **options)
     runs = [reconstruct(capture, "bzp", depths=depths, cycles=cycles, device=device, **options)
             for _ in range(repeats)]

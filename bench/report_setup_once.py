@@ -64,7 +64,7 @@ def chart(results: dict, out: Path) -> str:
 
 def markdown(results: dict) -> str:
     meta = results["meta"]
-    lines = [f"# Set up once, reconstruct many\n",
+    lines = ["# Set up once, reconstruct many\n",
              f"{meta['device']}; 2 m wall, {meta['planes']} planes over "
              f"{meta['depths_m'][0]}–{meta['depths_m'][1]} m, λ = 4Δ, {meta['bins']} bins; the "
              f"first capture of a fresh Reconstructor with nothing compiled, then "

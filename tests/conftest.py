@@ -1,4 +1,5 @@
-"""Shared test set-up: compiled OpenCL kernels are cached inside the checkout's ignored build area."""
+"""Shared test set-up: compiled OpenCL kernels and zpnlos-cl's records are cached inside the
+checkout's ignored build area."""
 
 import os
 from pathlib import Path
@@ -6,6 +7,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("POCL_CACHE_DIR", str(ROOT / "build" / "pocl-cache"))
 Path(os.environ["POCL_CACHE_DIR"]).mkdir(parents=True, exist_ok=True)
+# zpnlos-cl's own records (the VkFFT self-check's verdict) stay inside the checkout too
+os.environ.setdefault("ZPNLOS_CACHE_DIR", str(ROOT / "build" / "zpnlos-cache"))
 
 import pytest  # noqa: E402
 

@@ -49,7 +49,7 @@ def test_asm_is_for_rsd_only():
     for lens in ("bzp", "trimmed", "pzp", "szp"):
         assert "asm" not in storages_for(Lens(lens))
         with pytest.raises(OptionError, match="'asm'.*for lens 'rsd' only"):
-            reconstruct(capture, lens, storage="asm")
+            reconstruct(capture, lens, storage="asm", sampling="native")
 
 
 def test_band_keeps_the_frequencies_whose_stationary_offset_is_within_the_kernel():
@@ -108,9 +108,9 @@ def test_asm_matches_the_spatial_kernel_and_focuses_on_the_point(point_64, devic
     """Measured on this 64² wall, planes 0.5–1.1 m: RMSE ≈ 4e-3 against the spatial kernel."""
     depths = np.linspace(0.5, 1.1, 13)
     asm = reconstruct(point_64, "rsd", storage="asm", backend=backend, device=device,
-                      depths=depths)
+                      depths=depths, sampling="native")
     spatial = reconstruct(point_64, "rsd", storage="fly", backend=backend, device=device,
-                          depths=depths)
+                          depths=depths, sampling="native")
     assert asm.bank_bytes == 0
     assert rmse(asm.volume, spatial.volume) < 1e-2
     iz, iy, ix = np.unravel_index(np.argmax(asm.volume), asm.volume.shape)
@@ -132,7 +132,7 @@ def test_asm_differs_most_at_near_planes(point_64):
 def test_asm_on_a_non_square_wall_is_close_to_the_direct_sum(non_square, device, backend):  # noqa: F811
     depths = np.array([0.35, 0.4])
     recon = reconstruct(non_square, "rsd", storage="asm", backend=backend, device=device,
-                        wavelength_delta=4, depths=depths)
+                        wavelength_delta=4, depths=depths, sampling="native")
     direct = direct_volume(non_square, depths, [1 / (4 * non_square.delta)], [1.0])
     assert recon.volume.shape == direct.shape == (2, 12, 20)
     assert rmse(recon.volume, direct) < 0.03
@@ -143,8 +143,8 @@ def test_asm_on_a_non_square_wall_is_close_to_the_direct_sum(non_square, device,
 
 @pytest.mark.parametrize("cycles", [0, 4])
 def test_opencl_asm_equals_numpy_asm(point_32, device, cycles):
-    reference = reconstruct(point_32, "rsd", storage="asm", backend="numpy", cycles=cycles)
-    result = reconstruct(point_32, "rsd", storage="asm", device=device, cycles=cycles)
+    reference = reconstruct(point_32, "rsd", storage="asm", backend="numpy", cycles=cycles, sampling="native")
+    result = reconstruct(point_32, "rsd", storage="asm", device=device, cycles=cycles, sampling="native")
     assert result.fft_shape == reference.fft_shape
     assert np.abs(result.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
 
@@ -166,7 +166,7 @@ def test_opencl_asm_equals_numpy_on_a_non_square_wall_over_batches(non_square, d
     propagator.generate()
     volume = propagator.propagate(backend.phasor_field(non_square, freqs, plan))
     reference = reconstruct(non_square, "rsd", storage="asm", backend="numpy", depths=depths,
-                            wavelength_delta=4).volume
+                            wavelength_delta=4, sampling="native").volume
     assert np.abs(volume - reference).max() <= TOLERANCE * reference.max()
 
 
@@ -174,7 +174,7 @@ def test_planes_at_the_wall_stay_finite(point_32, device):
     depths = np.array([1e-6, 1e-3, point_32.delta / 4])
     for backend in ("opencl", "numpy"):
         recon = reconstruct(point_32, "rsd", storage="asm", depths=depths, backend=backend,
-                            device=device)
+                            device=device, sampling="native")
         assert np.all(np.isfinite(recon.volume))
 
 

@@ -81,7 +81,7 @@ def test_pulse_banks_are_separate_buffers_and_a_run_that_fits_is_not_refused(dev
     assert sum(banks) > largest
     monkeypatch.setattr(Device, "max_allocation", property(lambda self: largest))
     recon = reconstruct(capture, "szp", storage="spatial", cycles=4, frequencies="window",
-                        depths=grid.z, device=device)
+                        depths=grid.z, device=device, sampling="native")
     assert recon.bank_bytes == sum(banks)
     assert 0 < recon.allocated_bytes <= recon.planned_bytes
 
@@ -97,14 +97,14 @@ def test_a_run_that_does_not_fit_is_refused_before_any_allocation(device, monkey
         backend.plan(capture, Lens("szp"), "spatial", geometry, freqs, grid)
     with pytest.raises(DeviceError):
         reconstruct(capture, "szp", storage="spatial", cycles=4, frequencies="window",
-                    depths=grid.z, device=device)
+                    depths=grid.z, device=device, sampling="native")
     assert allocations == [] and backend.allocator.temporaries == 0
 
 
 @pytest.mark.parametrize("lens, storage, cycles", [("rsd", "fly", 0), ("bzp", "spatial", 4),
                                                    ("pzp", "spectral", 4), ("szp", "fly", 4)])
 def test_the_plan_covers_every_device_byte_allocated(point_32, device, lens, storage, cycles):
-    recon = reconstruct(point_32, lens, storage=storage, cycles=cycles, device=device)
+    recon = reconstruct(point_32, lens, storage=storage, cycles=cycles, device=device, sampling="native")
     assert recon.allocated_bytes <= recon.planned_bytes
     assert recon.allocated_bytes >= recon.bank_bytes + 4 * recon.volume.size
 
@@ -135,8 +135,8 @@ def test_an_anisotropic_wall_checks_the_sampling_limit_on_its_coarser_axis(devic
     coarse = fine_x.spacing[0]
     assert coarse == pytest.approx(2 * fine_x.spacing[1])
     with pytest.raises(OptionError, match="sampling limit 2Δ"):
-        reconstruct(fine_x, "rsd", wavelength_m=1.1 * coarse, device=device)
-    reconstruct(fine_x, "rsd", wavelength_m=2.0 * coarse, depths=[0.4], device=device)
+        reconstruct(fine_x, "rsd", wavelength_m=1.1 * coarse, device=device, sampling="native")
+    reconstruct(fine_x, "rsd", wavelength_m=2.0 * coarse, depths=[0.4], device=device, sampling="native")
 
 
 def test_a_pulse_band_below_the_sampling_limit_is_trimmed_with_a_warning():

@@ -233,9 +233,11 @@ EVERY_OPTION = {
     "trimmed, numpy": ("one laser", dict(
         lens="trimmed", window=5, storage="spectral", backend="numpy", wavelength_m=0.3,
         depths=[0.35, 0.45, 0.55], memory_budget="BINDING")),
-    "rsd, auto lattice": ("one laser", dict(
-        lens="rsd", storage="asm", sampling="auto", z_min=0.35, z_max=0.6, planes=6,
-        fft="vkfft")),
+    # the storage left to the planner, with a tolerance that lets asm in; the FFT library the
+    # planner would not take
+    "rsd, native lattice": ("one laser", dict(
+        lens="rsd", tolerance=0.2, sampling="native", z_min=0.35, z_max=0.6, planes=6,
+        fft="OTHER")),
 }
 IGNORED = ("timings_s", "device", "allocated_bytes")  # what may differ from run to run
 
@@ -295,11 +297,13 @@ def test_a_batch_passes_every_reconstruction_option_on(cluster, tmp_path, name):
     planned bytes...). Each option matters here: left at its default, reconstruct() gives
     another volume or summary (or refuses the rest), so a batch that dropped one would fail."""
     kind, options = EVERY_OPTION[name]
-    if options.get("fft") == "vkfft":
+    if options.get("fft") == "OTHER":  # the library the default (fft=None) does not choose
         from zpnlos_cl.backends.opencl.fft.vkfft import can_import_pyvkfft
 
         if not can_import_pyvkfft():
-            pytest.skip("pyvkfft is not installed (the vkfft extra)")
+            pytest.skip("pyvkfft is not installed (the vkfft extra): one library only")
+        chosen = quiet_reconstruct(point_capture([(0, 0, 0.5)], wall_points=8), planes=1).fft
+        options = dict(options, fft="reikna" if chosen == "vkfft" else "vkfft")
     point = (0.05, -0.1, 0.45)
     capture = (point_capture([point], wall_points=16, lasers=[(-0.3, 0.0), (0.3, 0.1)])
                if kind == "two lasers" else point_capture([point], wall_points=16))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from device_buffers import counted_buffers
-from zpnlos_cl import OptionError, point_capture, reconstruct
+from zpnlos_cl import OptionError, point_capture, reconstruct, setup
 from zpnlos_cl.budget import parse_size
 
 
@@ -110,10 +110,12 @@ def test_the_numpy_backend_keeps_its_host_work_within_the_budget(pulse_capture, 
     array is the caller's."""
     depths = np.linspace(0.35, 0.65, 14)  # given: no pass over H for the depths
 
+    options = dict(storage=storage, cycles=cycles, backend="numpy", depths=depths)
+    shape = setup(pulse_capture, lens, **options).grid.shape  # auto lattices: resampled fields
+
     def run(budget=None):
-        out = np.empty((len(depths),) + pulse_capture.shape, np.float32)
-        return reconstruct(pulse_capture, lens, storage=storage, cycles=cycles, backend="numpy",
-                           depths=depths, memory_budget=budget, out=out)
+        out = np.empty(shape, np.float32)
+        return reconstruct(pulse_capture, lens, memory_budget=budget, out=out, **options)
 
     free = run()
     budget = free.planned_bytes // 4

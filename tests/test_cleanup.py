@@ -48,7 +48,7 @@ def first_bounce(base, brightness):
 
 def lateral_error(capture):
     """|peak − object| in x and y, in voxels (single frequency: no depth gating to help)."""
-    recon = reconstruct(capture, "rsd", backend="numpy", depths=DEPTHS)
+    recon = reconstruct(capture, "rsd", backend="numpy", depths=DEPTHS, sampling="native")
     x, y, _ = peak_position(recon.volume, recon.x, recon.y, recon.z)
     return max(abs(x - OBJECT[0]), abs(y - OBJECT[1])) / DELTA
 
@@ -136,7 +136,7 @@ def test_the_command_line_takes_the_clean_up_flags(tmp_path, bounced, capsys):
     out = tmp_path / "r.h5"
     assert main(["reconstruct", str(path), "-o", str(out), "--backend", "numpy", "--lens", "rsd",
                  "--remove-first-bounce", "--subtract-background", "--t-range", "0.1", "10",
-                 "--z-min", "0.35", "--z-max", "0.65", "--quiet"]) == 0
+                 "--z-min", "0.35", "--z-max", "0.65", "--sampling", "native", "--quiet"]) == 0
     recon = read_reconstruction(out)
     x, y, _ = peak_position(recon.volume, recon.x, recon.y, recon.z)
     assert max(abs(x - OBJECT[0]), abs(y - OBJECT[1])) <= DELTA

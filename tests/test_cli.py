@@ -139,7 +139,7 @@ def test_compare_reports_the_papers_metric(recon_file, capture_file, tmp_path):
     assert same["rmse"] == 0 and same["correlation"] == pytest.approx(1)
     other = tmp_path / "szp.h5"
     assert zpnlos("reconstruct", capture_file, "-o", other, "--lens", "szp", "--planes", "12",
-                  "--quiet").returncode == 0
+                  "--sampling", "native", "--quiet").returncode == 0  # bZP's lattice
     a = read_reconstruction(recon_file).volume.astype(np.float64)
     b = read_reconstruction(other).volume.astype(np.float64)
     difference = a / a.max() - b / b.max()
@@ -286,8 +286,12 @@ def test_plan_lists_what_fits_a_budget_and_what_it_would_pick(capture_file):
     assert fitting and all(row["device_bytes"] <= 700_000 for row in fitting)
     assert any(not row["fits"] for row in report["rows"])  # a pulse's spectral banks do not
     assert report["pick"]["lens"] == "bZP" and report["pick"]["relative_time"] >= 1
+    assert report["choices"]["storage"]["value"] == "fly"  # bZP: nothing to store, no bank
     text = zpnlos("plan", capture_file, "--memory-budget", "4MB", "--quiet")
-    assert text.returncode == 0 and "would pick: bZP" in text.stdout
+    assert text.returncode == 0 and "fastest that fits: bZP" in text.stdout
+    assert "the reconstruction takes: storage fly (bZP has no angular spectrum" in text.stdout
+    given = zpnlos("plan", capture_file, "--lens", "rsd", "--storage", "spectral", "--quiet")
+    assert "storage spectral (given)" in given.stdout
 
 
 def test_a_budgeted_reconstruction_file_equals_the_unbudgeted_one(capture_file, tmp_path):

@@ -44,18 +44,18 @@ def voxel_error(recon, point):
 
 
 def test_a_confocal_capture_is_reconstructed_at_half_the_wavelength(confocal_32, device):
-    recon = reconstruct(confocal_32, "rsd", device=device)
+    recon = reconstruct(confocal_32, "rsd", device=device, sampling="native")
     assert recon.confocal and len(recon.lasers) == 0
     assert recon.wavelength_m == pytest.approx(8 * confocal_32.delta)  # kernels at λ/2 = 4Δ
     with pytest.raises(OptionError, match="confocal capture.*λ >= 4Δ"):
-        reconstruct(confocal_32, "rsd", wavelength_delta=3.9, device=device)
-    reconstruct(confocal_32, "rsd", wavelength_delta=4, depths=[0.4], device=device)
+        reconstruct(confocal_32, "rsd", wavelength_delta=3.9, device=device, sampling="native")
+    reconstruct(confocal_32, "rsd", wavelength_delta=4, depths=[0.4], device=device, sampling="native")
 
 
 @pytest.mark.parametrize("lens", [lens for lens in LENSES if lens.name != "fzp"],
                          ids=lambda lens: lens.label)
 def test_confocal_point_reflector_focuses_within_one_voxel_in_x_and_y(confocal_32, device, lens):
-    error = voxel_error(reconstruct(confocal_32, lens, device=device), POINT)
+    error = voxel_error(reconstruct(confocal_32, lens, device=device, sampling="native"), POINT)
     assert error[0] <= 1 and error[1] <= 1, error
 
 
@@ -63,7 +63,7 @@ def test_confocal_point_reflector_focuses_within_one_voxel_in_x_and_y(confocal_3
                          ids=lambda lens: lens.label)
 def test_confocal_point_reflector_focuses_within_one_voxel_in_z_with_a_pulse(confocal_32, device,
                                                                              lens):
-    error = voxel_error(reconstruct(confocal_32, lens, cycles=4, device=device), POINT)
+    error = voxel_error(reconstruct(confocal_32, lens, cycles=4, device=device, sampling="native"), POINT)
     assert np.all(error <= 1), error
 
 
@@ -102,7 +102,7 @@ def test_confocal_fft_convolution_equals_the_direct_sum(device, backend, cycles)
         values, weights = np.array([1 / wavelength]), [1.0]
     depths = np.array([0.35, 0.45])
     recon = reconstruct(capture, "rsd", backend=backend, device=device, cycles=cycles,
-                        frequencies="window", depths=depths)
+                        frequencies="window", depths=depths, sampling="native")
     np.testing.assert_allclose(recon.frequencies, values, rtol=1e-12)
     direct = confocal_direct_volume(capture, depths, values, weights)
     assert max_error(recon.volume, direct) <= TOLERANCE
@@ -119,9 +119,9 @@ def test_confocal_opencl_equals_numpy_for_every_lens_and_storage(confocal_16, de
     depths = np.linspace(0.2, 0.4, 5)
     for cycles in (0, 3):
         reference = reconstruct(confocal_16, lens, storage=storage, backend="numpy",
-                                depths=depths, cycles=cycles)
+                                depths=depths, cycles=cycles, sampling="native")
         result = reconstruct(confocal_16, lens, storage=storage, device=device, depths=depths,
-                             cycles=cycles)
+                             cycles=cycles, sampling="native")
         assert np.abs(result.volume - reference.volume).max() <= (
             TOLERANCE * reference.volume.max()), (lens.label, storage, cycles)
 
@@ -140,15 +140,15 @@ def test_confocal_device_paths_inside_t_are_removed(device):
     shifted = point_capture([POINT], wall_points=32, confocal=True, devices=devices)
     assert shifted.t_accounts_first_and_last_bounces
     depths = np.linspace(0.3, 0.5, 9)
-    a = reconstruct(plain, "rsd", cycles=4, depths=depths, device=device)
-    b = reconstruct(shifted, "rsd", cycles=4, depths=depths, device=device)
+    a = reconstruct(plain, "rsd", cycles=4, depths=depths, device=device, sampling="native")
+    b = reconstruct(shifted, "rsd", cycles=4, depths=depths, device=device, sampling="native")
     assert peak_position(a.volume, a.x, a.y, a.z) == peak_position(b.volume, b.x, b.y, b.z)
     assert np.all(voxel_error(b, POINT) <= 1)
 
 
 def test_a_confocal_capture_has_no_laser_to_choose(confocal_32, device):
     with pytest.raises(OptionError, match="confocal capture has no separate lasers"):
-        reconstruct(confocal_32, "rsd", laser=0, device=device)
+        reconstruct(confocal_32, "rsd", laser=0, device=device, sampling="native")
 
 
 def test_a_confocal_capture_round_trips_in_tals_format(tmp_path, confocal_16):
@@ -176,7 +176,7 @@ def test_synth_confocal_renders_a_point_that_reconstructs_at_its_place(tmp_path)
                  "--wall-size", "1", "--quiet"]) == 0
     capture = read_capture(path)
     assert capture.confocal
-    recon = reconstruct(capture, "rsd", cycles=4, backend="numpy")
+    recon = reconstruct(capture, "rsd", cycles=4, backend="numpy", sampling="native")
     assert np.all(voxel_error(recon, (0.0, 0.0, 1.0)) <= 1)
 
 
@@ -184,7 +184,7 @@ def test_confocal_lens_warnings_speak_of_the_kernels_half_wavelength(confocal_32
     from zpnlos_cl import ZpnlosWarning, setup
 
     with pytest.warns(ZpnlosWarning, match=r"3·sinθ > λ/2/\(2Δ\) \(λ/2 = 4Δ\)"):
-        setup(confocal_32, "bzp", depths=[0.05], backend="numpy")
+        setup(confocal_32, "bzp", depths=[0.05], backend="numpy", sampling="native")
 
 
 def test_z_auto_finds_a_confocal_point_from_its_light(confocal_32):

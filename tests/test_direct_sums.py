@@ -90,7 +90,7 @@ def test_pulse_with_an_off_centre_laser_equals_the_direct_sum(off_centre, device
     assert len(values) >= 8 and values.max() < 1 / (2 * off_centre.delta)  # nothing trimmed
     weights = pulse.weights(values, wavelength, cycles)
     recon = reconstruct(off_centre, "rsd", backend=backend, device=device, cycles=cycles,
-                        wavelength_delta=4, depths=depths, frequencies=mode)
+                        wavelength_delta=4, depths=depths, frequencies=mode, sampling="native")
     np.testing.assert_allclose(recon.frequencies, values, rtol=1e-12)
     direct = direct_volume(off_centre, depths, values, weights, bins)
     assert max_error(recon.volume, direct) <= TOLERANCE
@@ -113,8 +113,8 @@ def non_square():
 @pytest.mark.parametrize("lens", ["rsd", "bzp"])
 def test_opencl_on_a_non_square_wall_equals_numpy(non_square, device, lens, storage):
     depths = np.array([0.3, 0.4, 0.5])
-    reference = reconstruct(non_square, lens, storage=storage, backend="numpy", depths=depths)
-    result = reconstruct(non_square, lens, storage=storage, device=device, depths=depths)
+    reference = reconstruct(non_square, lens, storage=storage, backend="numpy", depths=depths, sampling="native")
+    result = reconstruct(non_square, lens, storage=storage, device=device, depths=depths, sampling="native")
     assert result.volume.shape == (3, 12, 20)
     assert np.abs(result.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
 
@@ -123,7 +123,7 @@ def test_opencl_on_a_non_square_wall_equals_numpy(non_square, device, lens, stor
 def test_non_square_wall_equals_the_direct_sum(non_square, device, backend):
     depths = np.array([0.35, 0.4])
     recon = reconstruct(non_square, "rsd", backend=backend, device=device, wavelength_delta=4,
-                        depths=depths)
+                        depths=depths, sampling="native")
     wavelength = 4 * non_square.delta
     direct = direct_volume(non_square, depths, [1 / wavelength], [1.0])
     assert recon.volume.shape == direct.shape == (2, 12, 20)

@@ -27,38 +27,52 @@ LENSES = [Lens("rsd"), Lens("trimmed", window=11), Lens("bzp"), Lens("szp"), Len
 
 def test_unknown_fft_library_is_refused(point_32):
     with pytest.raises(OptionError, match="unknown FFT library 'fftw'; choose one of reikna, vkfft"):
-        reconstruct(point_32, "rsd", fft="fftw")
+        reconstruct(point_32, "rsd", fft="fftw", sampling="native")
 
 
 def test_the_numpy_backend_takes_no_fft_library(point_32):
     with pytest.raises(OptionError, match="OpenCL backend only"):
-        reconstruct(point_32, "rsd", backend="numpy", fft="reikna")
+        reconstruct(point_32, "rsd", backend="numpy", fft="reikna", sampling="native")
 
 
-def test_reikna_is_the_default(point_32, device):
-    assert reconstruct(point_32, "bzp", device=device).fft == "reikna"
-    assert reconstruct(point_32, "bzp", backend="numpy").fft == "numpy"
+def test_the_default_is_vkfft_where_it_is_installed_and_passes_else_reikna(point_32, device,
+                                                                         monkeypatch):
+    recon = reconstruct(point_32, "bzp", device=device, sampling="native")
+    passes = vkfft.can_import_pyvkfft() and vkfft.verdict(device) is None
+    assert recon.fft == ("vkfft" if passes else "reikna")
+    assert recon.choices["fft"]["why"] != "given" and recon.fft in recon.modelled_line()
+    assert reconstruct(point_32, "bzp", device=device, fft="reikna", sampling="native").choices["fft"] == {
+        "value": "reikna", "why": "given"}  # an explicit choice wins
+    monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
+    monkeypatch.setattr(vkfft, "_verdicts", {})
+    monkeypatch.setattr(vkfft, "self_check_error", lambda queue: 0.3)  # VkFFT miscompiled here
+    failed = reconstruct(point_32, "bzp", device=device, sampling="native")
+    assert failed.fft == "reikna" and "fails its self-check" in failed.choices["fft"]["why"]
+    assert reconstruct(point_32, "bzp", backend="numpy", sampling="native").fft == "numpy"
 
 
 def test_missing_pyvkfft_is_one_line_naming_the_install(point_32, device, monkeypatch):
     monkeypatch.setitem(sys.modules, "pyvkfft.opencl", None)  # import fails
+    monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
     monkeypatch.setattr(vkfft, "_verdicts", {})
     with pytest.raises(OptionError, match=r"needs pyvkfft.*pip install '\.\[vkfft\]'"):
-        reconstruct(point_32, "rsd", device=device, fft="vkfft")
+        reconstruct(point_32, "rsd", device=device, fft="vkfft", sampling="native")
 
 
 def test_failed_self_check_refuses_vkfft_and_is_kept(point_32, device, monkeypatch):
     calls = []
+    monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
     monkeypatch.setattr(vkfft, "_verdicts", {})
     monkeypatch.setattr(vkfft, "self_check_error", lambda queue: calls.append(1) or 0.3)
     for _ in range(2):
         with pytest.raises(DeviceError, match="fails its self-check.*use fft 'reikna'"):
-            reconstruct(point_32, "rsd", device=device, fft="vkfft")
+            reconstruct(point_32, "rsd", device=device, fft="vkfft", sampling="native")
     assert calls == [1]  # once per process and device
 
 
 @needs_vkfft
 def test_vkfft_passes_its_self_check_here_once(device, monkeypatch):
+    monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
     monkeypatch.setattr(vkfft, "_verdicts", {})
     assert vkfft.self_check_error(device.queue) <= vkfft.CHECK_TOLERANCE
     vkfft.require_vkfft(device)
@@ -70,9 +84,9 @@ def test_vkfft_passes_its_self_check_here_once(device, monkeypatch):
 @pytest.mark.parametrize("lens", LENSES, ids=lambda lens: lens.label.replace(" ", "-"))
 def test_vkfft_volume_equals_reikna_and_numpy(point_32, device, lens):
     for storage in storages_for(lens):
-        reference = reconstruct(point_32, lens, storage=storage, backend="numpy")
-        ours = reconstruct(point_32, lens, storage=storage, device=device)
-        theirs = reconstruct(point_32, lens, storage=storage, device=device, fft="vkfft")
+        reference = reconstruct(point_32, lens, storage=storage, backend="numpy", sampling="native")
+        ours = reconstruct(point_32, lens, storage=storage, device=device, fft="reikna", sampling="native")
+        theirs = reconstruct(point_32, lens, storage=storage, device=device, fft="vkfft", sampling="native")
         assert theirs.fft == "vkfft" and theirs.bank_bytes == ours.bank_bytes
         for volume in (theirs.volume, ours.volume):
             assert np.abs(volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
@@ -82,8 +96,8 @@ def test_vkfft_volume_equals_reikna_and_numpy(point_32, device, lens):
 @needs_vkfft
 @pytest.mark.parametrize("storage", ["fly", "spectral", "asm"])
 def test_vkfft_pulse_equals_numpy(point_32, device, storage):
-    reference = reconstruct(point_32, "rsd", storage=storage, cycles=4, backend="numpy")
-    result = reconstruct(point_32, "rsd", storage=storage, cycles=4, device=device, fft="vkfft")
+    reference = reconstruct(point_32, "rsd", storage=storage, cycles=4, backend="numpy", sampling="native")
+    result = reconstruct(point_32, "rsd", storage=storage, cycles=4, device=device, fft="vkfft", sampling="native")
     assert np.abs(result.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
 
 
@@ -110,7 +124,7 @@ def test_vkfft_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage
     propagator.generate()
     volume = propagator.propagate(backend.phasor_field(point_32, freqs, plan))
     reference = reconstruct(point_32, "bzp", storage=storage, backend="numpy",
-                            depths=grid.z).volume
+                            depths=grid.z, sampling="native").volume
     assert np.abs(volume - reference).max() <= TOLERANCE * reference.max()
 
 
@@ -133,13 +147,17 @@ def test_vkfft_runs_its_own_smooth_frames_with_the_same_volumes(device):
     agrees within its own accuracy against the sampled kernel."""
     capture = point_capture([(0.1, -0.05, 0.5)], wall_points=40)
     for lens in (Lens("rsd"), Lens("bzp")):
-        ours = reconstruct(capture, lens, device=device)
-        theirs = reconstruct(capture, lens, device=device, fft="vkfft")
+        ours = reconstruct(capture, lens, device=device, fft="reikna", sampling="native",
+                           storage="fly")
+        theirs = reconstruct(capture, lens, device=device, fft="vkfft", sampling="native",
+                             storage="fly")
         assert ours.fft_shape == (128, 128) and theirs.fft_shape == (80, 80)
         assert np.abs(theirs.volume - ours.volume).max() <= TOLERANCE * ours.volume.max()
-    fly = reconstruct(capture, "rsd", device=device)
-    reikna_asm = reconstruct(capture, "rsd", storage="asm", device=device)
-    vkfft_asm = reconstruct(capture, "rsd", storage="asm", device=device, fft="vkfft")
+    fly = reconstruct(capture, "rsd", device=device, sampling="native", storage="fly")
+    reikna_asm = reconstruct(capture, "rsd", storage="asm", device=device, sampling="native",
+                             fft="reikna")
+    vkfft_asm = reconstruct(capture, "rsd", storage="asm", device=device, fft="vkfft",
+                            sampling="native")
     assert reikna_asm.fft_shape == (128, 128) and vkfft_asm.fft_shape == (80, 80)
     for result in (reikna_asm, vkfft_asm):
         error = np.abs(result.volume - fly.volume).max() / fly.volume.max()

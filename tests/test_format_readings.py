@@ -157,7 +157,7 @@ def test_fk_interactive_meas_is_a_lazy_sequence_of_one_geometry(tmp_path, versio
         assert frame.scene_info["frame"] == k
         assert_capture(frame, H, x, y)
         recon = reconstruct(frame, "rsd", backend="numpy", cycles=4,
-                            depths=np.arange(0.35, 0.56, DELTA))
+                            depths=np.arange(0.35, 0.56, DELTA), sampling="native")
         iz, iy, ix = np.unravel_index(np.argmax(recon.volume), recon.volume.shape)
         found = np.array([recon.x[ix], recon.y[iy], recon.z[iz]])
         assert np.abs(found - point).max() <= 1.01 * DELTA, (k, found)
@@ -178,7 +178,7 @@ def test_a_file_of_frames_reconstructs_into_one_file_with_a_frame_axis(tmp_path)
     path = save(tmp_path / "meas_32.mat", {"meas": meas}, "v5")
     flags = ["--wall-size", str(WALL), "--bin-width", str(DT), "--rectified", "--lens", "rsd",
              "--cycles", "4", "--z-min", "0.35", "--z-max", "0.55", "--planes", "9",
-             "--backend", "numpy"]
+             "--backend", "numpy", "--sampling", "native"]
     result = zpnlos("reconstruct", path, "-o", tmp_path / "all.h5", *flags)
     assert result.returncode == 0, result.stderr
     assert "3 frames of 9 planes" in result.stdout and "frames/s" in result.stdout
@@ -421,7 +421,7 @@ def test_a_letter_reads_as_in_the_scene_from_every_format(tmp_path):
 
     for name, path, flags in letter_files(tmp_path):
         capture = quietly(read_capture, path, **flags)
-        recon = reconstruct(capture, "rsd", backend="numpy", cycles=4, depths=[0.5])
+        recon = reconstruct(capture, "rsd", backend="numpy", cycles=4, depths=[0.5], sampling="native")
         view, score = best_view(recon.volume.max(axis=0), letter_image(recon.x, recon.y))
         assert view == "as in the scene" and score[view] > 0.6, (name, score)
         png = tmp_path / f"letter-{name}.png"

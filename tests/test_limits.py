@@ -151,7 +151,8 @@ def test_reconstruct_warns_once_per_distinct_message(device, point_wall):
 def test_reconstruct_is_silent_outside_the_regions(device, point_wall):
     paper_like = np.linspace(0.25, 0.75, 16)  # the paper's 0.5-1.5 m, on a 1 m wall
     for lens in ("rsd", "bzp", "szp", "pzp"):
-        recon, caught = recorded(point_wall, lens, depths=paper_like, device=device)
+        recon, caught = recorded(point_wall, lens, depths=paper_like, device=device,
+                                 sampling="native")
         assert caught == [], (lens, [str(w.message) for w in caught])
         assert recon.volume.shape == (16, 32, 32)
 

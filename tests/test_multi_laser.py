@@ -32,9 +32,9 @@ def focus_area(recon, point=POINT):
 
 @pytest.mark.parametrize("cycles", [0, 4])
 def test_two_lasers_combined_focus_sharper_than_either_alone(two_lasers, device, cycles):
-    alone = [reconstruct(two_lasers, "rsd", laser=k, cycles=cycles, device=device)
+    alone = [reconstruct(two_lasers, "rsd", laser=k, cycles=cycles, device=device, sampling="native")
              for k in (0, 1)]
-    both = reconstruct(two_lasers, "rsd", cycles=cycles, device=device)
+    both = reconstruct(two_lasers, "rsd", cycles=cycles, device=device, sampling="native")
     assert both.laser is None and len(both.lasers) == 2 and alone[0].laser == 0
     assert [len(r.lasers) for r in alone] == [1, 1]
     for recon in alone + [both]:
@@ -47,13 +47,13 @@ def test_two_lasers_combined_focus_sharper_than_either_alone(two_lasers, device,
 
 def test_one_laser_of_a_multi_laser_capture_is_that_laser_alone(two_lasers, device):
     single = point_capture([POINT], wall_points=32, laser=LASERS[1], n_bins=two_lasers.n_bins)
-    picked = reconstruct(two_lasers, "bzp", laser=1, cycles=4, device=device)
-    direct = reconstruct(single, "bzp", cycles=4, device=device)
+    picked = reconstruct(two_lasers, "bzp", laser=1, cycles=4, device=device, sampling="native")
+    direct = reconstruct(single, "bzp", cycles=4, device=device, sampling="native")
     np.testing.assert_array_equal(picked.volume, direct.volume)
     with pytest.raises(Exception, match="laser 2 does not exist; this capture has lasers 0 to 1"):
-        reconstruct(two_lasers, "rsd", laser=2, device=device)
+        reconstruct(two_lasers, "rsd", laser=2, device=device, sampling="native")
     with pytest.raises(OptionError, match="laser 1 does not exist; this capture has one laser"):
-        reconstruct(single, "rsd", laser=1, device=device)
+        reconstruct(single, "rsd", laser=1, device=device, sampling="native")
 
 
 def direct_combination(capture, depths, frequencies, weights):
@@ -90,14 +90,14 @@ def test_the_combination_equals_the_direct_sum(device, backend, cycles):
         values, weights = np.array([1 / wavelength]), [1.0]
     depths = np.array([0.35, 0.45])
     recon = reconstruct(capture, "rsd", backend=backend, device=device, cycles=cycles,
-                        frequencies="window", depths=depths)
+                        frequencies="window", depths=depths, sampling="native")
     np.testing.assert_allclose(recon.frequencies, values, rtol=1e-12)
     direct = direct_combination(capture, depths, values, weights)
     error = np.abs(recon.volume / recon.volume.max() - direct / direct.max()).max()
     assert error <= TOLERANCE
     # the lasers' relative phases matter even for a single frequency: summing magnitudes differs
     magnitudes = sum(reconstruct(capture, "rsd", laser=k, backend=backend, device=device,
-                                 cycles=cycles, frequencies="window", depths=depths).volume
+                                 cycles=cycles, frequencies="window", depths=depths, sampling="native").volume
                      for k in range(3))
     assert np.abs(magnitudes / magnitudes.max() - direct / direct.max()).max() > 100 * TOLERANCE
 
@@ -111,9 +111,9 @@ def test_combined_opencl_equals_numpy(device, lens, storage):
     depths = np.linspace(0.2, 0.4, 5)
     for cycles in (0, 3):
         reference = reconstruct(capture, lens, storage=storage, backend="numpy", depths=depths,
-                                cycles=cycles)
+                                cycles=cycles, sampling="native")
         result = reconstruct(capture, lens, storage=storage, device=device, depths=depths,
-                             cycles=cycles)
+                             cycles=cycles, sampling="native")
         assert np.abs(result.volume - reference.volume).max() <= (
             TOLERANCE * reference.volume.max()), (lens.label, storage, cycles)
 
@@ -122,15 +122,15 @@ def test_the_plan_holds_the_combination_and_a_small_budget_still_gives_the_same_
     capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16,
                             lasers=[(-0.2, 0), (0.2, 0.1), (0.0, -0.2)])
     depths = np.linspace(0.2, 0.4, 8)
-    free = reconstruct(capture, "rsd", cycles=3, depths=depths, device=device)
+    free = reconstruct(capture, "rsd", cycles=3, depths=depths, device=device, sampling="native")
     assert free.allocated_bytes <= free.planned_bytes
-    plan = setup(capture, "rsd", cycles=3, depths=depths, device=device).plan()
+    plan = setup(capture, "rsd", cycles=3, depths=depths, device=device, sampling="native").plan()
     assert "pulse sum" in plan.buffers and "one laser's fields" in plan.buffers
     fields = len(free.frequencies) * 3
     assert plan.buffers["phasor fields"] == fields * 16 * 16 * 8
     budget = free.planned_bytes // 2
     small = reconstruct(capture, "rsd", cycles=3, depths=depths, device=device,
-                        memory_budget=budget)
+                        memory_budget=budget, sampling="native")
     assert small.group < fields and small.allocated_bytes <= small.planned_bytes <= budget
     assert np.abs(small.volume - free.volume).max() <= TOLERANCE * free.volume.max()
 

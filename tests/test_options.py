@@ -137,12 +137,14 @@ def test_the_key_hashes_the_options_that_differ_from_their_defaults():
         return hashlib.sha256(text.encode()).hexdigest()
 
     assert Options().key() == expected({})
-    assert Options.build(lens="bzp", storage="fly", cycles=0.0, planes=None).key() == expected({})
+    assert Options.build(lens="bzp", storage="auto", cycles=0.0, planes=None).key() == \
+        expected({})
     assert Options.build(lens="PZP", bits=2, planes=4).key() == expected({"lens": "pzp",
                                                                           "planes": 4})
     assert Options.build(lens="pzp", bits=3, x_range=(-0.5, 0.5), memory_budget="1MB").key() == \
         expected({"bits": 3, "lens": "pzp", "memory_budget": 1_000_000, "x_range": [-0.5, 0.5]})
-    assert Options.build(sampling="AUTO").key() == expected({"sampling": "auto"})
+    assert Options.build(sampling="NATIVE").key() == expected({"sampling": "native"})
+    assert Options.build(sampling="auto", storage="auto").key() == expected({})  # defaults
 
 
 def test_options_round_trip_through_plain_values():
@@ -161,12 +163,12 @@ def command_line_for_every_option():
     values = dict(lens="pzp", bits=3, packed=False, storage="spatial", backend="numpy",
                   wavelength_delta=5.0, cycles=3.0, frequencies="window", z_min=0.2, z_max=0.9,
                   planes=7, z_auto=True, x_range=(-0.4, 0.3), y_range=(-0.2, 0.1),
-                  sampling="auto", laser=1, memory_budget=5 * 10**6)
+                  sampling="native", laser=1, memory_budget=5 * 10**6, tolerance=0.02)
     argv = ["--lens", "pzp", "--bits", "3", "--unpacked", "--storage", "spatial", "--backend",
             "numpy", "--wavelength-delta", "5", "--cycles", "3", "--frequencies", "window",
             "--z-min", "0.2", "--z-max", "0.9", "--planes", "7", "--z-auto", "--x-range", "-0.4",
-            "0.3", "--y-range", "-0.2", "0.1", "--sampling", "auto", "--laser", "1",
-            "--memory-budget", "5MB"]
+            "0.3", "--y-range", "-0.2", "0.1", "--sampling", "native", "--laser", "1",
+            "--memory-budget", "5MB", "--tolerance", "0.02"]
     return argv, values
 
 

@@ -38,6 +38,9 @@ def ranges(capture):
 
 
 def quiet_reconstruct(*args, **kwargs):
+    """reconstruct() without warnings, on the capture's own lattice (regions are specified on
+    it; the coarser lattices of sampling="auto" are test_sampling's)."""
+    kwargs.setdefault("sampling", "native")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return reconstruct(*args, **kwargs)
@@ -75,7 +78,7 @@ def test_an_asm_region_matches_the_sampled_kernel_as_on_the_whole_wall(capture, 
 @pytest.mark.parametrize("backend", ["numpy", "opencl"])
 @pytest.mark.parametrize("lens", [Lens("rsd"), Lens("bzp")], ids=lens_id)
 def test_a_pulse_region_equals_the_same_region_cut_from_the_whole_volume(capture, lens, backend):
-    options = dict(backend=backend, planes=6, cycles=4)
+    options = dict(backend=backend, planes=6, cycles=4, storage="fly")
     whole = quiet_reconstruct(capture, lens, **options)
     region = quiet_reconstruct(capture, lens, **options, **ranges(capture))
     cut = whole.volume[(slice(None),) + CUT]
@@ -91,7 +94,7 @@ def test_a_region_beyond_the_wall_is_the_direct_sum_of_eq6(backend):
     assert recon.x[0] > capture.sensor_x[-1]  # wholly beyond the wall, M ≠ N
     assert len(recon.x) != capture.shape[1] and len(recon.y) != capture.shape[0]
     lam = recon.wavelength_m
-    chosen = setup(capture, "rsd", backend="numpy", depths=depths)
+    chosen = setup(capture, "rsd", backend="numpy", depths=depths, sampling="native")
     fields = chosen.engine.phasor_field(capture, chosen.frequencies, chosen.plan())
     xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y)
     for p, z in enumerate(depths):
@@ -109,7 +112,7 @@ def test_the_fft_convolution_of_m_voxels_equals_the_direct_sum(capture):
     field's and kernels' FFT product is the direct sum, including a lattice offset by more than
     the wall's width."""
     chosen = setup(capture, "rsd", backend="numpy", depths=[0.4], x_range=(-2.0, -1.2),
-                   y_range=(-0.1, 0.2))
+                   y_range=(-0.1, 0.2), sampling="native")
     g = chosen.geometry
     assert g.voxel_shape == (len(chosen.grid.y), len(chosen.grid.x))
     assert all(f >= n + m - 1 for f, n, m in zip(g.fft_shape, g.wall_shape, g.voxel_shape))
@@ -145,7 +148,8 @@ def test_the_frame_is_the_smallest_fast_size_of_n_plus_m_minus_1():
                          ids=lens_id)
 def test_a_region_bank_holds_the_n_plus_m_minus_1_lattice(capture, lens, storage):
     recon = quiet_reconstruct(capture, lens, storage=storage, planes=4, **ranges(capture))
-    g = setup(capture, lens, storage=storage, planes=4, **ranges(capture)).geometry
+    g = setup(capture, lens, storage=storage, planes=4, sampling="native",
+              **ranges(capture)).geometry
     assert g.kernel_shape == (32 + 28 - 1, 32 + 16 - 1)
     assert recon.bank_bytes == bank_bytes(lens, storage, 4, g.bank_kernel(lens), g.fft_shape)
     whole = quiet_reconstruct(capture, lens, storage=storage, planes=4)
@@ -157,32 +161,36 @@ def test_a_region_bank_holds_the_n_plus_m_minus_1_lattice(capture, lens, storage
 def test_ranges_snap_to_the_nearest_lattice_points(capture):
     dx = capture.spacing[1]
     x0 = capture.sensor_x[0]
-    grid = setup(capture, "rsd", planes=1, x_range=(x0 + 2.4 * dx, x0 + 7.6 * dx)).grid
+    grid = setup(capture, "rsd", planes=1, x_range=(x0 + 2.4 * dx, x0 + 7.6 * dx), sampling="native").grid
     np.testing.assert_allclose(grid.x, x0 + dx * np.arange(2, 9))
-    one = setup(capture, "rsd", planes=1, x_range=(0.01, 0.01), y_range=(0.3, 0.3)).grid
+    one = setup(capture, "rsd", planes=1, x_range=(0.01, 0.01), y_range=(0.3, 0.3), sampling="native").grid
     assert one.shape == (1, 1, 1)
 
 
 @pytest.mark.parametrize("bad", [(0.3, 0.1), (0.0, np.inf), ("a", 1)])
 def test_a_bad_range_is_a_one_line_error(capture, bad):
     with pytest.raises(OptionError, match="x_range"):
-        setup(capture, "rsd", planes=1, x_range=bad)
+        setup(capture, "rsd", planes=1, x_range=bad, sampling="native")
 
 
 def test_a_region_file_is_smaller_and_says_what_was_modelled(tmp_path, capture):
     from zpnlos_cl.io.formats.tal import write_capture
+    from zpnlos_cl.physics.geometry import next_power_of_two, next_smooth
     from zpnlos_cl.apps.cli.main import main
 
     path = tmp_path / "capture.h5"
     write_capture(path, capture)
     whole, region = tmp_path / "whole.h5", tmp_path / "region.h5"
-    assert main(["reconstruct", str(path), "-o", str(whole), "--quiet", "--planes", "8"]) == 0
-    assert main(["reconstruct", str(path), "-o", str(region), "--quiet", "--planes", "8",
+    native = ["--quiet", "--planes", "8", "--sampling", "native"]
+    assert main(["reconstruct", str(path), "-o", str(whole), *native]) == 0
+    assert main(["reconstruct", str(path), "-o", str(region), *native,
                  "--x-range", "-0.2", "0.2", "--y-range", "0", "0.3"]) == 0
     assert region.stat().st_size < whole.stat().st_size
     with h5py.File(region) as f:
         assert f["volume"].shape == (8, len(f["y"]), len(f["x"]))
         assert f["x"][0] == pytest.approx(-0.2, abs=capture.spacing[1] / 2)
         assert list(f.attrs["voxels"]) == [8, len(f["y"]), len(f["x"])]
-        assert list(f.attrs["fft_shape"]) == [64, 64]
+        fast = next_smooth if f.attrs["fft"] == "vkfft" else next_power_of_two  # the library's
+        assert list(f.attrs["fft_shape"]) == [fast(32 + len(f["y"]) - 1),
+                                              fast(32 + len(f["x"]) - 1)]
         assert f.attrs["sampling"] == "native"

@@ -210,7 +210,7 @@ def test_rendered_r_reconstructed_with_rsd_shows_the_letter_at_its_depth(device)
     capture = render("R", wall_points=64, device=device)
     spacing = capture.delta
     depths = 1.0 + spacing * np.arange(-10, 11)
-    recon = reconstruct(capture, "rsd", cycles=4, depths=depths, device=device)
+    recon = reconstruct(capture, "rsd", cycles=4, depths=depths, device=device, sampling="native")
     peak = int(np.argmax(recon.volume.reshape(len(depths), -1).max(axis=1)))
     assert abs(depths[peak] - 1.0) <= spacing
     mask = ~np.isnan(depth_from_info(capture.scene_info))

@@ -55,7 +55,7 @@ def test_resampling_low_passes_what_the_coarse_lattice_cannot_hold():
 
 @pytest.mark.parametrize("backend", ["numpy", "opencl"])
 def test_auto_sampling_of_rsd_matches_native_at_shared_voxels(capture, backend):
-    native = quiet_reconstruct(capture, "rsd", backend=backend, planes=12)
+    native = quiet_reconstruct(capture, "rsd", backend=backend, planes=12, sampling="native")
     auto = quiet_reconstruct(capture, "rsd", backend=backend, planes=12, sampling="auto")
     assert auto.sampling == "auto"
     assert auto.spacing == pytest.approx((2 * capture.spacing[0], 2 * capture.spacing[1]))

@@ -34,7 +34,7 @@ def run_focus(cfg, device) -> dict:
     depths = FOCUS_POINT[2] + cfg.delta * np.arange(-half, half + 1)
     records = []
     for lens in timing_lenses(cfg.wall):
-        recon, messages = run_recon(capture, lens, depths=depths, device=device)
+        recon, messages = run_recon(capture, lens, depths=depths, device=device, sampling="native", storage="fly")
         offsets = voxel_offsets(recon, FOCUS_POINT)
         records.append({"lens": lens_key(lens, cfg.wall), "label": lens_label(lens, cfg.wall),
                         "backend": "opencl", "storage": "fly",

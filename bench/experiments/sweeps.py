@@ -34,14 +34,14 @@ def sweep_points(cfg, device, name, param, wall, make_capture, depth, point=None
     lenses = lenses or sweep_lenses()
     ref_capture = capture if reference_capture is None else reference_capture
     ref, _ = run_recon(ref_capture, Lens("rsd"), depths=[depth], device=device,
-                       wavelength_delta=lam_d)
+                       wavelength_delta=lam_d, sampling="native", storage="fly")
     ref_image = ref.volume[0]
     if mask is None and "depth_map_m" in capture.scene_info:
         mask = metrics.silhouette(depth_from_info(capture.scene_info), depth, GT_TOLERANCE_M)
     out = []
     for lens in lenses:
         recon, messages = run_recon(capture, lens, depths=[depth], device=device,
-                                    wavelength_delta=lam_d)
+                                    wavelength_delta=lam_d, sampling="native", storage="fly")
         image = recon.volume[0]
         record = {"sweep": name, "param": param, "wall": wall, "depth_m": depth,
                   "wavelength_delta": lam_d, "lens": lens_key(lens, wall),
@@ -199,7 +199,7 @@ def wavelength_point(cfg, device, lam_d) -> list:
     reference = None
     for lens in sweep_lenses():
         recon, messages = run_recon(capture, lens, depths=depths, device=device,
-                                    wavelength_delta=lam_d)
+                                    wavelength_delta=lam_d, sampling="native", storage="fly")
         if reference is None:
             reference = recon.volume
         k = nearest(recon.z, 1.0)

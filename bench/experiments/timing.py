@@ -109,7 +109,7 @@ def run_timing(cfg, device, capture) -> dict:
     """Every timing lens × storage × backend on scene R, each compared with its OpenCL fly run,
     and each OpenCL volume with the NumPy volume of the same lens and storage."""
     depths = np.linspace(cfg.z_min, cfg.z_max, cfg.planes)
-    reconstruct(capture, "bzp", depths=depths[:2], device=device)  # warm-up
+    reconstruct(capture, "bzp", depths=depths[:2], device=device, sampling="native", storage="fly")  # warm-up
     runs, agreements = [], []
     for lens in timing_lenses(cfg.wall):
         key, label = lens_key(lens, cfg.wall), lens_label(lens, cfg.wall)
@@ -117,7 +117,7 @@ def run_timing(cfg, device, capture) -> dict:
         for backend in cfg.backends:
             for storage in STORAGES:
                 recon, messages = run_recon(capture, lens, storage=storage, backend=backend,
-                                            depths=depths, device=device)
+                                            depths=depths, device=device, sampling="native")
                 if reference is None:
                     reference = recon.volume
                 row = timing_row(cfg, lens, storage, backend, recon, messages, reference)
@@ -151,7 +151,7 @@ def floor_repeats(cfg, device, capture, depths) -> list:
     repeats = []
     for lens in (Lens("rsd"), Lens("bzp"), Lens("pzp", bits=2), Lens("szp")):
         for _ in range(cfg.repeats):
-            recon = reconstruct(capture, lens, depths=depths, device=device)
+            recon = reconstruct(capture, lens, depths=depths, device=device, sampling="native", storage="fly")
             floor = floor_for(device, recon, cfg.planes)
             repeats.append({"lens": lens_key(lens, cfg.wall), "propagation_s":
                             recon.timings["propagation"], "fft_floor_s": floor,

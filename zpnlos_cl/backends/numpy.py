@@ -63,6 +63,7 @@ class NumpyBackend:
     name = "numpy"
     device_name = "numpy"
     fft = "numpy"  # pocketfft
+    fft_reason = "the NumPy backend's own (pocketfft)"
 
     def fast_fft_size(self, n: int) -> int:
         """pocketfft's fast sizes: 2·3·5-smooth."""
@@ -91,8 +92,11 @@ class NumpyBackend:
         shift = sensor_phase(capture, frequencies)
         field = field if shift is None else field * shift
         geometry = None if plan is None else plan.model.geometry
-        if geometry is not None and geometry.resampled:
-            field = resample_field(field, geometry.wall_shape)
+        if geometry is not None and geometry.resampled:  # one field at a time: bounded work
+            coarse = np.empty((len(field),) + tuple(geometry.wall_shape), np.complex128)
+            for j, one in enumerate(field):
+                coarse[j] = resample_field(one, geometry.wall_shape)
+            field = coarse
         return field
 
     def plan(self, capture, lens: Lens, storage_mode: str, geometry: PlaneGeometry,
@@ -182,9 +186,10 @@ def field_bytes(capture, geometry: PlaneGeometry, frequencies: Frequencies,
     out = {"phasor fields": COMPLEX128 * fields * sensors,
            "DFT table": COMPLEX128 * nf * capture.n_bins,
            "block sum": 2 * FLOAT64 * nf * sensors}
-    if geometry.resampled:
-        wy, wx = geometry.wall_shape
+    if geometry.resampled:  # the coarse fields, their copy into the laser-major array, and the
+        wy, wx = geometry.wall_shape  # resampling of one field (its spectra along each axis)
         out["resampled fields"] = 2 * COMPLEX128 * fields * wy * wx
+        out["resampling"] = 4 * COMPLEX128 * sensors
     return out
 
 

@@ -124,7 +124,7 @@ def reconstruction_writer(path, shape: tuple[int, ...], capture_path=None):
             raise RuntimeError(f"the reconstruction for {path} was not finished")
 
 
-JSON_ATTRS = ("timings_s", "options", "batch_options")  # dicts, stored as JSON text
+JSON_ATTRS = ("timings_s", "options", "batch_options", "choices")  # dicts, stored as JSON text
 
 
 def read_reconstruction(path) -> ReconstructionFile:

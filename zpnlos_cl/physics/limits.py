@@ -151,11 +151,14 @@ def _ordinal(n: int) -> str:
 
 
 def lens_warnings(lens: Lens, wavelength: float, spacing, wall_shape, depths,
-                  photons: float | None = None, name: str = "λ") -> list[str]:
+                  photons: float | None = None, name: str = "λ",
+                  sensors: tuple[int, int] | None = None) -> list[str]:
     """Plain-words warnings for reconstructing with ``lens`` at ``wavelength`` (m) on a wall of
     ``wall_shape`` = (Ny, Nx) points spaced ``spacing`` = (Δy, Δx) (or one Δ) metres, on the planes
-    at ``depths`` (m); ``photons``: the capture's expected signal photons, if known; ``name``:
-    what the sentences call the lens's wavelength (``λ/2`` for a confocal capture).
+    at ``depths`` (m); ``photons``: the capture's expected signal photons, if known, spread over
+    its ``sensors`` = (Ny, Nx) wall points (default ``wall_shape``: the photon budget is the
+    measurement's, whatever lattice it is propagated on); ``name``: what the sentences call the
+    lens's wavelength (``λ/2`` for a confocal capture).
 
     Returns the distinct sentences (possibly none), in a fixed order. Pure: no device, no capture.
     """
@@ -202,8 +205,9 @@ def lens_warnings(lens: Lens, wavelength: float, spacing, wall_shape, depths,
                 "benchmark measured them blurrier than bZP of the same memory. Use a larger "
                 "window, a phase zone plate, or storage 'fly' (no bank at all).")
     if photons is not None and np.isfinite(photons) and photons > 0:
-        per_point = float(photons) / (ny * nx)
-        needed = PHOTONS_PER_POINT_PER_N2 * ny * nx
+        sy, sx = (ny, nx) if sensors is None else (int(v) for v in sensors)
+        per_point = float(photons) / (sy * sx)
+        needed = PHOTONS_PER_POINT_PER_N2 * sy * sx
         if per_point < needed:
             out.append(
                 f"photon noise: the capture has about {per_point:.2g} expected signal photons per "
@@ -238,4 +242,4 @@ def reconstruction_warnings(capture, lens: Lens, frequencies, depths,
     extent = (capture.shape[0] * capture.spacing[0], capture.shape[1] * capture.spacing[1])
     shape = tuple(max(1, int(round(e / s))) for e, s in zip(extent, spacing))
     return lens_warnings(lens, wavelength, spacing, shape, depths, capture_photons(capture),
-                         name)
+                         name, sensors=capture.shape)

@@ -134,15 +134,24 @@ class Options:
     packed: bool | None = option(check=flag_value, flag="--unpacked", action="store_const",
                                  const=False, help="store a quantised lens (fzp, bzp, pzp) one "
                                  "byte per value (int8) instead of packed bits")
-    storage: str = option("fly", check=choice(STORAGES), choices=STORAGES,
+    storage: str = option("auto", check=choice(("auto",) + STORAGES),
+                          choices=("auto",) + STORAGES,
                           help="where the kernels come from: fly (made where they are used), "
                                "spatial or spectral (a bank made once), asm (RSD's angular "
-                               "spectrum, one FFT per plane)")
+                               "spectrum, one FFT per plane); auto (default): asm for RSD where "
+                               "it agrees with the sampled kernel within --tolerance, else fly")
+    tolerance: float | None = option(check=number(float, 0, strict=True, says=(
+        "tolerance must be a positive number (a max-normalised RMSE, e.g. 0.01), got {value}")),
+        type=float, metavar="RMSE",
+        help="storage auto: the largest max-normalised RMSE between asm and the sampled kernel "
+             "at the nearest and farthest planes for asm to be taken (default 0.01)")
     backend: str = option("opencl", check=choice(BACKEND_NAMES), choices=BACKEND_NAMES,
                           help="opencl (default) or numpy (the float64 reference)")
-    fft: str | None = option(check=choice(FFT_NAMES, "FFT library"), choices=FFT_NAMES, type=str.lower,
-                             help="FFT library of the OpenCL backend: reikna (default) or "
-                                  "vkfft (pyvkfft, an optional extra)")
+    fft: str | None = option(check=choice(FFT_NAMES, "FFT library"), choices=FFT_NAMES,
+                             type=str.lower,
+                             help="FFT library of the OpenCL backend: reikna or vkfft (pyvkfft, "
+                                  "an optional extra); default: vkfft where it is installed and "
+                                  "passes its self-check on the device, else reikna")
     wavelength_m: float | None = option(check=number(float, 0, strict=True, says=(
         "wavelength must be a positive number of metres, got {value}")), type=float,
                                         help="wavelength in metres", group="wavelength")
@@ -179,12 +188,13 @@ class Options:
     y_range: tuple[float, float] | None = option(
         check=value_range, type=float, nargs=2, metavar=("A", "B"),
         help="voxels from y = A to B metres (as --x-range)")
-    sampling: str | float = option("native", check=sampling_value,
+    sampling: str | float = option("auto", check=sampling_value,
                                    metavar="native|auto|SPACING",
-                                   help="propagation lattice: the capture's (native, default), "
-                                        "the coarsest the band and lens allow (auto), or a "
-                                        "spacing in metres; the field is resampled band-limited "
-                                        "and the voxels follow")
+                                   help="propagation lattice: the coarsest the band and lens "
+                                        "allow (auto, default; the capture's where the lens "
+                                        "rules say so), the capture's (native), or a spacing in "
+                                        "metres; the field is resampled band-limited and the "
+                                        "voxels follow")
     laser: int | None = option(check=number(int, 0), type=int, metavar="K",
                                help="reconstruct laser K (0-based) of a multi-laser capture alone "
                                     "(default: all lasers combined coherently, one propagation "
@@ -205,7 +215,8 @@ class Options:
         object.__setattr__(self, "resolved_lens", lens)
         for name in ("bits", "packed"):  # canonical: the lens's own value (pzp's 2 bits...)
             object.__setattr__(self, name, getattr(lens, name))
-        check_storage(self.storage, self.resolved_lens)
+        if self.storage != "auto":
+            check_storage(self.storage, self.resolved_lens)
         if self.wavelength_m is not None and self.wavelength_delta is not None:
             raise OptionError("give the wavelength in metres or in units of Δ, not both")
         if self.fft is not None and self.backend != "opencl":

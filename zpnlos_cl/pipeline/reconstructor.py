@@ -207,7 +207,8 @@ class Reconstructor:
             fft=setup.engine.fft, sampling=setup.sampling.mode, spacing=setup.geometry.spacing,
             field_shape=setup.geometry.wall_shape, confocal=bool(chosen.confocal),
             lasers=np.zeros((0, 3)) if points is None else points, laser=self.options.laser,
-            options=self.options)
+            options=self.options,
+            choices={name: c.as_dict() for name, c in (setup.choices or {}).items()})
 
 
 def is_device_error(error: Exception) -> bool:

@@ -57,6 +57,9 @@ class Reconstruction:
             confocal capture).
         laser: the laser chosen from a multi-laser capture (``laser=K``), else None.
         options: the :class:`~zpnlos_cl.pipeline.options.Options` it was made with.
+        choices: what the planner took where an option was left to it, and why:
+            ``{"storage" | "fft" | "sampling": {"value", "why"}}`` (``why`` is ``given`` for
+            an option given).
     """
 
     volume: np.ndarray
@@ -89,6 +92,7 @@ class Reconstruction:
     lasers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     laser: int | None = None
     options: object = None
+    choices: dict = field(default_factory=dict)
 
     @property
     def grid(self) -> VolumeGrid:
@@ -124,7 +128,9 @@ class Reconstruction:
                 f"{m['frequencies']} frequenc{'y' if m['frequencies'] == 1 else 'ies'}"
                 + (f" ({self.frequency_mode}, period {1.0 / self.frequency_step:.3g} m); "
                    if self.frequency_step else "; ")
-                + f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}")
+                + f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}"
+                + "".join(f"; {name} {c['value']} ({c['why']})" for name, c in
+                          self.choices.items() if c["why"] != "given"))
 
     def summary(self) -> dict:
         """Everything but the arrays, as plain JSON-ready values (:meth:`modelled` included)."""
@@ -150,4 +156,5 @@ class Reconstruction:
             "lasers": int(len(self.lasers)),
             "laser": None if self.laser is None else int(self.laser),
             "options": {} if self.options is None else self.options.changed(),
+            "choices": dict(self.choices),
         }

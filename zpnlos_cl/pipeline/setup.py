@@ -31,6 +31,7 @@ from ..physics.lenses import Lens
 from ..physics.sampling import Sampling, choose_sampling, lateral_extent
 from ..volume.depths import depth_planes
 from ..volume.grid import VolumeGrid, check_depths, volume_grid, voxel_lattice
+from .choices import Choice, choose_storage, sampling_choice
 from .options import Options
 
 DEPTH_SOURCES = ("given", "window", "signal", "z_auto")
@@ -54,6 +55,8 @@ class Setup:
             ``signal`` (the near end from the capture's first signal) or ``z_auto``.
         origin: the whole capture or geometry it was set up from (every laser): the captures
             it serves have this geometry.
+        choices: ``{"storage", "fft", "sampling"}`` -> :class:`~.choices.Choice`: what was
+            taken and why (``given`` where the option was given).
     """
 
     capture: object
@@ -67,6 +70,7 @@ class Setup:
     sampling: Sampling
     depth_source: str = "given"
     origin: object = None
+    choices: dict = None
 
     @property
     def laser(self) -> int | None:
@@ -118,10 +122,18 @@ def prepare(origin, options: Options, device=None, depths=None,
     for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z, lattice.spacing):
         warnings.warn(message, ZpnlosWarning, stacklevel=4)  # each distinct sentence once
     engine = open_backend(options.backend, device, options.fft)
-    geometry = plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, options.storage),
-                              shape, start, capture.shape)
-    return Setup(capture, options, lens, options.storage, freqs, grid, engine, geometry, lattice,
-                 depth_source, origin)
+
+    def geometry_for(storage):
+        return plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, storage), shape,
+                              start, capture.shape)
+
+    storage = choose_storage(options, lens, geometry_for("asm"), freqs.kernel_values, grid.z)
+    choices = {"storage": storage,
+               "fft": Choice(engine.fft, "given" if options.fft is not None else
+                             engine.fft_reason),
+               "sampling": sampling_choice(options, lattice, capture.shape)}
+    return Setup(capture, options, lens, storage.value, freqs, grid, engine,
+                 geometry_for(storage.value), lattice, depth_source, origin, choices)
 
 
 def build_options(lens, options: Options | None, kwargs: dict) -> Options:

@@ -39,7 +39,8 @@ def cmd_demo(args) -> int:
         lens = Lens(name, **options)
         update, close = progress_bar(len(depths), f"{lens.label}", args.quiet)
         try:
-            recon = reconstruct(capture, lens, storage="spatial", backend=args.backend,
+            recon = reconstruct(capture, lens, storage="spatial", sampling="native",
+                                backend=args.backend,
                                 device=args.device, depths=depths, progress=update)
         finally:
             close()

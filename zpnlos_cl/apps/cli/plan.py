@@ -39,7 +39,8 @@ def cmd_plan(args) -> int:
               "planes": len(chosen.grid.z), "frequencies": len(chosen.frequencies),
               "confocal": bool(getattr(chosen.capture, "confocal", False)),
               "lasers": len(getattr(chosen.capture, "captures", [None])),
-              "fft_shape": list(chosen.geometry.fft_shape), "rows": rows, "pick": pick}
+              "fft_shape": list(chosen.geometry.fft_shape), "rows": rows, "pick": pick,
+              "choices": {name: c.as_dict() for name, c in chosen.choices.items()}}
     if args.json:
         print_json(report)
         return 0 if pick else EXIT_USAGE
@@ -63,8 +64,10 @@ def cmd_plan(args) -> int:
     if pick is None:
         raise OptionError(f"no storage of {chosen.lens.label} fits; "
                           + next(r["reason"] for r in rows if r["lens"] == chosen.lens.label))
-    print(f"would pick: {pick['lens']} {pick['storage']}, batch {pick['batch']}, "
+    print(f"fastest that fits: {pick['lens']} {pick['storage']}, batch {pick['batch']}, "
           f"{pick['group']} frequencies at a time, {human_bytes(pick['device_bytes'])}")
+    print("the reconstruction takes: " + "; ".join(
+        f"{name} {c.value} ({c.why})" for name, c in chosen.choices.items()))
     return 0
 
 

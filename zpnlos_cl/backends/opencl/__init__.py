@@ -18,7 +18,7 @@ from ...capture.model import laser_points
 from ...physics.geometry import next_power_of_two, next_smooth
 from .. import Model
 from .fft import check_fft
-from .fft.vkfft import require_vkfft
+from .fft.vkfft import can_import_pyvkfft, require_vkfft, verdict
 from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
 from .propagator import OpenCLPropagator
@@ -30,12 +30,28 @@ def open_backend(device=None, fft: str | None = None) -> "OpenCLBackend":
     unless pyvkfft is installed and passes its self-check on the device)."""
     from .device import Device, get_device
 
-    fft = "reikna" if fft is None else str(fft).lower()
-    check_fft(fft)
     chosen = device if isinstance(device, Device) else get_device(device)
-    if fft == "vkfft":
-        require_vkfft(chosen)
-    return OpenCLBackend(chosen, fft)
+    if fft is None:
+        fft, reason = choose_fft(chosen)
+    else:
+        fft, reason = str(fft).lower(), "given"
+        check_fft(fft)
+        if fft == "vkfft":
+            require_vkfft(chosen)
+    backend = OpenCLBackend(chosen, fft)
+    backend.fft_reason = reason
+    return backend
+
+
+def choose_fft(device) -> tuple[str, str]:
+    """The fastest FFT library installed that passes its self-check on ``device``, and why:
+    VkFFT where pyvkfft is installed and passes (:func:`~.fft.vkfft.verdict`), else reikna."""
+    if not can_import_pyvkfft():
+        return "reikna", "VkFFT is not installed (the vkfft extra)"
+    failure = verdict(device)
+    if failure is None:
+        return "vkfft", "installed and passes its self-check on this device"
+    return "reikna", failure
 
 
 class OpenCLBackend:
@@ -49,6 +65,7 @@ class OpenCLBackend:
         self.device = device
         self.device_name = device.name
         self.fft = fft
+        self.fft_reason = "given"
         # a thread of its own, so that its FFT temporaries are this reconstruction's alone
         self.allocator = Allocator(ocl_api().Thread(device.queue))
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ....errors import DeviceError, OptionError
+from .. import disk_cache
 from ..device import BUILD_OPTIONS
 from .graph import (
     Computations,
@@ -41,6 +42,8 @@ INSTALL_HINT = ("pip install '.[vkfft]' (with VKFFT_BACKEND=opencl; it builds ag
                 "headers: apt-get install opencl-headers ocl-icd-opencl-dev)")
 
 _verdicts: dict = {}  # (platform, device) -> None (passed) or the sentence of the failure
+VERDICTS_NAME = "vkfft-self-check"  # the disk cache's records of the verdicts
+STORE_VERDICTS = True  # keep verdicts on disk between processes
 
 
 def can_import_pyvkfft() -> bool:
@@ -86,23 +89,52 @@ def self_check_error(queue) -> float:
     return float(worst)
 
 
-def require_vkfft(device) -> None:
-    """Raise (one line) unless pyvkfft is installed and VkFFT passes its self-check on
-    ``device``; the verdict is kept for the process."""
+def verdict(device) -> str | None:
+    """None when VkFFT passes its self-check on ``device``, else the sentence of its failure;
+    checked once per process and device, and kept on disk (:mod:`..disk_cache`, keyed by the
+    device, its driver and pyvkfft's version) so later processes need not check again. An
+    OptionError when pyvkfft does not import."""
     key = (device.choice.platform_index, device.choice.device_index)
     if key not in _verdicts:
-        try:  # pyvkfft's import error, if any, is raised (OptionError) by the first plan
-            error = self_check_error(device.queue)
-        except OptionError:
-            raise
-        except Exception as failure:  # a build or launch failure is a failed check too
-            _verdicts[key] = f"VkFFT does not run on {device.name} ({first_line(failure)})"
+        stored_key = f"{disk_cache.device_key(device)} | pyvkfft {pyvkfft_version()}"
+        stored = disk_cache.load(VERDICTS_NAME) if STORE_VERDICTS else {}
+        if stored_key in stored:
+            _verdicts[key] = stored[stored_key]
         else:
-            _verdicts[key] = None if error <= CHECK_TOLERANCE else (
-                f"VkFFT fails its self-check on {device.name} (error {error:.1e} of the largest "
-                f"value against NumPy, over {CHECK_TOLERANCE:.0e})")
-    if _verdicts[key] is not None:
-        raise DeviceError(f"{_verdicts[key]}; use fft 'reikna'")
+            _verdicts[key] = checked_verdict(device)
+            if STORE_VERDICTS:
+                disk_cache.store(VERDICTS_NAME, stored_key, _verdicts[key])
+    return _verdicts[key]
+
+
+def checked_verdict(device) -> str | None:
+    """Run the self-check on ``device``: None (passed) or the sentence of the failure."""
+    try:  # pyvkfft's import error, if any, is raised (OptionError) by the first plan
+        error = self_check_error(device.queue)
+    except OptionError:
+        raise
+    except Exception as failure:  # a build or launch failure is a failed check too
+        return f"VkFFT does not run on {device.name} ({first_line(failure)})"
+    return None if error <= CHECK_TOLERANCE else (
+        f"VkFFT fails its self-check on {device.name} (error {error:.1e} of the largest "
+        f"value against NumPy, over {CHECK_TOLERANCE:.0e})")
+
+
+def pyvkfft_version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("pyvkfft")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def require_vkfft(device) -> None:
+    """Raise (one line) unless pyvkfft is installed and VkFFT passes its self-check on
+    ``device`` (:func:`verdict`)."""
+    failure = verdict(device)
+    if failure is not None:
+        raise DeviceError(f"{failure}; use fft 'reikna'")
 
 
 def first_line(error: Exception) -> str:
