@@ -113,3 +113,28 @@ def test_the_command_line_check_fails_on_a_doctored_readme(pages):
             "sys.exit(check.report(check.check_docs(%r), 'docs'))" % (str(ROOT), str(pages)))
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 1 and "'15 s' has no source" in result.stderr
+
+
+def test_a_newer_run_refreshes_the_numbers_in_the_form_they_were_written(tmp_path):
+    """``bench.docs_refresh OLD=NEW``: every sourced number points to the new run and shows its
+    value with the old text's decimals and range form; a number that moved much is named."""
+    import json
+
+    from bench.docs_numbers import check_docs
+    from bench.docs_refresh import refresh
+
+    for name, total, ratio in (("old", 14.8181, 0.5), ("new", 12.24, 0.3)):
+        folder = tmp_path / "bench" / "results" / name
+        folder.mkdir(parents=True)
+        (folder / "results.json").write_text(json.dumps(
+            {"runs": [{"lens": "rsd", "total_s": total}, {"lens": "bzp", "total_s": ratio}]}))
+    page = ("RSD took [14.8 s](bench/results/old/results.json#runs/lens=rsd/total_s), the runs "
+            "[0.50–14.82 s](bench/results/old/results.json#runs/*/total_s).\n")
+    (tmp_path / "README.md").write_text(page)
+    assert check_docs(tmp_path) == []
+    notes = refresh({"old": "new"}, tmp_path)
+    text = (tmp_path / "README.md").read_text()
+    assert "[12.2 s](bench/results/new/results.json#runs/lens=rsd/total_s)" in text
+    assert "[0.30–12.24 s](bench/results/new/results.json#runs/*/total_s)" in text
+    assert check_docs(tmp_path) == []
+    assert any("0.50 -> 0.30" in note for note in notes)  # moved by 40 %: read the prose again
