@@ -68,39 +68,6 @@ def bin_blocks(n_bins: int, bytes_per_bin: int):
     return bin_ranges(n_bins, bytes_per_bin, BLOCK_BYTES)
 
 
-class HeldBins:
-    """H with bins k0 … k1 − 1 held in memory (read once from ``source``, a block at a time);
-    any other bin is read from ``source`` when asked for. Shapes and dtype as ``source``'s, as
-    float32."""
-
-    dtype = np.dtype(np.float32)
-    ndim = 3
-
-    def __init__(self, source, k0: int, k1: int):
-        self.source, self.k0, self.k1 = source, int(k0), int(k1)
-        self.shape = tuple(int(s) for s in source.shape)
-        ny, nx = self.shape[1:]
-        self.held = np.empty((self.k1 - self.k0, ny, nx), np.float32)
-        for b0, b1 in bin_blocks(self.k1 - self.k0, 4 * ny * nx):
-            self.held[b0:b1] = np.asarray(source[self.k0 + b0:self.k0 + b1], dtype=np.float32)
-
-    def __len__(self) -> int:
-        return self.shape[0]
-
-    def __getitem__(self, key):
-        first, rest = (key[0], key[1:]) if isinstance(key, tuple) else (key, ())
-        if isinstance(first, slice) and first.step in (None, 1):
-            a, b, _ = first.indices(self.shape[0])
-            if self.k0 <= a and max(a, b) <= self.k1:
-                block = self.held[a - self.k0:max(a, b) - self.k0]
-                return block[rest] if rest else block
-        return np.asarray(self.source[key], dtype=np.float32)
-
-    def __array__(self, dtype=None, copy=None):
-        whole = np.asarray(self.source[0:self.shape[0]], dtype=np.float32)
-        return whole if dtype is None else whole.astype(dtype)
-
-
 def hold_bins(capture, span: tuple[int, int] | None, limit: int):
     """``capture`` with the bins ``span`` = (k0, k1) of its H (None: every bin) held in memory,
     when H lives in a file (not a NumPy array) and those bins of every laser fit ``limit``
@@ -114,5 +81,23 @@ def hold_bins(capture, span: tuple[int, int] | None, limit: int):
     ny, nx = parts[0].shape
     if (k1 - k0) * ny * nx * 4 * len(parts) > limit:
         return capture
-    held = tuple(dataclasses.replace(part, H=HeldBins(part.H, k0, k1)) for part in parts)
+    held = tuple(dataclasses.replace(part, H=held_view(part.H, k0, k1)) for part in parts)
     return MultiLaserCapture(held) if isinstance(capture, MultiLaserCapture) else held[0]
+
+
+def held_view(source, k0: int, k1: int) -> LazyH:
+    """``source`` (an H) as a :class:`LazyH` whose bins k0 … k1 − 1 are read now, once, and
+    kept in memory; any other bin is read from ``source`` when asked for. The file handle, if
+    any, stays ``source``'s."""
+    ny, nx = (int(n) for n in source.shape[1:])
+    kept = np.empty((k1 - k0, ny, nx), np.float32)
+    for b0, b1 in bin_blocks(k1 - k0, 4 * ny * nx):
+        kept[b0:b1] = np.asarray(source[k0 + b0:k0 + b1], dtype=np.float32)
+
+    def read(a: int, b: int) -> np.ndarray:
+        if k0 <= a and b <= k1:
+            return kept[a - k0:b - k0]
+        return np.asarray(source[a:b], dtype=np.float32)
+
+    return LazyH(source.shape, read, source=getattr(source, "source", ""),
+                 file=getattr(source, "file", None))
