@@ -207,8 +207,9 @@ class Reconstructor:
             fft=setup.engine.fft, sampling=setup.sampling.mode, spacing=setup.geometry.spacing,
             field_shape=setup.geometry.wall_shape, confocal=bool(chosen.confocal),
             lasers=np.zeros((0, 3)) if points is None else points, laser=self.options.laser,
-            options=self.options, pulse_sum=self.plan.model.pulse_sum,
-            inverse_ffts=report.inverse_ffts)
+            options=self.options,
+            choices={name: c.as_dict() for name, c in (setup.choices or {}).items()},
+            pulse_sum=self.plan.model.pulse_sum, inverse_ffts=report.inverse_ffts)
 
 
 def is_device_error(error: Exception) -> bool:

@@ -57,6 +57,9 @@ class Reconstruction:
             confocal capture).
         laser: the laser chosen from a multi-laser capture (``laser=K``), else None.
         options: the :class:`~zpnlos_cl.pipeline.options.Options` it was made with.
+        choices: what the planner took where an option was left to it, and why:
+            ``{"storage" | "fft" | "sampling": {"value", "why"}}`` (``why`` is ``given`` for
+            an option given).
         pulse_sum: where the frequencies were summed: ``per-frequency`` (after one inverse FFT
             each) or ``spectral`` (a confocal pulse: before one inverse FFT per plane).
         inverse_ffts: inverse FFT frames the propagation transformed (its planes', not a
@@ -93,6 +96,7 @@ class Reconstruction:
     lasers: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     laser: int | None = None
     options: object = None
+    choices: dict = field(default_factory=dict)
     pulse_sum: str = "per-frequency"
     inverse_ffts: int = 0
 
@@ -134,7 +138,9 @@ class Reconstruction:
                 + f"FFT frame {m['fft_shape'][1]}x{m['fft_shape'][0]}"
                 + (f"; {self.pulse_sum} pulse sum, {m['inverse_ffts_per_plane']:.3g} inverse "
                    f"FFT{'' if m['inverse_ffts_per_plane'] == 1 else 's'} per plane"
-                   if self.cycles else ""))
+                   if self.cycles else "")
+                + "".join(f"; {name} {c['value']} ({c['why']})" for name, c in
+                          self.choices.items() if c["why"] != "given"))
 
     def summary(self) -> dict:
         """Everything but the arrays, as plain JSON-ready values (:meth:`modelled` included)."""
@@ -160,4 +166,5 @@ class Reconstruction:
             "lasers": int(len(self.lasers)),
             "laser": None if self.laser is None else int(self.laser),
             "options": {} if self.options is None else self.options.changed(),
+            "choices": dict(self.choices),
         }
