@@ -75,8 +75,8 @@ def test_tuning_off_keeps_vkffts_defaults(device, tmp_path, monkeypatch):
 
 def test_reconstructions_with_measured_parameters_equal_numpy(point_32, device, tuning_cache):
     tuned = reconstruct(point_32, "rsd", storage="asm", fft="vkfft", device=device,
-                        depths=[0.45, 0.5, 0.55])
+                        depths=[0.45, 0.5, 0.55], sampling="native")
     assert list(tuning_cache.glob("vkfft-*.json"))
     reference = reconstruct(point_32, "rsd", storage="asm", backend="numpy",
-                            depths=[0.45, 0.5, 0.55]).volume
+                            depths=[0.45, 0.5, 0.55], sampling="native").volume
     assert np.abs(tuned.volume - reference).max() <= 1e-4 * reference.max()

@@ -26,6 +26,9 @@ from test_cli import assert_user_error, zpnlos
 
 SUM_TOLERANCE = 1e-5  # of the volume maximum: two orders of float32 summation
 NUMPY_TOLERANCE = 1e-4  # OpenCL (float32) against NumPy (float64), of the volume maximum
+# the model these compare, pinned: the capture's lattice (asm follows its FFT frame, and the
+# libraries' frames differ on the coarser lattices auto picks)
+NATIVE = dict(sampling="native")
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +51,7 @@ def test_auto_sums_a_confocal_pulse_on_the_spectra_and_a_laser_points_per_freque
 
 @pytest.mark.parametrize("backend", ["opencl", "numpy"])
 def test_a_confocal_pulse_needs_one_inverse_fft_per_plane(confocal_16, device, backend):
-    options = dict(storage="asm", cycles=4, backend=backend,
+    options = dict(storage="asm", cycles=4, backend=backend, **NATIVE,
                    device=device if backend == "opencl" else None)
     summed = reconstruct(confocal_16, "rsd", **options)
     reference = reconstruct(confocal_16, "rsd", pulse_sum="per-frequency", **options)
@@ -68,11 +71,11 @@ def test_a_confocal_pulse_needs_one_inverse_fft_per_plane(confocal_16, device, b
                                            ("bzp", "fly"), ("pzp", "spatial"),
                                            ("szp", "spectral")])
 def test_spectral_sum_equals_the_per_frequency_sum(confocal_16, device, lens, storage, fft):
-    options = dict(storage=storage, cycles=4, device=device, fft=fft)
+    options = dict(storage=storage, cycles=4, device=device, fft=fft, **NATIVE)
     summed = reconstruct(confocal_16, lens, **options)
     reference = reconstruct(confocal_16, lens, pulse_sum="per-frequency", **options)
     numpy = reconstruct(confocal_16, lens, storage=storage, cycles=4, backend="numpy",
-                        pulse_sum="per-frequency").volume
+                        pulse_sum="per-frequency", **NATIVE).volume
     assert summed.pulse_sum == "spectral"
     assert max_error(summed.volume, reference.volume) <= SUM_TOLERANCE
     assert max_error(summed.volume, numpy) <= NUMPY_TOLERANCE
@@ -80,9 +83,10 @@ def test_spectral_sum_equals_the_per_frequency_sum(confocal_16, device, lens, st
 
 @pytest.mark.parametrize("storage", ["asm", "fly", "spectral"])
 def test_numpy_spectral_sum_equals_its_per_frequency_sum(confocal_16, storage):
-    summed = reconstruct(confocal_16, "rsd", storage=storage, cycles=4, backend="numpy")
+    summed = reconstruct(confocal_16, "rsd", storage=storage, cycles=4, backend="numpy",
+                         **NATIVE)
     reference = reconstruct(confocal_16, "rsd", storage=storage, cycles=4, backend="numpy",
-                            pulse_sum="per-frequency")
+                            pulse_sum="per-frequency", **NATIVE)
     assert summed.pulse_sum == "spectral"
     assert max_error(summed.volume, reference.volume) <= 1e-6  # float64, stored as float32
 
@@ -95,8 +99,8 @@ def test_spectral_sum_over_groups_of_field_spectra_equals_the_whole_sum(confocal
     from zpnlos_cl import setup
     from zpnlos_cl.backends.opencl.memory import plans
 
-    whole = reconstruct(confocal_16, "rsd", storage=storage, cycles=4, device=device)
-    chosen = setup(confocal_16, "rsd", storage=storage, cycles=4, device=device)
+    whole = reconstruct(confocal_16, "rsd", storage=storage, cycles=4, device=device, **NATIVE)
+    chosen = setup(confocal_16, "rsd", storage=storage, cycles=4, device=device, **NATIVE)
     plan = chosen.plan()
     nf = len(chosen.frequencies)
     candidates = plans(chosen.lens, storage, chosen.geometry, chosen.frequencies, chosen.grid,
@@ -166,9 +170,11 @@ def test_stepped_asm_transfer_function_equals_its_direct_evaluation(device):
     depths = np.linspace(0.3, 0.9, 3 * ANCHOR_PLANES + 5)
     nudged = depths + 1e-5 * (depths[1] - depths[0]) * (np.arange(len(depths)) % 2)
     assert even_step(depths) is not None and even_step(nudged) is None
-    stepped = reconstruct(capture, "rsd", storage="asm", depths=depths, device=device)
-    direct = reconstruct(capture, "rsd", storage="asm", depths=nudged, device=device)
-    numpy = reconstruct(capture, "rsd", storage="asm", depths=depths, backend="numpy").volume
+    pinned = dict(storage="asm", fft="reikna", **NATIVE)
+    stepped = reconstruct(capture, "rsd", depths=depths, device=device, **pinned)
+    direct = reconstruct(capture, "rsd", depths=nudged, device=device, **pinned)
+    numpy = reconstruct(capture, "rsd", storage="asm", depths=depths, backend="numpy",
+                        **NATIVE).volume
     assert stepped.batch >= 2 * ANCHOR_PLANES
     assert max_error(stepped.volume, direct.volume) <= SUM_TOLERANCE
     assert max_error(stepped.volume, numpy) <= NUMPY_TOLERANCE

@@ -11,10 +11,11 @@ in one JSON file per device (its platform, name and driver, and the pyvkfft and 
 in :func:`cache_folder`. Every later plan of that frame shape, in any process, uses the stored
 parameters without measuring again.
 
-Where the file goes: ``$ZPNLOS_CACHE_DIR/fft-tuning/`` when that is set; else beside PoCL's
-compiled kernels, ``<parent of $POCL_CACHE_DIR>/fft-tuning/`` when ``POCL_CACHE_DIR`` is set (a
-checkout's ``build/`` folder in the tests, the benchmark and CI); else the user's cache,
-``$XDG_CACHE_HOME/zpnlos-cl/fft-tuning/`` (default ``~/.cache``). ``ZPNLOS_VKFFT_TUNING=off``
+Where the file goes: ``$ZPNLOS_CACHE_DIR/fft-tuning/`` when that is set (the backend's records
+folder, :mod:`..disk_cache`); else beside PoCL's compiled kernels,
+``<parent of $POCL_CACHE_DIR>/fft-tuning/`` when ``POCL_CACHE_DIR`` is set (a checkout's
+``build/`` folder in the tests, the benchmark and CI); else the records folder in the user's
+cache, ``$XDG_CACHE_HOME/zpnlos-cl/fft-tuning/`` (default ``~/.cache``). ``ZPNLOS_VKFFT_TUNING=off``
 turns measuring off (VkFFT's defaults, stored results ignored); deleting the file measures again.
 """
 
@@ -46,12 +47,11 @@ def tuning_enabled() -> bool:
 
 def cache_folder() -> Path:
     """Where the tuning files go (module notes)."""
-    if os.environ.get("ZPNLOS_CACHE_DIR"):
-        return Path(os.environ["ZPNLOS_CACHE_DIR"]) / "fft-tuning"
-    if os.environ.get("POCL_CACHE_DIR"):
+    from .. import disk_cache
+
+    if os.environ.get("POCL_CACHE_DIR") and not os.environ.get("ZPNLOS_CACHE_DIR"):
         return Path(os.environ["POCL_CACHE_DIR"]).resolve().parent / "fft-tuning"
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "zpnlos-cl" / "fft-tuning"
+    return disk_cache.cache_dir() / "fft-tuning"
 
 
 def device_identity(device) -> dict:
