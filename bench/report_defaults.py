@@ -189,13 +189,14 @@ def chart_defaults(results: dict, out: Path) -> None:
                              for r in single["runs"]])
     panels[2].set_xlabel("end-to-end seconds")
     panels[2].set_title(f"single frequency, {single['planes']} planes")
-    for panel, goal in zip(panels, (PULSE_RMSE_GOAL, None, SINGLE_RMSE_GOAL)):
+    against = ("the exact model", "the exact model", "--sampling native")
+    for panel, goal, reference in zip(panels, (PULSE_RMSE_GOAL, None, SINGLE_RMSE_GOAL), against):
         panel.set_xscale("log")
         panel.set_yscale("symlog", linthresh=1e-4)
         panel.set_ylim(-1e-5, 2 * max(panel.top, goal or 0, 1e-3))
         if goal is not None:
             panel.axhline(goal, color="grey", ls=":", label=f"goal: RMSE ≤ {goal:g}")
-        panel.set_ylabel("focus-plane RMSE against the exact model")
+        panel.set_ylabel(f"focus-plane RMSE against {reference}")
         panel.grid(alpha=0.3)
         panel.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1)
     figure.tight_layout()
