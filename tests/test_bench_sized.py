@@ -30,3 +30,11 @@ def test_a_volume_against_itself_has_no_error_and_a_changed_one_has_some():
     changed.volume = ref.volume.copy()
     changed.volume[1, 2, 4] *= 3
     assert plane_rmse(changed, ref, 1.0) > 0.01
+
+
+def test_the_experiment_sees_that_reconstruct_takes_sized_frequencies():
+    """reconstruct() takes its options as keywords: the experiment must still find
+    ``frequencies`` among them, or its "window bins" default row silently runs sized ones."""
+    from bench.experiments.sized import has_sized_frequencies
+
+    assert has_sized_frequencies()

@@ -31,7 +31,7 @@ from zpnlos_cl import render
 
 from ..common import log
 from . import confocal
-from .modes import TUNED_FLAGS, focus_plane, mode_record, run_modes, timed, vkfft_tuning
+from .modes import focus_plane, mode_record, run_modes, timed, vkfft_tuning
 from .sized import BIN_WIDTH, BINS, FOCUS_Z, PULSE_CYCLES, PULSE_Z, has_vkfft, volume_rmse
 
 SINGLE_Z = (0.6, 1.4)

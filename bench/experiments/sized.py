@@ -21,7 +21,6 @@ x and y) to them where they are not shared (the native lattice is the finer one)
 
 from __future__ import annotations
 
-import inspect
 import json
 import os
 import subprocess
@@ -62,8 +61,11 @@ def has_vkfft() -> bool:
 
 
 def has_sized_frequencies() -> bool:
-    """Whether reconstruct() takes ``frequencies="volume"|"window"`` (frequencies sized to the volume)."""
-    return "frequencies" in inspect.signature(reconstruct).parameters
+    """Whether reconstruct() takes ``frequencies="volume"|"window"`` (frequencies sized to the
+    volume): an option of :class:`zpnlos_cl.Options` (reconstruct() takes them as keywords)."""
+    from zpnlos_cl.pipeline.options import OPTION_NAMES
+
+    return "frequencies" in OPTION_NAMES
 
 
 def quiet(capture, lens, **options):
