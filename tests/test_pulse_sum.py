@@ -126,6 +126,11 @@ def test_a_laser_points_pulse_keeps_one_inverse_fft_per_frequency(point_32, devi
 
 
 def test_pulse_sum_is_refused_for_a_single_frequency_and_unknown_values(confocal_16):
+    from zpnlos_cl import Options
+
+    with pytest.raises(OptionError, match="virtual pulse only"):  # with the options, no work
+        Options.build("rsd", pulse_sum="per-frequency")
+    Options.build("rsd", pulse_sum="per-frequency", cycles=4)
     with pytest.raises(OptionError, match="virtual pulse only"):
         reconstruct(confocal_16, "rsd", pulse_sum="per-frequency")
     with pytest.raises(OptionError, match="unknown pulse sum"):
