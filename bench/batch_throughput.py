@@ -16,6 +16,11 @@ folder, each worker (and the loop) limited to one PoCL CPU thread (``POCL_MAX_PT
   check, scheduling, summary), and the whole command cold (``cold``: starting the cluster and the
   workers' first capture included).
 
+* ``one-shot``: :func:`zpnlos_cl.reconstruct` of three of the captures in a fresh process (the
+  first call what a user's single call pays; the later ones set up afresh but reuse the
+  process's compiled kernels), against which the batch's task after the first is measured (the
+  loop's seconds per capture: the worker's kept Reconstructor at work).
+
 Reported: captures per minute of each, the speed-up of 2 workers over 1, and the cluster's
 overhead per task: (warm 1-worker batch − loop) / captures, also as a share of the loop's time,
 and (warm 1-worker batch − the sum of its tasks' own seconds) / captures, which the machine's
@@ -25,6 +30,7 @@ other load disturbs less. Medians over ``--repeats``; other load goes straight i
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import statistics
@@ -38,8 +44,8 @@ _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
-import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
-from bench import provenance  # noqa: E402
+import bench  # noqa: F401  (POCL_CACHE_DIR before pyopencl)
+from bench import provenance
 
 ONE_THREAD = {"POCL_MAX_PTHREAD_COUNT": "1", "POCL_CPU_MAX_CU_NUM": "1"}
 
@@ -56,8 +62,8 @@ def make_captures(folder: Path, count: int, wall: int) -> list[Path]:
 
 def warm(capture: str, scratch: str) -> str:
     """One reconstruction in this process (device opened, kernels compiled), output discarded."""
-    from zpnlos_cl.pipeline.options import Options
     from zpnlos_cl.apps.batch.task import reconstruct_file
+    from zpnlos_cl.pipeline.options import Options
 
     options = Options()
     out = Path(scratch) / f"warm-{os.getpid()}.recon.h5"
@@ -69,8 +75,8 @@ def warm(capture: str, scratch: str) -> str:
 def loop(captures: list[str], out: str, warmup: str) -> float:
     """Seconds of a plain loop of the batch's task over ``captures`` (after a warm-up)."""
     from zpnlos_cl.apps.batch.inputs import output_name
-    from zpnlos_cl.pipeline.options import Options
     from zpnlos_cl.apps.batch.task import reconstruct_file
+    from zpnlos_cl.pipeline.options import Options
 
     warm(warmup, out)
     options = Options()
@@ -85,9 +91,30 @@ def loop(captures: list[str], out: str, warmup: str) -> float:
 
 def loop_in_subprocess(captures, out: Path, warmup: Path) -> float:
     """:func:`loop` in a fresh process limited to one PoCL thread."""
+    return in_subprocess("loop", [str(c) for c in captures], str(out), str(warmup))
+
+
+def one_shot(captures: list[str]) -> list[float]:
+    """Seconds of :func:`zpnlos_cl.reconstruct` called once per capture, in a fresh process.
+
+    The first call pays what a user's single call pays (device opened, kernels compiled); the
+    later ones reuse the process's compile cache but set up afresh (depth scan, plan, backend).
+    """
+    from zpnlos_cl import read_capture, reconstruct
+
+    seconds = []
+    for capture in captures:
+        data = read_capture(capture)
+        start = time.perf_counter()
+        reconstruct(data)
+        seconds.append(time.perf_counter() - start)
+    return seconds
+
+
+def in_subprocess(function: str, *args) -> object:
+    """``function(*args)`` of this module in a fresh process limited to one PoCL thread."""
     code = ("import json, sys; sys.path.insert(0, %r); from bench import batch_throughput as b; "
-            "print(json.dumps(b.loop(%r, %r, %r)))" % (
-                str(_HERE.parent), [str(c) for c in captures], str(out), str(warmup)))
+            "print(json.dumps(b.%s(*%r)))" % (str(_HERE.parent), function, args))
     import dask
     import distributed  # noqa: F401  (its configuration defaults)
 
@@ -95,7 +122,7 @@ def loop_in_subprocess(captures, out: Path, warmup: Path) -> float:
     nanny = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()}
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             env=dict(os.environ, **nanny, **ONE_THREAD), check=True)
-    return float(result.stdout.strip().splitlines()[-1])
+    return json.loads(result.stdout.strip().splitlines()[-1])
 
 
 def fresh(folder: Path) -> Path:
@@ -156,12 +183,20 @@ def main(argv=None) -> int:
         warmup = make_captures(work / "warmup", 1, args.wall)[0]
         loops = [loop_in_subprocess(captures, fresh(work / "out-loop"), warmup)
                  for _ in range(args.repeats)]
+        shots = [in_subprocess("one_shot", [str(c) for c in captures[:3]])
+                 for _ in range(args.repeats)]
         runs = {k: cluster_runs(captures, work, warmup, k, args.repeats) for k in (1, 2)}
     n = args.captures
     loop_s = statistics.median(loops)
     result = {"captures": n, "wall": args.wall, "repeats": args.repeats,
               "cpu_count": os.cpu_count(), "load_average": os.getloadavg(),
               "loop_s": loops, "loop_per_minute": per_minute(n, loop_s)}
+    first_shot = statistics.median(s[0] for s in shots)
+    later_shot = statistics.median(statistics.median(s[1:]) for s in shots)
+    result.update(one_shot_s=shots, one_shot_first_s=first_shot, one_shot_later_s=later_shot,
+                  task_after_first_s=loop_s / n,
+                  task_over_one_shot=loop_s / n / first_shot,
+                  task_over_one_shot_warm_process=loop_s / n / later_shot)
     for k, run in runs.items():
         result[f"workers_{k}"] = dict(run, warm_per_minute=per_minute(
             n, statistics.median(run["warm_s"])), cold_per_minute=per_minute(
@@ -180,6 +215,10 @@ def main(argv=None) -> int:
           f"load average {os.getloadavg()[0]:.2f}; medians of {args.repeats}")
     print(f"  plain loop         {result['loop_per_minute']:7.1f} captures/min "
           f"({loop_s / n:.3f} s each)")
+    print(f"  one-shot reconstruct() {first_shot:.3f} s in a fresh process, {later_shot:.3f} s "
+          f"once the process has compiled; a batch task after the first {loop_s / n:.3f} s = "
+          f"{result['task_over_one_shot']:.2f}x the one-shot "
+          f"({result['task_over_one_shot_warm_process']:.2f}x the warm-process one)")
     for k in (1, 2):
         r = result[f"workers_{k}"]
         print(f"  {k} worker(s) warm   {r['warm_per_minute']:7.1f} captures/min, cold "

@@ -62,11 +62,27 @@ def chart(results: dict, out: Path) -> str:
     return name
 
 
+def bins_text(bins) -> str:
+    """``512 bins (1024 at 256²)``; ``bins`` a count or counts by wall size."""
+    if not isinstance(bins, dict):
+        return f"{bins} bins"
+    counts = {size: count for size, count in bins.items()}
+    common = min(counts.values())
+    others = ", ".join(f"{count} at {size}²" for size, count in counts.items() if count != common)
+    return f"{common} bins" + (f" ({others})" if others else "")
+
+
+def number(value, form: str) -> str:
+    """``value`` in ``form``, or – where the run has none."""
+    return "–" if value is None else format(value, form)
+
+
 def markdown(results: dict) -> str:
     meta = results["meta"]
     lines = ["# Set up once, reconstruct many\n",
              f"{meta['device']}; 2 m wall, {meta['planes']} planes over "
-             f"{meta['depths_m'][0]}–{meta['depths_m'][1]} m, λ = 4Δ, {meta['bins']} bins; the "
+             f"{meta['depths_m'][0]}–{meta['depths_m'][1]} m, λ = 4Δ, "
+             f"{meta.get('sampling', 'native')} sampling, bins of Δ/2, {bins_text(meta['bins'])}; the "
              f"first capture of a fresh Reconstructor with nothing compiled, then "
              f"{meta['captures']} captures of the same geometry (a point that moves) as a stream.\n",
              provenance.line(results.get("provenance")) + "\n",
@@ -84,12 +100,12 @@ def markdown(results: dict) -> str:
         for r in (r for r in results["runs"] if r["size"] == size):
             after = r["overtakes_fly_after"]
             lines.append(
-                f"| {r['lens']} | {r['storage']} | {baselines[(size, r['lens'])]:.3f} | "
+                f"| {r['lens']} | {r['storage']} | {number(baselines.get((size, r['lens'])), '.3f')} | "
                 f"{r['first_s']:.3f} ({r['compile_s']:.2f}, {r['generation_s']:.2f}) | "
                 f"{r['per_capture_s']:.4f} | {r['frames_per_s']:.1f} | "
                 f"{r['bank_bytes'] / 2**20:.1f} MiB | "
                 f"{'–' if r['storage'] == 'fly' else 'never' if after is None else after} | "
-                f"{r['equal']:.1e} |")
+                f"{number(r['equal'], '.1e')} |")
     return "\n".join(lines) + "\n"
 
 

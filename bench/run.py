@@ -145,6 +145,9 @@ def parse(argv):
     parser.add_argument("--only-budget", action="store_true",
                         help="run only the memory-budget experiment and add it to the "
                              "results.json already in --out (then redo the summary)")
+    parser.add_argument("--only-timing", action="store_true",
+                        help="run only the lens × storage × backend timing runs and put them "
+                             "in the results.json already in --out (then redo the summary)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run the failure sweeps' points as tasks of this running Dask "
                              "scheduler (its workers import this checkout's bench package and "
@@ -201,12 +204,14 @@ def main(argv=None) -> int:
             return 2
         run_trimmings_experiment(cfg, args, argv, out)
         return check.report(check.check_results(out), "check") if args.check else 0
-    if args.summary_only or args.only_budget:
+    if args.summary_only or args.only_budget or args.only_timing:
         results = json.loads((out / "results.json").read_text())
-        if args.only_budget:
-            began = provenance.begin(device=results.get("meta", {}).get("device"))
-            results["budget"] = run_budget_experiment(cfg, args)
-            results["budget"]["provenance"] = provenance.finish(began)
+        for wanted, name, experiment in ((args.only_budget, "budget", run_budget_experiment),
+                                         (args.only_timing, "timing", run_timing_experiment)):
+            if wanted:
+                began = provenance.begin(device=results.get("meta", {}).get("device"))
+                results[name] = experiment(cfg, args)
+                results[name]["provenance"] = provenance.finish(began)
         write_outputs(results, None, out)
         return (check.report(check.check_results(out) + check.check_docs(), "check")
                 if args.check else 0)
@@ -377,6 +382,17 @@ def run_budget_experiment(cfg, args) -> dict:
 
     device = get_device(args.device)
     return budget.run_budget(cfg, device, render("R", wall_points=cfg.wall, device=device))
+
+
+def run_timing_experiment(cfg, args) -> dict:
+    """The lens × storage × backend timing runs alone, on a fresh render of scene R."""
+    from zpnlos_cl import render
+    from zpnlos_cl.backends.opencl.device import get_device
+
+    from bench.experiments import timing
+
+    device = get_device(args.device)
+    return timing.run_timing(cfg, device, render("R", wall_points=cfg.wall, device=device))
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ import copy
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -12,6 +13,7 @@ if str(ROOT) not in sys.path:  # the bench package lives in the checkout, beside
     sys.path.insert(0, str(ROOT))
 
 from bench.check_setup_once import check_setup_once  # noqa: E402
+from bench.experiments import setup_once  # noqa: E402
 from bench.experiments.setup_once import crossover, run_setup_once  # noqa: E402
 
 
@@ -57,3 +59,20 @@ def test_the_check_fails_on_a_wrong_result(small_run, break_it, words):
     broken = copy.deepcopy(small_run)
     break_it(broken)
     assert any(words in p for p in check_setup_once(broken))
+
+
+@pytest.mark.parametrize("size", setup_once.SIZES)
+def test_every_capture_of_the_experiment_fits_its_bins(size):
+    """The farthest reflector's longest path (laser at the centre, to the wall's far corner) lies
+    inside the window of bins of Δ/2 (a cut response was once compared as two empty volumes)."""
+    far = np.array([0.4, -0.3, 1.3])  # the last capture's point
+    corner = np.array([-1.0, 1.0, 0.0]) * setup_once.WALL_SIZE_M / 2
+    longest = np.linalg.norm(far) + np.linalg.norm(far - corner)
+    window = setup_once.bins_of(size) * setup_once.WALL_SIZE_M / size / 2
+    assert window > 1.05 * longest
+
+
+def test_a_cut_response_is_refused(monkeypatch):
+    monkeypatch.setattr(setup_once, "bins_of", lambda size: 64)
+    with pytest.raises(RuntimeError, match="does not fit"):
+        setup_once.captures_of(32, 2)

@@ -2,7 +2,9 @@
 
 For each wall size (64², 128², paper size 256²; 2 m wall, 64 planes over 0.5–1.5 m, λ = 4Δ,
 single frequency) and each lens × storage, a sequence of captures of one geometry (a point
-reflector that moves from capture to capture, so every capture is another scene; 512 bins):
+reflector that moves from capture to capture, so every capture is another scene; bins of Δ/2 and
+enough of them, 512 or 4 per wall point, to hold every path — 3.7 m at most — whole; the paper's
+model: the field on the wall's own lattice, ``sampling="native"``; the FFT library the planner's):
 
 * ``first_s``: the first capture of a fresh :class:`~zpnlos_cl.Reconstructor` with nothing
   compiled in the process (the compile cache cleared): set-up (compiling, the bank) and the
@@ -37,8 +39,9 @@ SIZES = (64, 128, 256)
 QUICK_SIZES = (32, 64)
 PLANES, QUICK_PLANES = 64, 16
 CAPTURES, QUICK_CAPTURES = 8, 3  # captures after the first
-BINS = 512
+BINS = 512  # at least; 4 per wall point where that is more (bins_of)
 DEPTHS = (0.5, 1.5)
+SAMPLING = "native"  # the paper's lattice (auto would coarsen RSD's and sZP's at λ = 4Δ)
 LENSES = ({"lens": "rsd"}, {"lens": "trimmed"}, {"lens": "bzp"}, {"lens": "szp"},
           {"lens": "pzp", "bits": 2})
 
@@ -47,11 +50,24 @@ def label(lens: dict) -> str:
     return lens["lens"] + (f"{lens['bits']}" if "bits" in lens else "")
 
 
+def bins_of(size: int) -> int:
+    """Bins of a ``size``² capture: the bin is Δ/2, so a fixed count holds ever less path."""
+    return max(BINS, 4 * size)
+
+
 def captures_of(size: int, count: int) -> list:
-    """``count`` captures of one geometry (``size``² wall, BINS bins): a point that moves."""
-    return [point_capture([(-0.4 + 0.8 * k / max(1, count - 1), 0.3 - 0.6 * k / max(1, count - 1),
-                            0.7 + 0.6 * k / max(1, count - 1))], wall_size=WALL_SIZE_M,
-                          wall_points=size, n_bins=BINS) for k in range(count)]
+    """``count`` captures of one geometry (``size``² wall, :func:`bins_of` bins): a point that
+    moves. Each holds its whole response (refused otherwise: a cut one would be compared empty)."""
+    captures = [point_capture([(-0.4 + 0.8 * k / max(1, count - 1),
+                                0.3 - 0.6 * k / max(1, count - 1),
+                                0.7 + 0.6 * k / max(1, count - 1))], wall_size=WALL_SIZE_M,
+                              wall_points=size, n_bins=bins_of(size)) for k in range(count)]
+    for k, capture in enumerate(captures):
+        H = np.asarray(capture.H)
+        if not H.any() or H[-1].any():
+            raise RuntimeError(f"capture {k} of {size}²: its response does not fit "
+                               f"{bins_of(size)} bins")
+    return captures
 
 
 def quiet(call, *args, **kwargs):
@@ -62,7 +78,8 @@ def quiet(call, *args, **kwargs):
 
 def one_run(device, captures, lens: dict, storage: str, planes: int) -> dict:
     """One lens × storage on a sequence of captures (module notes)."""
-    options = dict(lens, storage=storage, z_min=DEPTHS[0], z_max=DEPTHS[1], planes=planes)
+    options = dict(lens, storage=storage, z_min=DEPTHS[0], z_max=DEPTHS[1], planes=planes,
+                   sampling=SAMPLING)
     cache_of(device).clear()
     start = time.perf_counter()
     rec = quiet(Reconstructor, captures[0].geometry, device=device, **options)
@@ -77,6 +94,8 @@ def one_run(device, captures, lens: dict, storage: str, planes: int) -> dict:
             last = recon.volume
     stream_s = time.perf_counter() - start
     alone = quiet(reconstruct, captures[-1], device=device, **options).volume
+    if not np.max(np.abs(alone)) > 0:
+        raise RuntimeError(f"{label(lens)} {storage}: the one-shot volume is empty")
     return {"lens": label(lens), "storage": storage, "first_s": first_s,
             "setup_s": sum(rec.setup_timings.values()), "compile_s": rec.setup_timings["compile"],
             "generation_s": rec.setup_timings["generation"],
@@ -91,7 +110,7 @@ def one_shot(device, capture, lens: dict, planes: int) -> float:
     cache_of(device).clear()
     start = time.perf_counter()
     quiet(reconstruct, capture, device=device, storage="fly", z_min=DEPTHS[0], z_max=DEPTHS[1],
-          planes=planes, **lens)
+          planes=planes, sampling=SAMPLING, **lens)
     return time.perf_counter() - start
 
 
@@ -114,6 +133,9 @@ def run_setup_once(device, quick: bool = False, sizes=None, lenses=LENSES) -> di
     runs, baselines = [], []
     for size in sizes:
         captures = captures_of(size, count)
+        for lens in lenses:  # PoCL's own disk cache warmed: what a new process pays once run
+            quiet(reconstruct, captures[0], device=device, storage="fly", z_min=DEPTHS[0],
+                  z_max=DEPTHS[1], planes=planes, sampling=SAMPLING, **lens)
         for lens in lenses:
             baselines.append({"size": size, "lens": label(lens),
                               "one_shot_s": one_shot(device, captures[0], lens, planes)})
@@ -127,8 +149,10 @@ def run_setup_once(device, quick: bool = False, sizes=None, lenses=LENSES) -> di
                    (run["size"], run["lens"], "fly"))
         run["overtakes_fly_after"] = None if run["storage"] == "fly" else crossover(
             run["first_s"], run["per_capture_s"], fly["first_s"], fly["per_capture_s"])
-    return {"meta": {"planes": planes, "captures": count - 1, "bins": BINS,
-                     "wall_size_m": WALL_SIZE_M, "depths_m": list(DEPTHS), "quick": quick,
+    return {"meta": {"planes": planes, "captures": count - 1,
+                     "bins": {str(size): bins_of(size) for size in sizes},
+                     "wall_size_m": WALL_SIZE_M, "sampling": SAMPLING,
+                     "depths_m": list(DEPTHS), "quick": quick,
                      "device": device.name, "sizes": list(sizes),
                      "lenses": [dict(lens) for lens in lenses]},
             "runs": runs, "baselines": baselines, "targets": targets(runs, baselines)}

@@ -6,6 +6,10 @@ disagree.
 The benchmark calls the library through its public API (``reconstruct`` and the
 ``Reconstruction`` fields) everywhere but in the two functions marked *internals* below
 (``fft_floor``: reikna itself; ``bank_generation``: the backends' propagators).
+
+The OpenCL runs take reikna's FFT (``fft="reikna"``), the library of the floor they are held
+to; left to the planner they would take VkFFT where it is installed, whose times the FFT check
+and the fast-defaults experiment measure against reikna's.
 """
 
 from __future__ import annotations
@@ -92,6 +96,8 @@ def timing_row(cfg, lens, storage, backend, recon, messages, reference) -> dict:
             "total_s": recon.timings["total"],
             "compile_s": recon.timings.get("compile", 0.0),
             "phasor_field_s": recon.timings["phasor_field"],
+            "fft": recon.choices.get("fft", {}).get("value", "numpy" if backend == "numpy"
+                                                     else None),
             "fft_shape": list(recon.fft_shape), "batch": recon.batch,
             "agreement_rmse": metrics.rmse(recon.volume, reference), "warnings": messages}
 
@@ -109,15 +115,18 @@ def run_timing(cfg, device, capture) -> dict:
     """Every timing lens × storage × backend on scene R, each compared with its OpenCL fly run,
     and each OpenCL volume with the NumPy volume of the same lens and storage."""
     depths = np.linspace(cfg.z_min, cfg.z_max, cfg.planes)
-    reconstruct(capture, "bzp", depths=depths[:2], device=device, sampling="native", storage="fly")  # warm-up
+    reconstruct(capture, "bzp", depths=depths[:2], device=device, sampling="native",
+                storage="fly", fft="reikna")  # warm-up
     runs, agreements = [], []
     for lens in timing_lenses(cfg.wall):
         key, label = lens_key(lens, cfg.wall), lens_label(lens, cfg.wall)
         reference, volumes = None, {storage: {} for storage in STORAGES}
         for backend in cfg.backends:
             for storage in STORAGES:
+                fft = {"fft": "reikna"} if backend == "opencl" else {}
                 recon, messages = run_recon(capture, lens, storage=storage, backend=backend,
-                                            depths=depths, device=device, sampling="native")
+                                            depths=depths, device=device, sampling="native",
+                                            **fft)
                 if reference is None:
                     reference = recon.volume
                 row = timing_row(cfg, lens, storage, backend, recon, messages, reference)
