@@ -82,8 +82,8 @@ def markdown(results: dict) -> str:
     lines = ["# Set up once, reconstruct many\n",
              f"{meta['device']}; 2 m wall, {meta['planes']} planes over "
              f"{meta['depths_m'][0]}–{meta['depths_m'][1]} m, λ = 4Δ, "
-             f"{meta.get('sampling', 'native')} sampling, bins of Δ/2, {bins_text(meta['bins'])}; the "
-             f"first capture of a fresh Reconstructor with nothing compiled, then "
+             f"{meta.get('sampling', 'native')} sampling, bins of Δ/2, {bins_text(meta['bins'])}; "
+             f"the first capture of a fresh Reconstructor with nothing compiled, then "
              f"{meta['captures']} captures of the same geometry (a point that moves) as a stream.\n",
              provenance.line(results.get("provenance")) + "\n",
              "## Targets\n", "| target | goal | measured | met |", "|---|---:|---:|---|"]
@@ -99,8 +99,9 @@ def markdown(results: dict) -> str:
                   "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
         for r in (r for r in results["runs"] if r["size"] == size):
             after = r["overtakes_fly_after"]
+            one_shot = number(baselines.get((size, r["lens"])), ".3f")
             lines.append(
-                f"| {r['lens']} | {r['storage']} | {number(baselines.get((size, r['lens'])), '.3f')} | "
+                f"| {r['lens']} | {r['storage']} | {one_shot} | "
                 f"{r['first_s']:.3f} ({r['compile_s']:.2f}, {r['generation_s']:.2f}) | "
                 f"{r['per_capture_s']:.4f} | {r['frames_per_s']:.1f} | "
                 f"{r['bank_bytes'] / 2**20:.1f} MiB | "

@@ -1,6 +1,6 @@
 """Experiment 2: every timing lens × storage × backend on scene R — bank bytes against
-the documented formula, allocated bytes, generation, propagation and end-to-end time, the FFT floor beside
-every OpenCL fly run, and how far the OpenCL and NumPy volumes of the same lens and storage
+the documented formula, allocated bytes, generation, propagation and end-to-end time, the FFT
+floor beside every OpenCL fly run, and how far the OpenCL and NumPy volumes of the same lens and storage
 disagree.
 
 The benchmark calls the library through its public API (``reconstruct`` and the
@@ -160,7 +160,8 @@ def floor_repeats(cfg, device, capture, depths) -> list:
     repeats = []
     for lens in (Lens("rsd"), Lens("bzp"), Lens("pzp", bits=2), Lens("szp")):
         for _ in range(cfg.repeats):
-            recon = reconstruct(capture, lens, depths=depths, device=device, sampling="native", storage="fly")
+            recon = reconstruct(capture, lens, depths=depths, device=device, sampling="native",
+                                storage="fly", fft="reikna")
             floor = floor_for(device, recon, cfg.planes)
             repeats.append({"lens": lens_key(lens, cfg.wall), "propagation_s":
                             recon.timings["propagation"], "fft_floor_s": floor,
