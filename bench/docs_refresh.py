@@ -35,10 +35,11 @@ def render(value: float, like: str) -> str:
 def refresh_link(text: str, target: str, page: Path, moves: dict) -> tuple[str, str, list]:
     """The new (text, target) of one link, and the (old, new) numbers that moved much."""
     path, _, key = target.partition("#")
-    new_path = path
-    for old, new in moves.items():
+    new_path, named = path, False
+    for old, new in moves.items():  # OLD=OLD: a run redone into its own folder
+        named = named or f"bench/results/{old}/" in path
         new_path = new_path.replace(f"bench/results/{old}/", f"bench/results/{new}/")
-    if new_path == path or not key:
+    if not named or not key:
         return text, target, []
     file = (page.parent / unquote(new_path)).resolve()
     try:

@@ -3,6 +3,7 @@
 committed pass, and a doctored page — a number with no source, a sourced number that differs from
 its file, a key that leads nowhere — fails."""
 
+import re
 import shutil
 import subprocess
 import sys
@@ -66,8 +67,11 @@ def test_a_sourced_number_that_differs_from_its_file_fails(pages):
 def test_a_doctored_docs_page_fails(pages):
     page = pages / "docs" / "benchmark.md"
     text = page.read_text()
-    assert "[14.8 s]" in text
-    page.write_text(text.replace("[14.8 s]", "[12.8 s]", 1))
+    link = next(m for m in docs_numbers.LINK.finditer(text)
+                if ".json#" in m.group(2) and re.fullmatch(r"[0-9.]+ s", m.group(1)))
+    doctored = f"{float(link.group(1)[:-2]) + 2:.1f} s"  # two seconds more than its source
+    page.write_text(text.replace(f"[{link.group(1)}]({link.group(2)})",
+                                 f"[{doctored}]({link.group(2)})", 1))
     problems = docs_numbers.check_docs(pages)
     assert len(problems) == 1 and "docs/benchmark.md" in problems[0], problems
 
@@ -138,3 +142,26 @@ def test_a_newer_run_refreshes_the_numbers_in_the_form_they_were_written(tmp_pat
     assert "[0.30–12.24 s](bench/results/new/results.json#runs/*/total_s)" in text
     assert check_docs(tmp_path) == []
     assert any("0.50 -> 0.30" in note for note in notes)  # moved by 40 %: read the prose again
+
+
+def test_a_run_redone_into_its_own_folder_refreshes_its_numbers(tmp_path):
+    """``bench.docs_refresh RUN=RUN``: the pages take the new values of a run rewritten in place;
+    links to other folders are left as they are."""
+    import json
+
+    from bench.docs_numbers import check_docs
+    from bench.docs_refresh import refresh
+
+    for name, total in (("run", 9.0), ("other", 3.0)):
+        folder = tmp_path / "bench" / "results" / name
+        folder.mkdir(parents=True)
+        (folder / "results.json").write_text(json.dumps({"total_s": total}))
+    (tmp_path / "README.md").write_text(
+        "It took [5.1 s](bench/results/run/results.json#total_s), the other "
+        "[2.0 s](bench/results/other/results.json#total_s).\n")
+    notes = refresh({"run": "run"}, tmp_path)
+    text = (tmp_path / "README.md").read_text()
+    assert "[9.0 s](bench/results/run/results.json#total_s)" in text
+    assert "[2.0 s](bench/results/other/results.json#total_s)" in text  # not named: untouched
+    assert any("5.1 -> 9.0" in note for note in notes)
+    assert len(check_docs(tmp_path)) == 1  # the untouched stale one
