@@ -101,6 +101,17 @@ def test_first_build_error_picks_the_first_error_line():
     assert devices.first_build_error(log) == "<source>:3:5: error: use of undeclared identifier 'b'"
 
 
+def test_first_build_error_skips_pyopencls_framing_whatever_the_cache_path():
+    """PoCL names its temporary source by path: a checkout in /tmp/ci puts "build" within the
+    error line's first characters (a check on them once hid the error)."""
+    log = ("clBuildProgram failed: BUILD_PROGRAM_FAILURE - clBuildProgram failed: "
+           "BUILD_PROGRAM_FAILURE\n\nBuild on <pyopencl.Device 'cpu'>:\n\n"
+           "error: /tmp/ci/build/pocl-cache/tempfile_x.cl:1:45: use of undeclared identifier 'b'\n"
+           "Device cpu failed to build the program")
+    assert devices.first_build_error(log) == (
+        "error: /tmp/ci/build/pocl-cache/tempfile_x.cl:1:45: use of undeclared identifier 'b'")
+
+
 def test_missing_kernel_source_is_a_clear_error():
     with pytest.raises(DeviceError, match="missing; reinstall"):
         devices.kernel_source("no_such_kernel")

@@ -274,7 +274,10 @@ def first_build_error(log: str) -> str:
     """The first line of an OpenCL build log that reports an error (or the log's first line)."""
     lines = [line.strip() for line in log.splitlines() if line.strip()]
     for line in lines:
-        if "error" in line.lower() and "build" not in line.lower()[:20]:
+        lower = line.lower()
+        if lower.startswith("build on") or "clbuildprogram" in lower:  # pyopencl's own framing
+            continue
+        if "error" in lower:
             return line
     return lines[0] if lines else "unknown error"
 
