@@ -1,11 +1,15 @@
-"""Shared test set-up: compiled OpenCL kernels and zpnlos-cl's records are cached inside the
-checkout's ignored build area; VkFFT plans keep VkFFT's default launch parameters (measuring
+"""Shared test set-up: the checkout's bench package importable by any test file alone; compiled
+OpenCL kernels and zpnlos-cl's records are cached inside the checkout's ignored build area; VkFFT
+plans keep VkFFT's default launch parameters (measuring
 them, ``tests/test_fft_tuning.py``, would time every test's frame shapes once)."""
 
 import os
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # the bench package lives in the checkout, beside tests/
+    sys.path.insert(0, str(ROOT))
 os.environ.setdefault("POCL_CACHE_DIR", str(ROOT / "build" / "pocl-cache"))
 Path(os.environ["POCL_CACHE_DIR"]).mkdir(parents=True, exist_ok=True)
 # zpnlos-cl's own records (the VkFFT self-check's verdict) stay inside the checkout too

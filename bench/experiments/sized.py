@@ -21,18 +21,13 @@ x and y) to them where they are not shared (the native lattice is the finer one)
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
-import tempfile
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from zpnlos_cl import ZpnlosWarning, reconstruct, render, rmse, setup
-from zpnlos_cl.io.formats.tal import write_capture
 
 from ..common import log, nearest
 
@@ -46,8 +41,6 @@ SINGLE_Z = (0.5, 1.5)
 REGION = (-0.5, 0.5)  # m: half of the 2 m wall's width, centred
 SINGLE_LENSES = ({"lens": "rsd"}, {"lens": "szp"}, {"lens": "bzp"}, {"lens": "pzp", "bits": 2})
 VKFFT_LENSES = ({"lens": "rsd", "fft": "vkfft"},)  # the same pair on VkFFT, where installed
-TAL_PYTHON = Path("/tmp/tal-venv/bin/python")
-TAL_HOME = Path("/tmp/tal-home")
 TAL_PLANES = 2
 
 
@@ -150,55 +143,12 @@ def run_pulse(capture, planes: int, tal: bool) -> dict:
     return result
 
 
-TAL_SCRIPT = r'''
-import copy, json, sys, time, numpy as np, tal
-from tal.enums import CameraSystem
-tal.set_log_level(tal.LogLevel.WARNING)
-path, wl, depths = sys.argv[1], float(sys.argv[2]), [float(z) for z in sys.argv[3].split(",")]
-d = tal.io.read_capture(path)
-# our captures hold no device positions (their t excludes the device paths): tal's solver reads
-# them anyway, so they are put at the illuminated and the first sensed wall points
-if not isinstance(d.laser_xyz, np.ndarray):
-    d.laser_xyz = np.asarray(d.laser_grid_xyz, np.float64).reshape(-1, 3)[0]
-if not isinstance(d.sensor_xyz, np.ndarray):
-    d.sensor_xyz = np.asarray(d.sensor_grid_xyz, np.float64).reshape(-1, 3)[0]
-V = tal.reconstruct.get_volume_project_rw(d, np.array(depths))
-t0 = time.perf_counter()
-dw = copy.copy(d)
-dw.H = tal.reconstruct.pf_dev.precompute_fft(d, wl)
-pre = time.perf_counter() - t0
-times = []
-for iz in range(V.shape[2]):
-    t0 = time.perf_counter()
-    tal.reconstruct.pf_dev.solve(dw, wl_mean=wl, wl_sigma=wl, volume_xyz=V[:, :, iz:iz+1, :],
-        camera_system=CameraSystem.DIRECT_LIGHT, progress=False, skip_H_fft=True,
-        nt=d.H.shape[0])
-    times.append(time.perf_counter() - t0)
-print(json.dumps({"precompute_s": pre, "plane_s": times}))
-'''
-
-
 def run_tal(capture, depths, wavelength: float) -> dict:
-    """tal.pf_dev on the same capture (a 6-cycle pulse: wl_sigma = wl_mean), a plane at a time."""
-    if not TAL_PYTHON.exists():
-        return {"error": f"no tal environment at {TAL_PYTHON} (see PEERS.md)"}
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "capture.hdf5"
-        write_capture(path, capture)
-        script = Path(tmp) / "tal_time.py"
-        script.write_text(TAL_SCRIPT)
-        log(f"tal.pf_dev: {len(depths)} planes")
-        env = dict(os.environ, HOME=str(TAL_HOME))
-        env.pop("PYTHONPATH", None)
-        done = subprocess.run([str(TAL_PYTHON), str(script), str(path), repr(wavelength),
-                               ",".join(repr(float(z)) for z in depths)],
-                              capture_output=True, text=True, env=env, timeout=1800)
-    if done.returncode != 0:
-        return {"error": (done.stderr.strip().splitlines() or ["tal failed"])[-1]}
-    out = json.loads(done.stdout.strip().splitlines()[-1])
-    out["per_plane_s"] = float(np.mean(out["plane_s"]))
-    out["planes"] = len(depths)
-    return out
+    """tal.pf_dev on the same capture (a 6-cycle pulse: wl_sigma = wl_mean), a plane at a time
+    (:func:`bench.tal_peers.run_pf_dev`, its images left out)."""
+    from ..tal_peers import run_pf_dev
+
+    return run_pf_dev(capture, depths, wavelength)[0]
 
 
 def without_lens(options: dict) -> dict:
