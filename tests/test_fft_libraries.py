@@ -43,12 +43,19 @@ def test_the_default_is_vkfft_where_it_is_installed_and_passes_else_reikna(point
     assert recon.choices["fft"]["why"] != "given" and recon.fft in recon.modelled_line()
     assert reconstruct(point_32, "bzp", device=device, fft="reikna", sampling="native").choices["fft"] == {
         "value": "reikna", "why": "given"}  # an explicit choice wins
+    if not vkfft.can_import_pyvkfft():
+        assert "not installed" in recon.choices["fft"]["why"]
+    assert reconstruct(point_32, "bzp", backend="numpy", sampling="native").fft == "numpy"
+
+
+@needs_vkfft
+def test_the_default_falls_back_to_reikna_where_vkfft_fails_its_self_check(point_32, device,
+                                                                          monkeypatch):
     monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
     monkeypatch.setattr(vkfft, "_verdicts", {})
     monkeypatch.setattr(vkfft, "self_check_error", lambda queue: 0.3)  # VkFFT miscompiled here
     failed = reconstruct(point_32, "bzp", device=device, sampling="native")
     assert failed.fft == "reikna" and "fails its self-check" in failed.choices["fft"]["why"]
-    assert reconstruct(point_32, "bzp", backend="numpy", sampling="native").fft == "numpy"
 
 
 def test_missing_pyvkfft_is_one_line_naming_the_install(point_32, device, monkeypatch):

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import OptionError, point_capture, reconstruct
+from zpnlos_cl.backends.opencl.fft import vkfft
 from zpnlos_cl.physics.pulse_sum import (
     ANCHOR_PLANES,
     check_sum_mode,
@@ -26,6 +27,8 @@ from test_cli import assert_user_error, zpnlos
 
 SUM_TOLERANCE = 1e-5  # of the volume maximum: two orders of float32 summation
 NUMPY_TOLERANCE = 1e-4  # OpenCL (float32) against NumPy (float64), of the volume maximum
+NEEDS_VKFFT = pytest.mark.skipif(not vkfft.can_import_pyvkfft(),
+                                 reason="pyvkfft is not installed (pip install '.[vkfft]')")
 # the model these compare, pinned: the capture's lattice (asm follows its FFT frame, and the
 # libraries' frames differ on the coarser lattices auto picks)
 NATIVE = dict(sampling="native")
@@ -66,7 +69,7 @@ def test_a_confocal_pulse_needs_one_inverse_fft_per_plane(confocal_16, device, b
         reference.modelled_line()
 
 
-@pytest.mark.parametrize("fft", ["reikna", "vkfft"])
+@pytest.mark.parametrize("fft", ["reikna", pytest.param("vkfft", marks=NEEDS_VKFFT)])
 @pytest.mark.parametrize("lens, storage", [("rsd", "asm"), ("rsd", "fly"), ("rsd", "spectral"),
                                            ("bzp", "fly"), ("pzp", "spatial"),
                                            ("szp", "spectral")])
