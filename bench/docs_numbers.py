@@ -8,7 +8,8 @@ that holds it, its text the number as the page shows it:
 The key is a path of ``/``-separated steps: a field of an object, an index of a list, ``*`` (every
 element of a list, or value of an object: the value becomes a list), ``min`` or ``max`` (of such a
 list) or ``field=value,field=value`` (the one element of a list whose fields have those values;
-``%20`` for a space, ``%28``/``%29`` for parentheses). ``A:over:B`` is the ratio of two keys.
+``%20`` for a space, ``%28``/``%29`` for parentheses, ``%2C`` for a comma). ``A:over:B`` is the
+ratio of two keys.
 The link text holds one number or a range ``a–b`` (a list's smallest and largest value), and a
 unit that scales the stored value: ``ms`` of a key ending in ``_s``, ``KiB``/``MiB``/``GiB`` of
 a key ending in ``bytes``, ``%`` of a key ending in ``share``/``fraction``. The number must
@@ -60,6 +61,8 @@ def step(value, part: str):
         return (min if part == "min" else max)(numbers)
     if isinstance(value, list) and "=" in part:
         wanted = [[unquote(t) for t in p.split("=", 1)] for p in part.split(",")]
+        if any(len(pair) != 2 for pair in wanted):  # a comma inside a value: write it %2C
+            raise NoValue(f"{part} is not field=value,field=value (a comma in a value is %2C)")
         found = [v for v in value if isinstance(v, dict) and all(
             str(v.get(k)) == w or _same_number(v.get(k), w) for k, w in wanted)]
         if len(found) != 1:

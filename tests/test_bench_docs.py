@@ -165,3 +165,21 @@ def test_a_run_redone_into_its_own_folder_refreshes_its_numbers(tmp_path):
     assert "[2.0 s](bench/results/other/results.json#total_s)" in text  # not named: untouched
     assert any("5.1 -> 9.0" in note for note in notes)
     assert len(check_docs(tmp_path)) == 1  # the untouched stale one
+
+
+def test_a_comma_inside_a_selected_value_is_a_problem_not_a_crash(tmp_path):
+    """``case=4 lasers, laser 0 alone`` splits at its comma: the page is told to write %2C."""
+    import json
+
+    from bench.docs_numbers import check_docs
+
+    folder = tmp_path / "bench" / "results" / "run"
+    folder.mkdir(parents=True)
+    (folder / "r.json").write_text(json.dumps({"rows": [{"case": "a, b", "total_s": 2.0}]}))
+    (tmp_path / "README.md").write_text(
+        "It took [2.0 s](bench/results/run/r.json#rows/case=a,%20b/total_s).\n")
+    problems = check_docs(tmp_path)
+    assert len(problems) == 1 and "%2C" in problems[0], problems
+    (tmp_path / "README.md").write_text(
+        "It took [2.0 s](bench/results/run/r.json#rows/case=a%2C%20b/total_s).\n")
+    assert check_docs(tmp_path) == []
