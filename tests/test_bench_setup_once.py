@@ -65,7 +65,7 @@ def test_the_check_fails_on_a_wrong_result(small_run, break_it, words):
 def test_every_capture_of_the_experiment_fits_its_bins(size):
     """The farthest reflector's longest path (laser at the centre, to the wall's far corner) lies
     inside the window of bins of Δ/2 (a cut response was once compared as two empty volumes)."""
-    far = np.array([0.4, -0.3, 1.3])  # the last capture's point
+    far = np.array(setup_once.point_of(setup_once.CAPTURES, setup_once.CAPTURES + 1))  # the last
     corner = np.array([-1.0, 1.0, 0.0]) * setup_once.WALL_SIZE_M / 2
     longest = np.linalg.norm(far) + np.linalg.norm(far - corner)
     window = setup_once.bins_of(size) * setup_once.WALL_SIZE_M / size / 2

@@ -55,13 +55,18 @@ def bins_of(size: int) -> int:
     return max(BINS, 4 * size)
 
 
+def point_of(k: int, count: int) -> tuple[float, float, float]:
+    """The reflector of capture ``k`` of ``count`` (m), from (−0.4, 0.3, 0.7) to (0.4, −0.3,
+    1.3)."""
+    t = k / max(1, count - 1)
+    return (-0.4 + 0.8 * t, 0.3 - 0.6 * t, 0.7 + 0.6 * t)
+
+
 def captures_of(size: int, count: int) -> list:
     """``count`` captures of one geometry (``size``² wall, :func:`bins_of` bins): a point that
     moves. Each holds its whole response (refused otherwise: a cut one would be compared empty)."""
-    captures = [point_capture([(-0.4 + 0.8 * k / max(1, count - 1),
-                                0.3 - 0.6 * k / max(1, count - 1),
-                                0.7 + 0.6 * k / max(1, count - 1))], wall_size=WALL_SIZE_M,
-                              wall_points=size, n_bins=bins_of(size)) for k in range(count)]
+    captures = [point_capture([point_of(k, count)], wall_size=WALL_SIZE_M, wall_points=size,
+                              n_bins=bins_of(size)) for k in range(count)]
     for k, capture in enumerate(captures):
         H = np.asarray(capture.H)
         if not H.any() or H[-1].any():

@@ -65,7 +65,8 @@ def point_field(geometry, frequency: float, depth: float) -> np.ndarray:
 
 def asm_guard(geometry, lens, kernel_frequencies, depths) -> float:
     """The largest max-normalised RMSE of |Φ| between ``asm`` and the sampled RSD kernel on
-    ``geometry`` (the frame ``asm`` runs on) over :func:`guard_planes` (module notes)."""
+    ``geometry`` (the frame ``asm`` runs on) at the nearest and farthest of ``depths`` (module
+    notes)."""
     from ..analysis.metrics import rmse
     from ..backends.numpy import kernel_plane
     from ..physics.lenses import RsdTransfer

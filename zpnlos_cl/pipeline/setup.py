@@ -129,8 +129,7 @@ def prepare(origin, options: Options, device=None, depths=None,
 
     storage = choose_storage(options, lens, geometry_for("asm"), freqs.kernel_values, grid.z)
     choices = {"storage": storage,
-               "fft": Choice(engine.fft, "given" if options.fft is not None else
-                             engine.fft_reason),
+               "fft": Choice(engine.fft, engine.fft_reason),  # "given" where options.fft is
                "sampling": sampling_choice(options, lattice, capture.shape)}
     return Setup(capture, options, lens, storage.value, freqs, grid, engine,
                  geometry_for(storage.value), lattice, depth_source, origin, choices)
