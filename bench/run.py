@@ -56,24 +56,24 @@ from pathlib import Path
 
 # run as a script (``python bench/run.py``, or ``zpnlos bench`` through runpy): the package
 # ``bench`` is imported from the checkout this file is in, and bench/ itself leaves sys.path (its
-# modules are ``bench.config``..., never a top-level ``config``). Importing the package sets
+# modules are ``bench.core.config``..., never a top-level ``config``). Importing the package sets
 # POCL_CACHE_DIR's default.
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
 import bench  # noqa: E402,F401  (POCL_CACHE_DIR before pyopencl)
-from bench import charts, check, findings  # noqa: E402
-from bench import provenance  # noqa: E402
-from bench.common import clean, log  # noqa: E402
-from bench.config import BACKENDS, SCENES, Config  # noqa: E402
-from bench.report import summary_text  # noqa: E402
+from bench.paper import charts; from bench.paper import check; from bench.paper import findings  # noqa: E402
+from bench.core import provenance  # noqa: E402
+from bench.core.common import clean, log  # noqa: E402
+from bench.core.config import BACKENDS, SCENES, Config  # noqa: E402
+from bench.paper.report import summary_text  # noqa: E402
 
 
 def write_outputs(results, images, out: Path, began: dict | None = None) -> list[str]:
     """Derived numbers and findings, charts, results.json and summary.md; without ``images`` (a
     rerun of the summary from results.json) the Fig. 2 grid is left as it is. ``began``: the
-    run's provenance (:func:`bench.provenance.begin`); None keeps the one results.json holds."""
+    run's provenance (:func:`bench.core.provenance.begin`); None keeps the one results.json holds."""
     findings.derive(results)
     names = []
     if results.get("timing"):
@@ -84,7 +84,7 @@ def write_outputs(results, images, out: Path, began: dict | None = None) -> list
         charts.chart_grid(results, images, out)
     names += ["rmse_vs_depth.png", "fig2_grid.png"]
     if results.get("trimmings"):
-        from bench.report_trimmings import chart_ratios
+        from bench.trimmings.report import chart_ratios
 
         chart_ratios(results["trimmings"], out)
         names += results["trimmings"].get("charts", [])
@@ -220,7 +220,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     out.mkdir(parents=True, exist_ok=True)
-    from bench.experiments.sweeps import ClusterError
+    from bench.sweeps.run import ClusterError
 
     try:
         results = run(cfg, args, argv, out)
@@ -236,7 +236,7 @@ def run(cfg, args, argv, out: Path) -> dict:
     """Every experiment, then the outputs; the results structure."""
     from zpnlos_cl.backends.opencl.device import get_device
 
-    from bench.experiments import accuracy, budget, focus, sweeps, timing
+    from bench.accuracy import run as accuracy; from bench.budget import run as budget; from bench.focus import run as focus; from bench.sweeps import run as sweeps; from bench.timing import run as timing
 
     device = get_device(args.device)
     began = provenance.begin(device=device.name, command="python bench/run.py " + " ".join(argv))
@@ -303,8 +303,8 @@ def run_trimmings_experiment(cfg, args, argv, out: Path, captures: dict | None =
     here unless ``captures`` are given), its files written to ``out``; its results."""
     from zpnlos_cl.backends.opencl.device import get_device
 
-    from bench.experiments import trimmings
-    from bench.report_trimmings import write_trimmings
+    from bench.trimmings import run as trimmings
+    from bench.trimmings.report import write_trimmings
 
     device = get_device(args.device)
     began = provenance.begin(device=device.name, command="python bench/run.py " + " ".join(argv))
@@ -324,8 +324,8 @@ def run_sized_experiment(cfg, args, out: Path) -> dict:
     (``--quick``: 64², 64 planes), its files written to ``out``."""
     from zpnlos_cl.backends.opencl.device import get_device
 
-    from bench.experiments import sized
-    from bench.report_sized import write_sized
+    from bench.sized import run as sized
+    from bench.sized.report import write_sized
 
     device = get_device(args.device)
     began = provenance.begin(device=device.name)
@@ -341,8 +341,8 @@ def run_defaults_experiment(cfg, args, out: Path) -> dict:
     tal; its files written to ``out``; its results (with their findings)."""
     from zpnlos_cl.backends.opencl.device import get_device
 
-    from bench.experiments import defaults
-    from bench.report_defaults import write_defaults
+    from bench.defaults import run as defaults
+    from bench.defaults.report import write_defaults
 
     device = get_device(args.device)
     began = provenance.begin(device=device.name)
@@ -359,8 +359,8 @@ def run_setup_once_experiment(cfg, args, out: Path) -> dict:
     its files written to ``out``."""
     from zpnlos_cl.backends.opencl.device import get_device
 
-    from bench.experiments.setup_once import run_setup_once
-    from bench.report_setup_once import write_setup_once
+    from bench.setup_once.run import run_setup_once
+    from bench.setup_once.report import write_setup_once
 
     out.mkdir(parents=True, exist_ok=True)
     device = get_device(args.device)
@@ -378,7 +378,7 @@ def run_budget_experiment(cfg, args) -> dict:
     from zpnlos_cl import render
     from zpnlos_cl.backends.opencl.device import get_device
 
-    from bench.experiments import budget
+    from bench.budget import run as budget
 
     device = get_device(args.device)
     return budget.run_budget(cfg, device, render("R", wall_points=cfg.wall, device=device))
@@ -389,7 +389,7 @@ def run_timing_experiment(cfg, args) -> dict:
     from zpnlos_cl import render
     from zpnlos_cl.backends.opencl.device import get_device
 
-    from bench.experiments import timing
+    from bench.timing import run as timing
 
     device = get_device(args.device)
     return timing.run_timing(cfg, device, render("R", wall_points=cfg.wall, device=device))

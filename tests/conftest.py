@@ -1,7 +1,7 @@
 """Shared test set-up: the checkout's bench package importable by any test file alone; compiled
 OpenCL kernels and zpnlos-cl's records are cached inside the checkout's ignored build area; VkFFT
 plans keep VkFFT's default launch parameters (measuring
-them, ``tests/test_fft_tuning.py``, would time every test's frame shapes once)."""
+them, ``tests/backends/test_fft_tuning.py``, would time every test's frame shapes once)."""
 
 import os
 import sys

@@ -1,0 +1,1 @@
+"""What every experiment shares: configuration, helpers, provenance, the docs' numbers."""

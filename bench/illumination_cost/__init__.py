@@ -1,0 +1,1 @@
+"""The benchmark's illumination cost experiment."""

@@ -1,0 +1,29 @@
+"""The wheel ships every part of the package (a subpackage left out of pyproject.toml installs
+a zpnlos_cl that cannot import), and CI runs the README's own test command."""
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_pyproject_lists_every_subpackage():
+    tomllib = pytest.importorskip("tomllib")
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    found = {".".join(p.parent.relative_to(ROOT).parts)
+             for p in (ROOT / "zpnlos_cl").rglob("__init__.py")}
+    assert found | {"zpnlos_cl.kernels_cl"} == set(config["packages"])
+
+
+def test_ci_runs_exactly_the_readmes_test_command():
+    """The README's set-up block is the install-and-demo line and the test line; .ci/run ends with
+    that same test line, so CI runs what a new user runs."""
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("## Set up and run", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    install, test = block.strip().splitlines()
+    assert install == ('python3 -m venv .venv && .venv/bin/pip install ".[test]" && '
+                       ".venv/bin/zpnlos demo")
+    ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines()
+          if line and not line.startswith("#")]
+    assert ci[-1] == test == ".venv/bin/pytest -q"
