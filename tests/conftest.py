@@ -10,6 +10,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # the bench package lives in the checkout, beside tests/
     sys.path.insert(0, str(ROOT))
+# a few test modules lend helpers to other folders' tests (test_cli's zpnlos and
+# assert_user_error, test_direct_sums' direct sums, test_formats' file writers): importable
+# whichever file runs alone
+for folder in ("apps", "integration", "io"):
+    if str(ROOT / "tests" / folder) not in sys.path:
+        sys.path.append(str(ROOT / "tests" / folder))
 os.environ.setdefault("POCL_CACHE_DIR", str(ROOT / "build" / "pocl-cache"))
 Path(os.environ["POCL_CACHE_DIR"]).mkdir(parents=True, exist_ok=True)
 # zpnlos-cl's own records (the VkFFT self-check's verdict) stay inside the checkout too
