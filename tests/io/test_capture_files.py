@@ -46,9 +46,9 @@ def write_tal_like(path, H_txy, x, y, *, laser=(0.0, 0.0, 0.0), delta_t=0.01, t_
     if laser_grid is None:
         laser_grid = np.asarray(laser, np.float32).reshape(1, 1, 3)
     fields = {
-        "H": np.asarray(H_txy), "sensor_xyz": np.array([0, -0.5, -1.0], np.float32),
+        "H": np.asarray(H_txy), "sensor_xyz": np.array([0, -0.5, 1.0], np.float32),
         "sensor_grid_xyz": grid, "sensor_grid_normals": np.zeros_like(grid) + [0, 0, 1],
-        "laser_xyz": np.array([0, -0.5, -1.0], np.float32), "laser_grid_xyz": laser_grid,
+        "laser_xyz": np.array([0, -0.5, 1.0], np.float32), "laser_grid_xyz": laser_grid,
         "laser_grid_normals": np.zeros_like(laser_grid) + [0, 0, 1], "volume_format": None,
         "delta_t": delta_t, "t_start": t_start, "t_accounts_first_and_last_bounces": False,
         "scene_info": scene_info}
@@ -140,7 +140,8 @@ def test_reads_what_tal_writes(tmp_path, layout):
     np.testing.assert_allclose(capture.sensor_x, x, atol=1e-7)
     np.testing.assert_allclose(capture.sensor_y, y, atol=1e-7)
     np.testing.assert_allclose(capture.laser, (0.1, 0, 0), atol=1e-7)
-    assert (capture.delta_t, capture.t_start) == (0.01, 0.5)
+    assert capture.delta_t == 0.01
+    assert capture.t_start == pytest.approx(0.5 + 0.01 / 2)  # tal's bin 0 holds [0.5, 0.51)
     assert capture.scene_info == {"yaml": "config:\n  name: test\n"}  # not JSON: kept as text
 
 

@@ -13,7 +13,8 @@ import scipy.io
 
 import h5py
 
-from zpnlos_cl import Capture, CaptureError, MultiLaserCapture, peak_position, reconstruct
+from zpnlos_cl import (Capture, CaptureError, MultiLaserCapture, ZpnlosWarning, peak_position,
+                       reconstruct)
 from zpnlos_cl.capture.model import wall_axis
 from zpnlos_cl.io.formats import open_capture, read_capture
 from upstream_files import fk_axes, fk_meas, fk_tofgrid
@@ -106,21 +107,25 @@ GRID_FORMAT = {"N_3": 1, "X_Y_3": 2}
 
 
 def write_tal(path, H, h_format, sensor_grid, laser_grid, *, devices=(None, None), t_start=0.0,
-              flag=False):
-    """A file as tal's write_hdf5 writes a capture: enums, None as empty datasets."""
+              flag=False, normal_sign=1.0):
+    """A file as tal's write_hdf5 writes a capture: enums, None as empty datasets. ``H``'s bin k
+    holds the paths nearest ``t_start + k DT``; tal and mitransient store the path where a bin
+    starts (mitransient bins a path into floor((t − t_start) / DT)), so the file's t_start is
+    half a bin earlier."""
     enum = lambda table: h5py.enum_dtype({"UNKNOWN": 0, **table}, basetype="i")  # noqa: E731
     with h5py.File(path, "w") as f:
         f["H"] = H.astype(np.float32)
         f.create_dataset("H_format", (1,), dtype=enum(H_FORMAT))[0] = H_FORMAT[h_format]
         for name, grid in (("sensor", sensor_grid), ("laser", laser_grid)):
             f[f"{name}_grid_xyz"] = grid.astype(np.float32)
-            f[f"{name}_grid_normals"] = (np.zeros_like(grid) + [0, 0, 1]).astype(np.float32)
+            f[f"{name}_grid_normals"] = (np.zeros_like(grid)
+                                         + [0, 0, normal_sign]).astype(np.float32)
             f.create_dataset(f"{name}_grid_format", (1,), dtype=enum(GRID_FORMAT))[0] = \
                 GRID_FORMAT["X_Y_3" if grid.ndim == 3 else "N_3"]
         for name, device in zip(("laser_xyz", "sensor_xyz"), devices):
             f[name] = h5py.Empty(float) if device is None else np.asarray(device, np.float32)
         f["volume_format"] = h5py.Empty(float)
-        f["delta_t"], f["t_start"] = DT, t_start
+        f["delta_t"], f["t_start"] = DT, t_start - DT / 2
         f["t_accounts_first_and_last_bounces"] = flag
         f["scene_info"] = "original_format: HDF5_TAL\n"
     return path
@@ -163,6 +168,87 @@ def test_tal_confocal_is_a_confocal_capture(tmp_path):
     capture = read_capture(write_tal(tmp_path / "l.hdf5", H.reshape(len(H), -1), "T_Si",
                                      listed, listed))
     same_capture(capture, H, x, y, None)
+
+
+def mitransient_H(x, y, laser, t_start, n_bins, points=POINTS):
+    """H [t, y, x] binned as mitransient bins a path t (transient_hdr_film.py: (t − start_opl) /
+    bin_width_opl, floored by transient_image_block.py): bin k holds [t_start + k DT,
+    t_start + (k + 1) DT)."""
+    xs, ys = np.meshgrid(x, y)
+    wall = np.stack([xs, ys, np.zeros_like(xs)], -1)
+    H = np.zeros((n_bins, len(y), len(x)), np.float32)
+    paths = []
+    for p in np.asarray(points, float):
+        t = np.linalg.norm(np.asarray(laser, float) - p) + np.linalg.norm(wall - p, axis=-1)
+        k = np.floor((t - t_start) / DT).astype(int)
+        iy, ix = np.nonzero((k >= 0) & (k < n_bins))
+        np.add.at(H, (k[iy, ix], iy, ix), 1.0)
+        paths.append(t)
+    return H, np.array(paths)
+
+
+def test_tal_bins_are_read_at_their_centres_as_mitransient_fills_them(tmp_path):
+    """A file binned the way mitransient bins (bin k holds [t_k, t_k + Δ)): each bin is read at
+    its centre, so the paths read back are the paths rendered, on average (read at bin starts,
+    they come out Δ/2 short: every depth Δ/4 short)."""
+    x, y = axes()
+    laser = (0.1, -0.05, 0.0)
+    file_start = 0.3
+    H, paths = mitransient_H(x, y, laser, file_start, 80, points=POINTS[:1])
+    path = write_tal(tmp_path / "m.hdf5", H.transpose(0, 2, 1), "T_Sx_Sy", grid_xy3(x, y),
+                     np.reshape(laser, (1, 1, 3)), t_start=file_start + DT / 2)
+    with h5py.File(path, "r") as f:  # the file holds mitransient's start_opl
+        assert f["t_start"][()] == pytest.approx(file_start)
+    capture = read_capture(path)
+    assert capture.t_start == pytest.approx(file_start + DT / 2)
+    read = capture.times()[np.argmax(np.asarray(capture.H), axis=0)]  # [y, x]: the path read
+    residual = read - paths[0]
+    assert abs(residual.mean()) < DT / 8, residual.mean() / DT
+    assert np.abs(residual).max() <= DT / 2 + 1e-9
+
+
+def test_our_tal_files_say_their_bins_are_centres_and_read_back_where_they_were(tmp_path):
+    """zpnlos-cl writes t_start as the centre of the first bin (the renderer rounds each path to
+    its nearest bin) and marks it in the file; tal's files (no mark) hold bin starts; a file of
+    an earlier zpnlos-cl (its written_by, no mark) held centres."""
+    from zpnlos_cl import point_capture, write_capture
+
+    capture = point_capture([(0.1, 0.0, 0.5)], wall_points=8, t_start=0.25)
+    ours = write_capture(tmp_path / "ours.h5", capture)
+    with h5py.File(ours, "r") as f:
+        assert f.attrs["t_start_bin"] == "centre"
+        assert f["t_start"][()] == pytest.approx(0.25)
+    assert read_capture(ours).t_start == pytest.approx(0.25)
+    with h5py.File(ours, "r+") as f:
+        del f.attrs["t_start_bin"]  # as an earlier zpnlos-cl wrote it
+    assert read_capture(ours).t_start == pytest.approx(0.25)
+    with h5py.File(ours, "r+") as f:
+        del f.attrs["written_by"]  # nothing says whose: tal's bin starts
+    assert read_capture(ours).t_start == pytest.approx(0.25 + capture.delta_t / 2)
+    with h5py.File(ours, "r+") as f:
+        f.attrs["t_start_bin"] = "middle-ish"
+    with pytest.raises(CaptureError, match="t_start_bin.*'middle-ish'.*centre.*start"):
+        read_capture(ours)
+
+
+def test_tal_normals_facing_away_from_the_devices_do_not_turn_the_scene_behind_the_wall(
+        tmp_path):
+    """tal's reconstructions ignore the normals; the devices are where the file says: the wall
+    faces them (a warning names the normals), and the points focus where they are."""
+    x, y = axes()
+    laser, devices = (0.0, 0.1, 0.0), ((0.5, 0.2, 1.0), (-0.4, 0.0, 1.2))
+    H = analytic_H(x, y, laser, devices)
+    path = write_tal(tmp_path / "n.hdf5", H.transpose(0, 2, 1), "T_Sx_Sy", grid_xy3(x, y),
+                     np.reshape(laser, (1, 1, 3)), devices=devices, flag=True, normal_sign=-1.0)
+    with pytest.warns(ZpnlosWarning, match="normals point away from the devices"):
+        capture = read_capture(path)
+    same_capture(capture, H, x, y, laser)
+    focuses_on_both_points(capture)
+    behind = (devices[0], (-0.4, 0.0, -1.2))
+    with pytest.raises(CaptureError, match="devices lie on opposite sides"):
+        read_capture(write_tal(tmp_path / "b.hdf5", H.transpose(0, 2, 1), "T_Sx_Sy",
+                               grid_xy3(x, y), np.reshape(laser, (1, 1, 3)), devices=behind,
+                               flag=True))
 
 
 LASERS = [(-0.2, 0.0, 0.0), (0.2, 0.0, 0.0), (-0.2, 0.15, 0.0), (0.2, 0.15, 0.0)]

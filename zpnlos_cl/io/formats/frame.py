@@ -10,8 +10,9 @@ rigid transform here does that from the stored positions and normals alone:
 * its normal, pointing into the hidden scene, becomes +z: it is oriented along the stored wall
   normals, else towards the devices (they look at the wall from the scene's side), else +z. A
   reader whose devices are measured or rendered positions (``trust_devices``: Z-NLOS, Liu et
-  al.'s dataset) orients it towards the devices and the hidden volume instead, warns when the
-  stored normals point the other way, and refuses devices on both sides: never a mirrored scene;
+  al.'s dataset, tal files that zpnlos-cl did not write) orients it towards the devices and the
+  hidden volume instead, warns when the stored normals point the other way, and refuses devices
+  on both sides: never a mirrored scene;
 * the sensor lattice's first step (between the first two stored points) becomes +x or +y.
 
 A grid already on z = 0, facing +z and along x/y is left as it is (identity); a grid on another

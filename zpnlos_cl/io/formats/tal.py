@@ -12,6 +12,21 @@ T_Sx_Sy and T_Si are confocal when the laser grid equals the sensor grid (tal's
 ``sensor_xyz`` / ``laser_xyz``, ``delta_t`` and ``t_start`` in metres,
 ``t_accounts_first_and_last_bounces`` and ``scene_info`` (YAML text). Enums are HDF5 enum types
 of shape (1,) (or tal's integer values); None is an empty dataset.
+
+Bins. mitransient bins a path t into floor((t − start_opl) / bin_width_opl)
+(``films/transient_hdr_film.py``, ``render/transient_image_block.py``) and tal writes start_opl
+as ``t_start`` (``render/render.py``); tal's backprojection truncates the same way
+(``reconstruct/bp/backprojection.py``). So bin k of a tal file holds [t_start + k·delta_t,
+t_start + (k + 1)·delta_t), and it is read at its centre: the capture's t_start is the file's
+plus delta_t / 2. zpnlos-cl's own files store the centre of the first bin (its renderer rounds
+each path to the nearest bin centre) and say so in the root attribute ``t_start_bin =
+"centre"``; a file an earlier zpnlos-cl wrote (its ``written_by`` attribute, no mark) held
+centres too.
+
+Normals. tal's reconstructions ignore the stored normals; the device positions are where the
+render put them. A file not written by zpnlos-cl therefore faces its devices: normals that point
+away from them are not followed (a warning), devices on both sides are refused (``frame``).
+zpnlos-cl's files face +z as written (the frame of the capture they came from).
 """
 
 from __future__ import annotations
@@ -38,6 +53,9 @@ from ..hdf5 import (
     parse_scene_info,
 )
 from .build import Layout, build
+
+BIN_MARK = "t_start_bin"  # root attribute: where in its bin t_start lies ("centre" or "start")
+WRITER = "zpnlos-cl"  # the start of the written_by attribute of our files
 
 # H_format -> (sensor axes, laser axes) after the time axis
 H_AXES = {"T_Sx_Sy": (2, 0), "T_Si": (1, 0), "T_Lx_Ly_Sx_Sy": (2, 2), "T_Li_Si": (1, 1)}
@@ -107,16 +125,42 @@ def read_tal(f, source: str):
     if not delta_t > 0:
         raise CaptureError(f"{source}: delta_t is {delta_t}; it must be a positive bin width in "
                            "metres")
+    centres, bins = bin_convention(f, source)
     return build(Layout(
-        source, sensor, reads, int(H.shape[0]), delta_t, t_start or 0.0, lasers=lasers,
-        normals=normals, flag=flag,
+        source, sensor, reads, int(H.shape[0]), delta_t,
+        (t_start or 0.0) + (0.0 if centres else delta_t / 2), lasers=lasers,
+        normals=normals, flag=flag, trust_devices=not ours(f),
         laser_device=None if devices[0] is None else devices[0].reshape(3),
         sensor_device=None if devices[1] is None else devices[1].reshape(3),
         info=parse_scene_info(_text(f, "scene_info")), file=f, conventions={
             "axis_order": f"H {h_format}, each histogram at its stored sensor_grid_xyz point",
             "rectified": "no: the device paths are inside t (removed per wall point)" if flag
                          else "yes: t_accounts_first_and_last_bounces is false",
-            "bin_width_source": "the file's delta_t (metres)"}))
+            "bin_width_source": f"the file's delta_t (metres); {bins}"}))
+
+
+def ours(f) -> bool:
+    """Whether zpnlos-cl wrote the open file (its ``written_by`` attribute)."""
+    value = f.attrs.get("written_by", "")
+    value = value.decode("utf-8", "replace") if isinstance(value, bytes) else str(value)
+    return value.startswith(WRITER)
+
+
+def bin_convention(f, source: str) -> tuple[bool, str]:
+    """(whether the file's t_start is the first bin's centre, the convention in words)."""
+    mark = f.attrs.get(BIN_MARK)
+    if mark is None:
+        if ours(f):
+            return True, "t_start is the first bin's centre (an earlier zpnlos-cl's file)"
+        return False, ("bin k holds [t_start + k delta_t, t_start + (k + 1) delta_t) (tal / "
+                       "mitransient), read at its centre")
+    mark = mark.decode("utf-8", "replace") if isinstance(mark, bytes) else str(mark)
+    if mark == "centre":
+        return True, f"t_start is the first bin's centre (the file's {BIN_MARK})"
+    if mark == "start":
+        return False, f"t_start is the first bin's start (the file's {BIN_MARK}), read at centres"
+    raise CaptureError(f"{source}: the root attribute {BIN_MARK} is {mark!r}; it must be "
+                       "'centre' (zpnlos-cl's files) or 'start' (tal's bins)")
 
 
 def _laser_read(H, index: tuple):
@@ -137,7 +181,8 @@ def write_capture(path, capture) -> Path:
     H is written (T, Nx, Ny) float32 per laser, a block of bins at a time, checked for NaN/inf;
     device positions the capture lacks are written as tal's None (an empty dataset). Exactly
     tal's fields are written (its reader refuses any other key); scene_info is stored as JSON
-    text.
+    text. ``t_start`` is the capture's (the first bin's centre, as the renderer bins), marked so
+    by the root attribute ``t_start_bin = "centre"`` (tal's own files hold bin starts).
     """
     import h5py
 
@@ -182,5 +227,6 @@ def write_capture(path, capture) -> Path:
         f["t_start"] = np.float64(first.t_start)
         f["t_accounts_first_and_last_bounces"] = bool(first.t_accounts_first_and_last_bounces)
         f["scene_info"] = json.dumps(json_ready(first.scene_info))
-        f.attrs["written_by"] = f"zpnlos-cl {package_version()}"
+        f.attrs["written_by"] = f"{WRITER} {package_version()}"
+        f.attrs[BIN_MARK] = "centre"
     return path
