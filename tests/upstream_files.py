@@ -8,22 +8,26 @@ C = 299_792_458.0
 
 
 def liu_rect_data(H):
-    """Liu et al. 2020 (``[M, N, T] = size(rect_data)``: spatial X, spatial Y, time):
-    rect_data[i, j, k] = H[k, j, i], the first axis along +x, the second along +y."""
-    return np.ascontiguousarray(np.asarray(H).transpose(2, 1, 0))
+    """Liu et al. 2020, as the release draws it (``[M, N, T] = size(rect_data)``; its
+    ``main_focusing.m`` shows ``imagesc`` of ``fliplr`` of each focused plane: the first axis runs
+    top to bottom, the second right to left): rect_data[i, j, k] = H[k, M − 1 − i, N − 1 − j],
+    the first axis along −y (M = ny points), the second along −x (N = nx)."""
+    return np.ascontiguousarray(np.asarray(H)[:, ::-1, ::-1].transpose(1, 2, 0))
 
 
 def liu_axes(nx, ny, spacing):
-    """The grid a rect_data of nx × ny points stands for: centred pixel centres."""
+    """The grid a rect_data of nx × ny wall points stands for: centred pixel centres,
+    increasing (the test's own frame)."""
     return (np.arange(nx) - (nx - 1) / 2) * spacing, (np.arange(ny) - (ny - 1) / 2) * spacing
 
 
 def liu_spad_index(x, y, laser):
-    """The 1-based MATLAB (i, j) of the laser point on the grid (x, y)."""
-    i = int(np.argmin(abs(x - laser[0]))) + 1
-    j = int(np.argmin(abs(y - laser[1]))) + 1
-    assert abs(x[i - 1] - laser[0]) < 1e-9 and abs(y[j - 1] - laser[1]) < 1e-9
-    return np.array([[i, j]], float)
+    """The 1-based MATLAB (i, j) of the laser point in rect_data's axis order: i counts rows
+    from +y down, j columns from +x to the left (``liu_rect_data``)."""
+    iy = int(np.argmin(abs(y - laser[1])))
+    ix = int(np.argmin(abs(x - laser[0])))
+    assert abs(x[ix] - laser[0]) < 1e-9 and abs(y[iy] - laser[1]) < 1e-9
+    return np.array([[len(y) - iy, len(x) - ix]], float)
 
 
 def lct_rect_data(H):

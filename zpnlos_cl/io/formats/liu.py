@@ -15,15 +15,19 @@ same path backwards): the scanned laser points become the sensor grid and the on
 the laser point (the device positions swap with them). The devices are measured positions: the
 wall faces them, whatever the stored normals say.
 
-MAT_PHASOR_FIELD_DIFFRACTION, read as the 2020 release's MATLAB code reads it (the paper's
-supplementary code and data, ``nlos_rsd_fast``: ``[M, N, T] = size(rect_data)`` names the axes
-spatial X, spatial Y, time; a voxel's distance to the SPAD is ``norm([i j] - SPAD_index)`` with
-MATLAB's 1-based ``i`` over the first axis): ``rect_data`` (X, Y, T), ``sampling_spacing`` (m),
+MAT_PHASOR_FIELD_DIFFRACTION, read as the 2020 release's MATLAB code reads and draws it (the
+paper's supplementary code and data, ``nlos_rsd_fast``; docs/captures.md cites the lines):
+``[M, N, T] = size(rect_data)`` (``generate_fourierDhist.m``), each wall point's spectrum kept
+at ``u_total(ii, jj, :)`` of ``rect_data(ii, jj, :)``, every focused plane drawn as
+``imagesc`` of ``fliplr`` of the propagated field (``main_focusing.m``): the first axis top to
+bottom, the second right to left, and a voxel's distance to the SPAD is
+``norm([i j] - SPAD_index)`` before the same ``fliplr`` (``main_focusing_disjoint_largeFOV.m``).
+So ``rect_data(i, j, :)`` is the wall point x = ((N + 1)/2 − j)·spacing,
+y = ((M + 1)/2 − i)·spacing (1-based i, j; the grid centred on the origin): a reconstruction
+drawn with x to the right and y up shows the release's picture. ``sampling_spacing`` (m),
 ``ts`` the bin width in seconds, ``SPAD_index`` the 1-based (i, j) of the fixed SPAD point (the
-laser point after the swap) in ``rect_data``'s axis order. ``rect_data(i, j, :)`` is the wall
-point x = (i − (M + 1)/2)·spacing, y = (j − (N + 1)/2)·spacing: the grid centred on the origin,
-the first axis along +x and the second along +y. t starts at 0 at the wall (the histograms are
-calibrated) and holds no device paths. The release's scripts zero the first 500 bins (700 for
+laser point after the swap) in ``rect_data``'s axis order, placed the same way. t starts at 0
+at the wall (the histograms are calibrated) and holds no device paths. The release's scripts zero the first 500 bins (700 for
 the corrected office scenes) as a gate artefact and add a 0.1 m electrical delay to the office
 scene's depths; those are processing choices, named in a warning, not applied here.
 """
@@ -95,7 +99,7 @@ def read_diffraction(fields: dict, source: str, handle=None):
     """The capture of a MAT_PHASOR_FIELD_DIFFRACTION file's variables and the conventions
     applied (a Reading)."""
     data = histograms(fields, "rect_data", source, 3)
-    nx, ny, nt = data.shape  # spatial X, spatial Y, time, as the release names them
+    rows, columns, nt = data.shape  # the release's M, N, T: drawn rows (−y) and columns (−x)
     spacing = scalar(fields, "sampling_spacing", source)
     if not spacing > 0:
         raise CaptureError(f"{source}: sampling_spacing is {spacing}; it must be the positive "
@@ -104,16 +108,17 @@ def read_diffraction(fields: dict, source: str, handle=None):
     if not bin_seconds > 0:
         raise CaptureError(f"{source}: ts is {bin_seconds}; it must be the positive bin width in "
                            "seconds")
-    i, j = spad_index(numbers(fields, "SPAD_index", source), nx, ny, source)
-    x = (np.arange(nx) - (nx - 1) / 2) * spacing
-    y = (np.arange(ny) - (ny - 1) / 2) * spacing
-    xs, ys = np.meshgrid(x, y, indexing="ij")  # [X, Y], as rect_data's first two axes
+    i, j = spad_index(numbers(fields, "SPAD_index", source), rows, columns, source)
+    x = ((columns - 1) / 2 - np.arange(columns)) * spacing  # along j: right to left
+    y = ((rows - 1) / 2 - np.arange(rows)) * spacing  # along i: top to bottom
+    xs, ys = np.meshgrid(x, y)  # [i, j], as rect_data's first two axes
     grid = np.stack([xs, ys, np.zeros_like(xs)], axis=-1)
     info = {"original_format": "MAT_PHASOR_FIELD_DIFFRACTION",
             "volume": {"sampling_grid_spacing": spacing}}
     conventions = {
         "index_base": "SPAD_index 1-based (MATLAB), in rect_data's axis order",
-        "axis_order": "rect_data (X, Y, T): first axis +x, second +y, grid centred",
+        "axis_order": "rect_data (M, N, T) as the release draws it (imagesc of fliplr): first "
+                      "axis from +y down, second from +x to the left, grid centred",
         "rectified": "yes: t = 0 at the wall (calibrated histograms), no device paths",
         "bin_width_source": "the file's ts (seconds) times c"}
     gate = (f"gate them with --t-range {GATE_BINS * bin_seconds * 1e9:.4g}ns "
@@ -124,23 +129,24 @@ def read_diffraction(fields: dict, source: str, handle=None):
         f"electrical delay to the office scene; the bins are read as stored ({gate})",
         ZpnlosWarning, stacklevel=2)
 
-    def read(k0, k1):  # (k, X, Y)
+    def read(k0, k1):  # (k, M, N)
         return np.moveaxis(np.asarray(data[:, :, k0:k1], dtype=np.float32), -1, 0)
 
     return build(Layout(source, grid, [read], nt, bin_seconds * SPEED_OF_LIGHT, 0.0,
-                        lasers=np.array([[x[i - 1], y[j - 1], 0.0]]), info=info, file=handle,
+                        lasers=np.array([[x[j - 1], y[i - 1], 0.0]]), info=info, file=handle,
                         conventions=conventions))
 
 
-def spad_index(value: np.ndarray, nx: int, ny: int, source: str) -> tuple[int, int]:
-    """The 1-based (i, j) of ``SPAD_index`` on an nx × ny grid; CaptureError outside it."""
+def spad_index(value: np.ndarray, rows: int, columns: int, source: str) -> tuple[int, int]:
+    """The 1-based (i, j) of ``SPAD_index`` on rect_data's rows × columns; CaptureError
+    outside it."""
     value = value.reshape(-1)
     if value.size != 2 or np.any(value != np.round(value)):
         raise CaptureError(f"{source}: SPAD_index is {value.tolist()}; it must be two whole "
                            "indices (i, j) into rect_data's first two axes")
     i, j = int(value[0]), int(value[1])
-    if not (1 <= i <= nx and 1 <= j <= ny):
-        raise CaptureError(f"{source}: SPAD_index ({i}, {j}) is outside the {nx}x{ny} grid of "
-                           "rect_data (1-based, as Liu et al.'s MATLAB code indexes it: 1 to "
-                           f"{nx}, 1 to {ny})")
+    if not (1 <= i <= rows and 1 <= j <= columns):
+        raise CaptureError(f"{source}: SPAD_index ({i}, {j}) is outside the {rows}x{columns} "
+                           "grid of rect_data (1-based, as Liu et al.'s MATLAB code indexes it: "
+                           f"1 to {rows}, 1 to {columns})")
     return i, j
