@@ -17,11 +17,12 @@ from zpnlos_cl import CaptureError, CaptureSequence, MultiLaserCapture, ZpnlosWa
 from zpnlos_cl.io.formats import open_capture, read_capture
 
 
-def assert_capture(capture, H, x, y, laser=None):
-    """The capture holds H (followed by zero bins, where the file has more), the wall axes and
-    the laser point."""
+def assert_capture(capture, H, x, y, laser=None, t_start=0.0):
+    """The capture holds H (followed by zero bins, where the file has more), its first bin at
+    path ``t_start`` (m), the wall axes and the laser point."""
     H = np.pad(H, ((0, capture.n_bins - len(H)), (0, 0), (0, 0)))
     np.testing.assert_allclose(np.asarray(capture.H), H, atol=1e-5)
+    assert capture.t_start == pytest.approx(t_start, abs=1e-9)
     np.testing.assert_allclose(capture.sensor_x, x, atol=1e-9)
     np.testing.assert_allclose(capture.sensor_y, y, atol=1e-9)
     if laser is None:
@@ -36,10 +37,14 @@ def quietly(function, *args, **kwargs):
         return function(*args, **kwargs)
 
 
-# --- Liu et al. 2020: rect_data (X, Y, T), 1-based SPAD_index ---------------------------------
+# --- Liu et al. 2020: rect_data (−y, −x, T) as the release draws it, 1-based SPAD_index -------
 
 @pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_liu_2020_rect_data_is_x_y_t_with_a_1_based_spad_index(tmp_path, version):
+def test_liu_2020_rect_data_reads_as_the_release_draws_it_with_a_1_based_spad_index(tmp_path,
+                                                                                    version):
+    """rect_data(i, j, :) is the wall point drawn at row i, column N + 1 − j of the release's
+    ``imagesc(fliplr(...))``: rows from +y down, columns from +x to the left; SPAD_index moves
+    with it."""
     x, y = liu_axes(N, N - 4, DELTA)  # 20 x 16: a swapped axis cannot fit
     laser = (x[12], y[5], 0.0)  # SPAD_index (13, 6), off-centre on both axes
     H = analytic_H(x, y, laser)
@@ -55,8 +60,8 @@ def test_liu_2020_rect_data_is_x_y_t_with_a_1_based_spad_index(tmp_path, version
     focuses_on_both_points(read.capture)
 
 
-@pytest.mark.parametrize("spad, words", [([[0, 3]], "outside the 20x16 grid"),
-                                         ([[21, 3]], "1 to 20, 1 to 16"),
+@pytest.mark.parametrize("spad, words", [([[0, 3]], "outside the 16x20 grid"),
+                                         ([[17, 3]], "1 to 16, 1 to 20"),
                                          ([[2.5, 3]], "two whole indices")])
 def test_liu_2020_spad_index_off_the_grid_is_refused(tmp_path, spad, words):
     x, y = liu_axes(N, N - 4, DELTA)
@@ -202,12 +207,14 @@ def test_a_file_of_frames_reconstructs_into_one_file_with_a_frame_axis(tmp_path)
 # --- Z-NLOS: data order, 4-D to 7-D, either laser order, normals ------------------------------
 
 BOUNCES = np.array([0.0, 0.7, 0.2, 0.1, 0.0, 0.0])  # element 0: the wall's own return
+T0 = 0.35  # the Z-NLOS files' t0 (m): a reader that shifts the bins cannot pass
 COLOURS = np.array([0.5, 0.3, 0.2])
 
 
 def write_znlos_layout(path, Hs, x, y, lasers, *, colour=True, spatial_first=False,
                        lasers_inward=False, order=None, normal_sign=1.0, direct=0.0,
-                       devices=DEVICES, volume=(0.0, 0.0, 0.5)):
+                       devices=DEVICES, volume=(0.0, 0.0, 0.5), t0=T0, laser_grid=None,
+                       third_bounce=None):
     """A Z-NLOS file in any of the readers' layouts: channels first ``([c,] t, b, s1, s2[, l1,
     l2])`` (s1 along x), the laser axes next to the bounces when ``lasers_inward``, every axis
     reversed when ``spatial_first``; ``direct`` counts in bounce element 0 (to be left out)."""
@@ -227,17 +234,21 @@ def write_znlos_layout(path, Hs, x, y, lasers, *, colour=True, spatial_first=Fal
         data = data.sum(axis=0) / COLOURS.sum()
     grid3 = np.moveaxis(grid, -1, 0)
     normals = normal_sign * np.moveaxis(np.broadcast_to([0.0, 0, 1], grid.shape), -1, 0)
-    laser_grid = grid3 if lasers is None else np.moveaxis(lasers, -1, 0)
+    if laser_grid is None:  # the laser grid's stored positions (default: the lasers')
+        laser_grid = grid if lasers is None else lasers
+    laser_grid = np.moveaxis(laser_grid, -1, 0)
     if spatial_first:
         data = data.transpose(tuple(range(data.ndim))[::-1])
         grid3, normals, laser_grid = (a.transpose(2, 1, 0) for a in (grid3, normals, laser_grid))
     with h5py.File(path, "w") as f:
         f["data"] = data.astype(np.float32)
+        if third_bounce is not None:
+            f["data"].attrs["third_bounce"] = third_bounce
         f["cameraGridPositions"], f["cameraGridNormals"] = grid3, normals
         f["laserGridPositions"], f["laserGridNormals"] = laser_grid, np.zeros_like(laser_grid)
         f["cameraPosition"] = np.reshape(devices[1], (3, 1))
         f["laserPosition"] = np.reshape(devices[0], (3, 1))
-        f["deltaT"], f["t0"], f["t"] = DT, 0.0, Hs[0].shape[0]
+        f["deltaT"], f["t0"], f["t"] = DT, t0, Hs[0].shape[0]
         f["isConfocal"] = int(lasers is None)
         f["hiddenVolumePosition"], f["hiddenVolumeSize"] = np.array(volume), 0.6
         if order is not None:
@@ -250,31 +261,32 @@ def test_znlos_one_laser_with_its_axes_next_to_the_bounces_reads_by_the_grids(tm
                                                                              spatial_first):
     x, y = liu_axes(N, N - 4, DELTA)
     laser = np.array([[[0.1, 0.05, 0.0]]])
-    H = analytic_H(x, y, laser[0, 0], DEVICES, n_bins=200)
+    H = analytic_H(x, y, laser[0, 0], DEVICES, n_bins=200, t_start=T0)
     path = write_znlos_layout(tmp_path / "z.hdf5", [H], x, y, laser, lasers_inward=True,
                               spatial_first=spatial_first, direct=5.0)
     capture = read_capture(path)  # (c, t, b, 1, 1, s1, s2): the (1, 1) laser axes first
-    assert_capture(capture, H, x, y, laser[0, 0])  # the direct light in element 0 left out
+    # the direct light in element 0 left out
+    assert_capture(capture, H, x, y, laser[0, 0], t_start=T0)
     focuses_on_both_points(capture)
 
 
 @pytest.mark.parametrize("spatial_first", [False, True], ids=["channels-first", "spatial-first"])
 def test_znlos_4d_and_6d_data_have_no_colour_axis(tmp_path, spatial_first):
     x, y = liu_axes(N, N - 4, DELTA)
-    H = analytic_H(x, y, None, DEVICES, n_bins=200)
+    H = analytic_H(x, y, None, DEVICES, n_bins=200, t_start=T0)
     confocal = read_capture(write_znlos_layout(tmp_path / "c.hdf5", [H], x, y, None,
                                                colour=False, spatial_first=spatial_first))
-    assert_capture(confocal, H, x, y)
+    assert_capture(confocal, H, x, y, t_start=T0)
     focuses_on_both_points(confocal)
     lasers = np.array([[[-0.2, 0.0, 0.0], [0.2, 0.0, 0.0]], [[-0.2, 0.15, 0.0],
                                                               [0.2, 0.15, 0.0]]])
-    Hs = [analytic_H(x, y, p, DEVICES, n_bins=200) for p in lasers.reshape(-1, 3)]
+    Hs = [analytic_H(x, y, p, DEVICES, n_bins=200, t_start=T0) for p in lasers.reshape(-1, 3)]
     multi = read_capture(write_znlos_layout(tmp_path / "e.hdf5", Hs, x, y, lasers, colour=False,
                                             spatial_first=spatial_first))
     assert isinstance(multi, MultiLaserCapture) and len(multi) == 4
     found = {tuple(np.round(one.laser, 6)): one for one in multi}  # in the file's laser order
     for H, p in zip(Hs, lasers.reshape(-1, 3)):
-        assert_capture(found[tuple(np.round(p, 6))], H, x, y, p)
+        assert_capture(found[tuple(np.round(p, 6))], H, x, y, p, t_start=T0)
 
 
 def test_znlos_data_order_attribute_decides_what_the_shapes_cannot(tmp_path):
@@ -292,7 +304,7 @@ def test_znlos_data_order_attribute_decides_what_the_shapes_cannot(tmp_path):
             f["cameraGridNormals"] = np.zeros_like(grid) + np.array([0, 0, 1.0])[:, None, None]
             f["laserGridPositions"] = f["cameraGridPositions"][()]
             f["cameraPosition"] = f["laserPosition"] = np.array([0.0, -0.3, 0.8])
-            f["deltaT"], f["t0"], f["isConfocal"] = 0.02, 0.0, 1
+            f["deltaT"], f["t0"], f["isConfocal"] = 0.02, 0.2, 1
             if order:
                 f.attrs["data order"] = np.bytes_(order)
         return tmp_path / name
@@ -300,6 +312,7 @@ def test_znlos_data_order_attribute_decides_what_the_shapes_cannot(tmp_path):
     with pytest.raises(CaptureError, match="fits both layouts.*'data order'"):
         read_capture(write("none.hdf5", None, data))
     column = read_capture(write("col.hdf5", "column-major", data))
+    assert column.t_start == pytest.approx(0.2)
     np.testing.assert_allclose(np.asarray(column.H), data[:, 1:].sum(axis=1).transpose(0, 2, 1),
                                rtol=1e-6)
     row = read_capture(write("row.hdf5", "row-major", data.transpose(3, 2, 1, 0)))
@@ -307,7 +320,7 @@ def test_znlos_data_order_attribute_decides_what_the_shapes_cannot(tmp_path):
     with pytest.raises(CaptureError, match="'data order' attribute is 'diagonal'"):
         read_capture(write("bad.hdf5", "diagonal", data))
     x5, y5 = liu_axes(N, N - 4, DELTA)
-    H = analytic_H(x5, y5, None, DEVICES, n_bins=200)
+    H = analytic_H(x5, y5, None, DEVICES, n_bins=200, t_start=T0)
     wrong = write_znlos_layout(tmp_path / "w.hdf5", [H], x5, y5, None, order="row-major")
     with pytest.raises(CaptureError, match="its 'data order' attribute says row-major"):
         read_capture(wrong)
@@ -316,12 +329,12 @@ def test_znlos_data_order_attribute_decides_what_the_shapes_cannot(tmp_path):
 def test_znlos_normals_facing_away_are_not_followed_and_no_scene_is_mirrored(tmp_path):
     x, y = liu_axes(N, N - 4, DELTA)
     laser = np.array([[[0.1, 0.05, 0.0]]])
-    H = analytic_H(x, y, laser[0, 0], DEVICES, n_bins=200)
+    H = analytic_H(x, y, laser[0, 0], DEVICES, n_bins=200, t_start=T0)
     right = read_capture(write_znlos_layout(tmp_path / "r.hdf5", [H], x, y, laser))
     with pytest.warns(ZpnlosWarning, match="normals point away from the devices and the hidden"):
         flipped = read_capture(write_znlos_layout(tmp_path / "f.hdf5", [H], x, y, laser,
                                                   normal_sign=-1.0))
-    assert_capture(flipped, H, x, y, laser[0, 0])  # the frame the right normals give
+    assert_capture(flipped, H, x, y, laser[0, 0], t_start=T0)  # the frame the right normals give
     np.testing.assert_allclose(flipped.laser_device, right.laser_device)
     focuses_on_both_points(flipped)
     behind = (DEVICES[0], tuple(np.multiply(DEVICES[1], (1, 1, -1))))
@@ -330,6 +343,78 @@ def test_znlos_normals_facing_away_are_not_followed_and_no_scene_is_mirrored(tmp
     with pytest.raises(CaptureError, match="hidden volume and the devices lie on opposite"):
         read_capture(write_znlos_layout(tmp_path / "v.hdf5", [H], x, y, laser,
                                         volume=(0.0, 0.0, -0.5)))
+
+
+NEAR = [(0.02, -0.03, 0.12)]  # a point close to the wall: its light comes soon after it could
+
+
+def one_shape_grids(tmp_path, name, *, lasers_inward, laser_offset, devices, points=NEAR):
+    """A 6-D exhaustive file whose laser grid and camera grid are both 6 x 6 (either axis pair
+    fits both grids' shapes), the laser grid moved by ``laser_offset`` (m) on the wall; data
+    written with the laser axes outermost (the dataset's README) or next to the bounces
+    (``lasers_inward``, as NLOSData.m indexes it). Returns (path, x, y, lasers, Hs)."""
+    x = y = liu_axes(6, 6, 0.1)[0]
+    lasers = grid_xy3(x, y) + np.asarray(laser_offset, float)
+    Hs = [analytic_H(x, y, p, devices, n_bins=240, t_start=T0, points=points)
+          for p in lasers.reshape(-1, 3)]
+    path = write_znlos_layout(tmp_path / name, Hs, x, y, lasers, colour=False,
+                              lasers_inward=lasers_inward, devices=devices)
+    return path, x, y, lasers, Hs
+
+
+APART = ((1.5, 0.0, 0.3), (-1.5, 0.0, 0.3))  # devices on either side of the wall's centre
+
+
+@pytest.mark.parametrize("lasers_inward", [False, True], ids=["README order", "NLOSData order"])
+def test_znlos_grids_of_one_shape_are_told_apart_by_where_the_light_can_arrive(tmp_path,
+                                                                              lasers_inward):
+    """Both axis pairs fit two 6 x 6 grids: the grids' positions decide. Under the wrong pair,
+    light would reach the sensor before the shortest path device -> laser point -> sensor point
+    -> device allows; the reader takes the pair under which it does not."""
+    path, x, y, lasers, Hs = one_shape_grids(tmp_path, "o.hdf5", lasers_inward=lasers_inward,
+                                             laser_offset=(0.3, 0.0, 0.0), devices=APART)
+    read = open_capture(path)
+    multi = read.capture
+    assert isinstance(multi, MultiLaserCapture) and len(multi) == 36
+    found = {tuple(np.round(one.laser, 6)): one for one in multi}
+    for H, p in zip(Hs, lasers.reshape(-1, 3)):
+        assert_capture(found[tuple(np.round(p, 6))], H, x, y, p, t_start=T0)
+    assert "arrive" in read.conventions["axis_order"]
+
+
+def test_znlos_grids_of_one_shape_that_nothing_tells_apart_are_refused(tmp_path):
+    """Equal 6 x 6 grids, the devices side by side and the scene far from the wall: the light
+    could arrive as it does under either axis pair, and the two readings are different captures
+    (the device paths differ): refused in one line."""
+    path, *_ = one_shape_grids(tmp_path, "a.hdf5", lasers_inward=False,
+                               laser_offset=(0.0, 0.0, 0.0), devices=DEVICES, points=POINTS)
+    with pytest.raises(CaptureError, match="both.*laser.*README.*NLOSData") as error:
+        read_capture(path)
+    assert "\n" not in str(error.value)
+
+
+def test_znlos_grids_of_one_shape_at_one_place_with_one_device_read_either_way(tmp_path):
+    """Equal grids and the laser and the sensor at one place: the two axis pairs are the same
+    capture (reciprocity), read in the documented order."""
+    device = (0.1, -0.4, 1.0)
+    path, x, y, lasers, Hs = one_shape_grids(tmp_path, "s.hdf5", lasers_inward=False,
+                                             laser_offset=(0.0, 0.0, 0.0),
+                                             devices=(device, device))
+    multi = read_capture(path)
+    found = {tuple(np.round(one.laser, 6)): one for one in multi}
+    for H, p in zip(Hs, lasers.reshape(-1, 3)):
+        assert_capture(found[tuple(np.round(p, 6))], H, x, y, p, t_start=T0)
+
+
+@pytest.mark.parametrize("third", [6, -1, 17])
+def test_znlos_third_bounce_outside_the_bounce_axis_is_refused(tmp_path, third):
+    x, y = liu_axes(N, N - 4, DELTA)
+    laser = np.array([[[0.1, 0.05, 0.0]]])
+    H = analytic_H(x, y, laser[0, 0], DEVICES, n_bins=200, t_start=T0)
+    path = write_znlos_layout(tmp_path / "b.hdf5", [H], x, y, laser, third_bounce=third)
+    with pytest.raises(CaptureError, match=f"third_bounce is {third}.*6 bounce elements") as error:
+        read_capture(path)
+    assert "\n" not in str(error.value)
 
 
 # --- plausible units -------------------------------------------------------------------------
@@ -373,7 +458,8 @@ def letter_files(tmp_path):
     files = [("tal", write_tal(tmp_path / "t.hdf5", single.transpose(0, 2, 1), "T_Sx_Sy",
                                grid_xy3(x, y), np.reshape(laser, (1, 1, 3))), {})]
     files.append(("Z-NLOS", write_znlos_layout(
-        tmp_path / "z.hdf5", [analytic_H(x, y, laser, DEVICES, points=LETTER, n_bins=260)], x, y,
+        tmp_path / "z.hdf5", [analytic_H(x, y, laser, DEVICES, points=LETTER, n_bins=260,
+                                 t_start=T0)], x, y,
         np.reshape(laser, (1, 1, 3)), spatial_first=True), {}))
     files.append(("Liu 2020", save(tmp_path / "l.mat", {
         "rect_data": liu_rect_data(single), "sampling_spacing": x[1] - x[0], "ts": DT / C,

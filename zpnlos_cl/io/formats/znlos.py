@@ -12,13 +12,19 @@ grids. In h5py's view:
 * row-major, "spatial first": ``([l1, l2,] s1, s2, bounces, t[, colours])``.
 
 The colour axis is absent in 4-D (confocal) and 6-D (exhaustive) data and present in 5-D and
-7-D data. Some writers put the laser axes next to the bounces instead (``(c, t, b, l1, l2, s1,
-s2)``); the grids' shapes decide, and where both orders fit (equal grids) the documented one is
-taken. ``data[..., i, j, ...]`` is the sensor point stored at ``[i, j]`` of
+7-D data. The dataset's README puts the laser axes outermost; its ``NLOSData.m`` indexes the
+pair next to the bounces as the lasers' (``(c, t, b, l1, l2, s1, s2)`` in h5py's view). The
+grids' shapes decide; where both pairs fit (laser and camera grids of one shape) the grids'
+positions do: light cannot reach the sensor before the shortest path device → laser point →
+sensor point → device, and the pair under which a few histograms' first light would come
+sooner is not the lasers'. Equal grids with the laser and the sensor at one place are the same
+capture either way (the README's pair is taken); anything else is refused, naming the
+ambiguity. ``data[..., i, j, ...]`` is the sensor point stored at ``[i, j]`` of
 ``cameraGridPositions`` (a grid stored (3, s1, s2), or (s1, s2, 3) row-major), and likewise for
 the laser axes and ``laserGridPositions``. Colours are summed; bounces are summed from the
 element ``third_bounce`` (an attribute of ``data``, 1 if absent) on, leaving out the element
-before it (the wall's own return), as the readers' "sum" does. Positions, ``cameraPosition`` /
+before it (the wall's own return), as the readers' "sum" does; a ``third_bounce`` outside the
+bounce axis is refused. Positions, ``cameraPosition`` /
 ``laserPosition`` (the devices), ``deltaT`` and ``t0`` are metres in the dataset's world frame,
 with the device paths inside t. The wall faces the devices and the hidden volume
 (``hiddenVolumePosition``); stored normals that face away are not followed (a warning).
@@ -48,6 +54,7 @@ class Axes:
     colour: int | None
     sensor: tuple
     laser: tuple | None
+    lasers_inward: bool = False  # the laser pair next to the bounces (NLOSData.m's reading)
 
     def describe(self, ndim: int) -> str:
         names = [""] * ndim
@@ -78,7 +85,7 @@ def _axes(ndim: int, spatial_first: bool, lasers_inward: bool) -> Axes:
     if len(pairs) == 1:
         return Axes(spatial_first, time, bounce, col, inner, None)
     sensor, laser = (outer, inner) if lasers_inward else (inner, outer)
-    return Axes(spatial_first, time, bounce, col, sensor, laser)
+    return Axes(spatial_first, time, bounce, col, sensor, laser, lasers_inward)
 
 
 def _spatial(grid: np.ndarray, name: str, source: str) -> np.ndarray:
@@ -111,8 +118,9 @@ def _data_order(f, source: str) -> str | None:
 
 
 def find_axes(shape: tuple, sensors: tuple, lasers: tuple | None, order: str | None,
-              source: str) -> Axes:
-    """The axes of a ``data`` of ``shape`` whose grids have ``sensors`` / ``lasers`` points."""
+              source: str) -> list[Axes]:
+    """The layouts of a ``data`` of ``shape`` whose grids have ``sensors`` / ``lasers`` points
+    that fit: one, or two (the README's laser pair first) when the grids have one shape."""
     ndim = len(shape)
     if ndim not in (4, 5, 6, 7):
         raise CaptureError(f"{source}: Z-NLOS 'data' has shape {shape}; it must have 4 or 5 "
@@ -135,7 +143,7 @@ def find_axes(shape: tuple, sensors: tuple, lasers: tuple | None, order: str | N
         raise CaptureError(f"{source}: Z-NLOS 'data' of shape {shape} fits both layouts (channels "
                            "first and spatial first) and the file has no 'data order' attribute "
                            "to say which; the file is ambiguous")
-    return fits[0]  # the documented laser order where both fit
+    return fits
 
 
 def read_znlos(f, source: str):
@@ -148,14 +156,23 @@ def read_znlos(f, source: str):
     lasers = None if laser_grid is None or data.ndim in (4, 5) else \
         _spatial(laser_grid, "laserGridPositions", source)
     order = _data_order(f, source)
-    axes = find_axes(data.shape, sensors.shape[:2], None if lasers is None else lasers.shape[:2],
+    fits = find_axes(data.shape, sensors.shape[:2], None if lasers is None else lasers.shape[:2],
                      order, source)
+    first_bounce = _third_bounce(data, fits[0], source)
+    devices = [_array(f, n, source) for n in ("laserPosition", "cameraPosition")]
+    for name, value in zip(("laserPosition", "cameraPosition"), devices):
+        if value.size != 3:
+            raise CaptureError(f"{source}: {name} must be one point (x, y, z), got shape "
+                               f"{value.shape}")
+    delta_t, t0 = _scalar(f, "deltaT", source), _scalar(f, "t0", source)
+    axes, pair = fits[0], ("the laser and camera grids' shapes" if lasers is not None else "")
+    if len(fits) > 1:
+        axes, pair = laser_pair(data, fits, sensors, lasers, [d.reshape(3) for d in devices],
+                                (t0, delta_t, first_bounce), source)
     confocal_flag = _scalar(f, "isConfocal", source, required=False)
     if confocal_flag is not None and bool(confocal_flag) != (axes.laser is None):
         raise CaptureError(f"{source}: isConfocal is {bool(confocal_flag)} but 'data' has "
                            f"{data.ndim} axes; the file does not agree with itself")
-    third = int(np.asarray(data.attrs.get("third_bounce", 1)).reshape(-1)[0])
-    first_bounce = third if 0 <= third < data.shape[axes.bounce] else 0
     if axes.laser is None:
         reads = [_reader(data, axes, None, first_bounce)]
     else:
@@ -168,23 +185,19 @@ def read_znlos(f, source: str):
         ("center", "hiddenVolumePosition"), ("rotation", "hiddenVolumeRotation"),
         ("size", "hiddenVolumeSize"))}
     info["volume"] = {k: v.reshape(-1).tolist() for k, v in volume.items() if v is not None}
-    devices = [_array(f, n, source) for n in ("laserPosition", "cameraPosition")]
-    for name, value in zip(("laserPosition", "cameraPosition"), devices):
-        if value.size != 3:
-            raise CaptureError(f"{source}: {name} must be one point (x, y, z), got shape "
-                               f"{value.shape}")
     scene = volume["center"].reshape(3) if volume["center"] is not None and \
         volume["center"].size == 3 else None
     conventions = {
         "axis_order": f"data {layout}, "
                       + (f"as its 'data order' attribute ({order}) says" if order else
-                         "decided by the grids' shapes (no 'data order' attribute)"),
+                         "decided by the grids' shapes (no 'data order' attribute)")
+                      + (f"; the laser pair by {pair}" if pair else ""),
         "bounces": f"summed from element {first_bounce} on (third_bounce); colours summed",
         "rectified": "no: the device paths are inside t (removed per wall point)",
         "bin_width_source": "the file's deltaT (metres)"}
     return build(Layout(
-        source, sensors, reads, int(data.shape[axes.time]), _scalar(f, "deltaT", source),
-        _scalar(f, "t0", source), lasers=lasers, normals=normals, flag=True,
+        source, sensors, reads, int(data.shape[axes.time]), delta_t, t0, lasers=lasers,
+        normals=normals, flag=True,
         laser_device=devices[0].reshape(3), sensor_device=devices[1].reshape(3), info=info,
         file=f, trust_devices=True, scene=scene, conventions=conventions))
 
@@ -204,3 +217,89 @@ def _reader(data, axes: Axes, laser: tuple | None, first_bounce: int):
         rest = [a for a in kept if a not in summed]
         return np.transpose(block, [rest.index(a) for a in (axes.time, *axes.sensor)])
     return read
+
+
+def _third_bounce(data, axes: Axes, source: str) -> int:
+    """The bounce element holding the third bounce (the attribute ``third_bounce``, 1 if
+    absent); CaptureError when it is not an element of the bounce axis."""
+    n = int(data.shape[axes.bounce])
+    value = data.attrs.get("third_bounce")
+    if value is None:
+        return 1 if n > 1 else 0
+    value = np.asarray(value).reshape(-1)
+    if value.size != 1 or value.dtype.kind not in "iuf" or value[0] != np.round(value[0]):
+        raise CaptureError(f"{source}: the attribute third_bounce of 'data' is "
+                           f"{value.tolist()}; it must be one whole bounce element")
+    third = int(value[0])
+    if not 0 <= third < n:
+        raise CaptureError(f"{source}: the attribute third_bounce is {third} but 'data' has {n} "
+                           f"bounce elements (0 to {n - 1}); it must name the element that holds "
+                           "the third bounce")
+    return third
+
+
+SAMPLES = 5  # grid points per axis whose pairs are weighed when the laser pair is in doubt
+READS = 16  # histograms read to decide it
+
+
+def laser_pair(data, fits: list, sensors: np.ndarray, lasers: np.ndarray, devices: list,
+               bins: tuple, source: str) -> tuple[Axes, str]:
+    """Which of two fitting layouts (``fits``: the README's laser pair, then NLOSData.m's) is
+    the file's, from the grids' positions (metres, (A, B, 3) each): under the wrong one, light
+    would reach some sensor point before the shortest path device → laser point → sensor point
+    → device. ``bins``: (t0, deltaT, first bounce element). CaptureError when nothing tells."""
+    laser_device, sensor_device = devices
+    one_place = np.allclose(laser_device, sensor_device, atol=1e-9)
+    if np.allclose(sensors, lasers, atol=1e-9) and one_place:
+        return fits[0], "either pair: equal grids and one device position (reciprocity)"
+    picks = [np.unique(np.linspace(0, n - 1, SAMPLES).round().astype(int))
+             for n in sensors.shape[:2]]
+    points = [(i, j) for i in picks[0] for j in picks[1]]
+    pairs = [(p, q) for p in points for q in points]
+
+    def shortest(axes: Axes, p, q) -> float:  # p on the outer data pair, q on the inner one
+        laser, sensor = (q, p) if axes.lasers_inward else (p, q)
+        x_l, x_s = lasers[laser], sensors[sensor]
+        return float(np.linalg.norm(laser_device - x_l) + np.linalg.norm(x_l - x_s)
+                     + np.linalg.norm(x_s - sensor_device))
+
+    gaps = [abs(shortest(fits[0], p, q) - shortest(fits[1], p, q)) for p, q in pairs]
+    t0, delta_t, first_bounce = bins
+    refuted = [False, False]
+    for index in np.argsort(gaps)[::-1][:READS]:
+        p, q = pairs[index]
+        first = _first_light(data, fits[0], p, q, first_bounce)
+        if first is None:
+            continue
+        arrives = t0 + (first + 1) * delta_t  # the end of the bin the first light is in
+        for k, axes in enumerate(fits):
+            refuted[k] |= arrives < shortest(axes, p, q) - 1e-6
+    if refuted.count(False) == 1:
+        kept = refuted.index(False)
+        other = "README's (laser axes outermost)" if kept else "NLOSData.m's (next to the bounces)"
+        return fits[kept], (f"where light can arrive: under the {other} pair some light would "
+                            "arrive before the shortest path device -> laser point -> sensor "
+                            "point -> device")
+    a, b = sensors.shape[:2]
+    raise CaptureError(
+        f"{source}: Z-NLOS 'data' of shape {data.shape} has laser and camera grids of one shape "
+        f"({a}x{b}) and either axis pair fits both: the file does not say which pair is the "
+        "laser's (the dataset's README puts the laser axes outermost, its NLOSData.m indexes the "
+        "pair next to the bounces), and where its light arrives fits "
+        + ("neither" if all(refuted) else "both") + "; the file is ambiguous")
+
+
+def _first_light(data, axes: Axes, outer: tuple, inner: tuple, first_bounce: int) -> int | None:
+    """The first bin with light (bounce elements from ``first_bounce`` on, colours summed) of
+    the histogram at grid index ``outer`` of the outer data pair and ``inner`` of the inner."""
+    pair_outer, pair_inner = (axes.sensor, axes.laser) if axes.lasers_inward else \
+        (axes.laser, axes.sensor)
+    key = [slice(None)] * data.ndim
+    for axis, index in zip((*pair_outer, *pair_inner), (*outer, *inner)):
+        key[axis] = int(index)
+    key[axes.bounce] = slice(first_bounce, None)
+    block = np.asarray(data[tuple(key)], dtype=np.float64)
+    kept = [a for a in range(data.ndim) if not isinstance(key[a], int)]
+    block = block.sum(axis=tuple(kept.index(a) for a in kept if a != axes.time))
+    light = np.nonzero(block > 0)[0]
+    return int(light[0]) if light.size else None
