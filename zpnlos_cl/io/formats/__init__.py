@@ -13,6 +13,9 @@ header and its fields), never by its name or extension. Every reader gives the s
 | Liu et al. 2020 (``MAT_PHASOR_FIELD_DIFFRACTION``) | MATLAB with ``rect_data`` and ``SPAD_index`` | liu |
 | light-cone transform release (``MAT_LCT``) | MATLAB with ``rect_data`` and ``width`` | lct |
 | f-k release (``MAT_FK``): 3-D meas, 4-D interactive sequences | MATLAB with ``meas`` | stanford |
+| Wu et al. 2021, 1.43 km (``MAT_WU2021``) | MATLAB with ``sig_in`` | wu |
+| Xiao et al., 18 m (``MAT_XIAO18M``) | MATLAB with ``sig`` | xiao |
+| Ahn et al. 2019, ConvNLOS (``MAT_CONVNLOS``) | MATLAB with struct ``NLOSDATA`` | ahn |
 
 MATLAB files are v5 (``scipy.io``) or v7.3 (HDF5 behind a MATLAB header, ``h5py``). Each module
 names the upstream code whose reading it follows; every reading records the conventions it
@@ -22,16 +25,20 @@ applied in ``scene_info["conventions"]`` (shown by ``zpnlos info``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from importlib import import_module
 from pathlib import Path
 
 from ...capture.model import laser_captures
 from ...errors import CaptureError, first_line
 
 FORMATS = ("HDF5_TAL", "HDF5_ZNLOS", "MAT_PHASOR_FIELDS", "MAT_PHASOR_FIELD_DIFFRACTION",
-           "MAT_LCT", "MAT_FK")
+           "MAT_LCT", "MAT_FK", "MAT_WU2021", "MAT_XIAO18M", "MAT_CONVNLOS")
+MEASURED = {"MAT_WU2021": ("wu", "read_wu"), "MAT_XIAO18M": ("xiao", "read_xiao"),
+            "MAT_CONVNLOS": ("ahn", "read_convnlos")}  # format: (module, reader)
 READ_FLAGS = {"wall_size": "--wall-size", "bin_width": "--bin-width", "tof": "--tof",
               "rectified": "--rectified"}
-TAKES = {"MAT_FK": ("wall_size", "bin_width", "tof", "rectified"), "MAT_LCT": ("bin_width",)}
+TAKES = {"MAT_FK": ("wall_size", "bin_width", "tof", "rectified"), "MAT_LCT": ("bin_width",),
+         "MAT_XIAO18M": ("wall_size", "bin_width")}
 
 
 @dataclass
@@ -126,6 +133,12 @@ def _matlab_format(fields: dict, source: str) -> str:
         return "MAT_FK"
     if "dataset" in fields:
         return "MAT_PHASOR_FIELDS"
+    if "NLOSDATA" in fields:
+        return "MAT_CONVNLOS"
+    if "sig_in" in fields:
+        return "MAT_WU2021"
+    if "sig" in fields:
+        return "MAT_XIAO18M"
     if "rect_data" in fields:
         if "SPAD_index" in fields or "sampling_spacing" in fields:
             return "MAT_PHASOR_FIELD_DIFFRACTION"
@@ -135,8 +148,9 @@ def _matlab_format(fields: dict, source: str) -> str:
                            "transform release) nor 'SPAD_index' and 'sampling_spacing' (Liu et "
                            "al. 2020); the file is not a complete capture of either")
     raise CaptureError(f"{source} is a MATLAB file with neither 'meas' (Stanford f-k), "
-                       "'rect_data' (light-cone transform release, Liu et al. 2020) nor "
-                       "'dataset' (Liu et al. 2019); it is not a capture zpnlos-cl knows")
+                       "'rect_data' (light-cone transform release, Liu et al. 2020), 'dataset' "
+                       "(Liu et al. 2019), 'NLOSDATA' (Ahn et al. 2019), 'sig_in' (Wu et al. "
+                       "2021) nor 'sig' (Xiao et al.); it is not a capture zpnlos-cl knows")
 
 
 def _read_matlab(name: str, fields: dict, source: str, handle, **flags):
@@ -152,6 +166,11 @@ def _read_matlab(name: str, fields: dict, source: str, handle, **flags):
         from .lct import read_lct
 
         return read_lct(fields, source, handle, bin_width=flags["bin_width"])
+    if name in MEASURED:
+        module, function = MEASURED[name]
+        read = getattr(import_module(f".{module}", __name__), function)
+        extra = {k: flags[k] for k in TAKES.get(name, ())}
+        return read(fields, source, handle, **extra)
     from .liu import read_diffraction, read_phasor_fields
 
     read = read_phasor_fields if name == "MAT_PHASOR_FIELDS" else read_diffraction
@@ -168,8 +187,9 @@ def _refuse_flags(given: dict, name: str, source: str) -> None:
     wrong = [k for k in given if k not in TAKES.get(name, ())]
     if wrong:
         flags = ", ".join(READ_FLAGS[k] for k in wrong)
-        users = {"wall_size": "Stanford f-k", "tof": "Stanford f-k", "rectified": "Stanford f-k",
-                 "bin_width": "Stanford f-k and light-cone transform"}
+        users = {"wall_size": "Stanford f-k and Xiao et al.", "tof": "Stanford f-k",
+                 "rectified": "Stanford f-k",
+                 "bin_width": "Stanford f-k, light-cone transform and Xiao et al."}
         raise CaptureError(f"{source} stores its own geometry; {flags} is only for "
                            f"{users[wrong[0]]} files, leave it out")
 
