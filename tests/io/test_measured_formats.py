@@ -76,6 +76,7 @@ def test_wu_sig_in_is_x_reversed_y_up_t_with_bins_of_time_res(tmp_path, version)
     assert capture.scene_info["system_jitter_fwhm_m"] == pytest.approx(794.45e-12 * C)
     assert capture.scene_info["beam_radius_m"] == pytest.approx(0.14)
     assert "negative counts set to 0" in read.conventions["preprocessing"]
+    assert capture.scene_info["wall_return_in_file"] is False
     with pytest.raises(CaptureError, match="--wall-size is only for"):
         read_capture(tmp_path / "H.mat", wall_size=1.0)
 
@@ -232,5 +233,9 @@ def test_the_releases_files_are_read_and_described(capsys, name, fmt, shape, bin
     assert (info["wall_points"]["x"], info["wall_points"]["y"], info["bins"]) == shape
     assert info["bin_width_ps"] == pytest.approx(bin_ps, rel=1e-6)
     assert not info["device_paths_included"]
+    assert "no wall return in the file" in info["conventions"]["bounces"]
     assert main(["info", str(path)]) == 0
     assert fmt in capsys.readouterr().out
+    capture = read_capture(path)  # gated: no light in the first 0.5 m of path, none of the wall
+    assert not np.asarray(capture.H[:int(0.5 / capture.delta_t)]).any()
+    assert capture.scene_info["wall_return_in_file"] is False

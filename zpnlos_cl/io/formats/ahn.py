@@ -32,6 +32,9 @@ from .matlab import field, histograms, numbers, points, scalar
 
 WHERE = "NLOSDATA."
 WALL_TOLERANCE = 1e-6  # metres: how far a point may sit off the wall plane z = z_wall
+NO_WALL_RETURN = ("no wall return in the file: the release's transients hold no direct light (zeros "
+                  "before the hidden scene's, 0.56 m of path on); --remove-first-bounce would "
+                  "remove the hidden scene's light")
 
 
 def read_convnlos(fields: dict, source: str, handle=None):
@@ -63,7 +66,7 @@ def read_convnlos(fields: dict, source: str, handle=None):
                                f"z = {z_wall:g} m (l(1, 3)); the code needs a planar wall "
                                "parallel to x and y")
     target = scalar(data, "target_dist", source, WHERE, required=False)
-    info = {"original_format": "MAT_CONVNLOS", "wall_z_m": z_wall}
+    info = {"original_format": "MAT_CONVNLOS", "wall_z_m": z_wall, "wall_return_in_file": False}
     if target is not None:
         info["target_dist_m"] = target
     flat = lambda p: np.concatenate([p[:, :2], np.zeros((len(p), 1))], axis=1)
@@ -74,6 +77,7 @@ def read_convnlos(fields: dict, source: str, handle=None):
         "bin_width_source": "the file's delta (metres of path)",
         "wall": f"z = {z_wall:g} m in the file (l(1, 3)); the hidden scene below it, its depth "
                 "z_wall - z here; x and y as stored",
+        "bounces": NO_WALL_RETURN,
     }
     if confocal:
         grid = flat(lasers).reshape(n1, n2, 3)  # [i, j] like transient

@@ -39,6 +39,9 @@ from .matlab import histograms, scalar
 
 JITTER_PS = (1.0, 1e5)  # a plausible system jitter, picoseconds (the files: 702 and 794)
 TIME_RES_S = (1e-14, 1e-8)  # a plausible TDC bin, seconds (the files: 3.2e-11)
+NO_WALL_RETURN = ("no wall return in the file: the release's files are gated (their first light is "
+                  "the hidden scene's, 1.0 m of path on) and sp1400.m trims nothing; "
+                  "--remove-first-bounce would remove the hidden scene's light")
 
 
 def read_wu(fields: dict, source: str, handle=None):
@@ -58,7 +61,7 @@ def read_wu(fields: dict, source: str, handle=None):
     if not width > 0:
         raise CaptureError(f"{source}: width is {width:g}; it must be half the scanned wall's "
                            "side in metres (the release's files hold 0.425)")
-    info = {"original_format": "MAT_WU2021", "width_m": width}
+    info = {"original_format": "MAT_WU2021", "width_m": width, "wall_return_in_file": False}
     jitter = scalar(fields, "pulsewidth", source, required=False)
     if jitter is not None:
         if not JITTER_PS[0] <= jitter <= JITTER_PS[1]:
@@ -85,6 +88,7 @@ def read_wu(fields: dict, source: str, handle=None):
         "bin_width_source": f"the file's timeRes ({time_res * 1e12:.4g} ps)",
         "wall": f"2 x width = {2 * width:g} m, {n1} points from -{width:g} to +{width:g} m",
         "preprocessing": "negative counts set to 0 (sp1400.m does so always)",
+        "bounces": NO_WALL_RETURN,
     }
     if jitter is not None:
         conventions["jitter"] = (f"{jitter:.4g} ps FWHM (pulsewidth), "

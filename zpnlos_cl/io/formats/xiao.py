@@ -33,6 +33,9 @@ from .matlab import histograms
 
 RELEASE_BIN_S = 32e-12  # parameters.bin_len / c
 RELEASE_WALL_M = 0.82  # parameters.wall_size
+NO_WALL_RETURN = ("no wall return in the file: the release's files are gated (zeros before the "
+                  "hidden scene's light, 1.05 m of path) and the code trims nothing; "
+                  "--remove-first-bounce would remove the hidden scene's light")
 
 
 def read_xiao(fields: dict, source: str, handle=None, *, wall_size: float | None = None,
@@ -64,11 +67,13 @@ def read_xiao(fields: dict, source: str, handle=None, *, wall_size: float | None
                             "the code's 32 ps (the file stores none; --bin-width to change it)",
         "wall": f"{wall:g} m ({wall_source}), {n1} points from -{wall / 2:g} to "
                 f"+{wall / 2:g} m",
+        "bounces": NO_WALL_RETURN,
     }
 
     def read(k0, k1):  # (k, first axis, second axis)
         return np.moveaxis(np.asarray(data[:, :, k0:k1], dtype=np.float32), -1, 0)
 
     return build(Layout(source, grid, [read], nt, delta_t, 0.0, lasers=None, file=handle,
-                        info={"original_format": "MAT_XIAO18M", "wall_size_m": wall},
+                        info={"original_format": "MAT_XIAO18M", "wall_size_m": wall,
+                              "wall_return_in_file": False},
                         conventions=conventions))
