@@ -59,7 +59,7 @@ def assert_planted(capture, point, H, x, y):
 # --- Wu et al. 2021: sig_in (x from +width, y up, t), timeRes s, width, pulsewidth ps -----------
 
 @pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_wu_sig_in_is_x_reversed_y_up_t_with_bins_of_time_res(tmp_path, version):
+def test_wu_sig_in_is_x_reversed_y_up_t_with_bins_of_time_res(tmp_path, capsys, version):
     width, n = 0.35, 15
     x = y = wu_axis(width, n)
     point = (x[10], y[4], 0.3)  # (0.15, -0.15): off-centre, so a flip or a swap moves it
@@ -79,6 +79,9 @@ def test_wu_sig_in_is_x_reversed_y_up_t_with_bins_of_time_res(tmp_path, version)
     assert capture.scene_info["wall_return_in_file"] is False
     with pytest.raises(CaptureError, match="--wall-size is only for"):
         read_capture(tmp_path / "H.mat", wall_size=1.0)
+    assert main(["info", str(tmp_path / "H.mat")]) == 0
+    shown = capsys.readouterr().out
+    assert "MAT_WU2021" in shown and "jitter        794.5 ps FWHM" in shown
 
 
 def test_wu_capture_reconstructs_its_points_at_their_places(tmp_path):
