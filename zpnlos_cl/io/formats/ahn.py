@@ -33,8 +33,8 @@ from .matlab import field, histograms, numbers, points, scalar
 WHERE = "NLOSDATA."
 WALL_TOLERANCE = 1e-6  # metres: how far a point may sit off the wall plane z = z_wall
 NO_WALL_RETURN = ("no wall return in the file: the release's transients hold no direct light (zeros "
-                  "before the hidden scene's, 0.56 m of path on); --remove-first-bounce would "
-                  "remove the hidden scene's light")
+                  "before the hidden scene's); --remove-first-bounce would remove the hidden "
+                  "scene's light")
 
 
 def read_convnlos(fields: dict, source: str, handle=None):

@@ -40,7 +40,7 @@ from .matlab import histograms, scalar
 JITTER_PS = (1.0, 1e5)  # a plausible system jitter, picoseconds (the files: 702 and 794)
 TIME_RES_S = (1e-14, 1e-8)  # a plausible TDC bin, seconds (the files: 3.2e-11)
 NO_WALL_RETURN = ("no wall return in the file: the release's files are gated (their first light is "
-                  "the hidden scene's, 1.0 m of path on) and sp1400.m trims nothing; "
+                  "the hidden scene's) and sp1400.m trims nothing; "
                   "--remove-first-bounce would remove the hidden scene's light")
 
 

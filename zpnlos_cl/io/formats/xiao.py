@@ -34,7 +34,7 @@ from .matlab import histograms
 RELEASE_BIN_S = 32e-12  # parameters.bin_len / c
 RELEASE_WALL_M = 0.82  # parameters.wall_size
 NO_WALL_RETURN = ("no wall return in the file: the release's files are gated (zeros before the "
-                  "hidden scene's light, 1.05 m of path) and the code trims nothing; "
+                  "hidden scene's light) and the code trims nothing; "
                   "--remove-first-bounce would remove the hidden scene's light")
 
 
