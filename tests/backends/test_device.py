@@ -20,11 +20,11 @@ def test_explicit_device_wins_over_the_environment(monkeypatch):
     assert "--device" in choice.reason
 
 
-def fake_device(name: str, platform: str, gpu: bool):
+def fake_device(name: str, platform: str, gpu: bool, kind=None):
     """A stand-in for a pyopencl.Device: its name, platform and type are all the choice reads."""
     import pyopencl as cl
 
-    kind = cl.device_type.GPU if gpu else cl.device_type.CPU
+    kind = kind if kind is not None else cl.device_type.GPU if gpu else cl.device_type.CPU
     return SimpleNamespace(name=name, type=kind, platform=SimpleNamespace(name=platform))
 
 
@@ -66,6 +66,42 @@ def test_an_explicit_device_wins_over_the_environment_of_two(two_devices, monkey
     monkeypatch.setenv("PYOPENCL_CTX", "1:0")
     choice = devices.choose_device("0:0")
     assert choice.device is cpu and "--device" in choice.reason
+
+
+def oclgrind():
+    """Oclgrind's simulated device as it describes itself: every device type at once (ALL)."""
+    import pyopencl as cl
+
+    return fake_device("Oclgrind Simulator", "Oclgrind", gpu=True, kind=cl.device_type.ALL)
+
+
+def test_a_simulator_is_never_the_default_even_listed_first(two_devices, monkeypatch):
+    cpu, gpu = two_devices
+    sim = oclgrind()
+    monkeypatch.setattr(devices, "list_devices", lambda: [(0, 0, sim), (1, 0, cpu), (2, 0, gpu)])
+    choice = devices.choose_device()
+    assert choice.device is gpu and choice.reason == "first GPU"
+    monkeypatch.setattr(devices, "list_devices", lambda: [(0, 0, sim), (1, 0, cpu)])
+    choice = devices.choose_device()
+    assert choice.device is cpu and "PoCL" in choice.reason
+
+
+def test_a_simulator_alone_is_refused_as_default_but_runs_when_named(monkeypatch):
+    sim = oclgrind()
+    monkeypatch.setattr(devices, "list_devices", lambda: [(0, 0, sim)])
+    monkeypatch.delenv("PYOPENCL_CTX", raising=False)
+    with pytest.raises(DeviceError, match="only a simulator.*--device 0:0"):
+        devices.choose_device()
+    assert devices.choose_device("oclgrind").device is sim
+    monkeypatch.setenv("PYOPENCL_CTX", "0:0")
+    assert devices.choose_device().device is sim
+
+
+def test_simulators_are_told_by_platform_or_name():
+    assert devices.is_simulator(oclgrind())
+    assert not devices.is_simulator(fake_device("Radeon Pro W7800", "AMD APP", gpu=True))
+    assert not devices.is_simulator(fake_device("cpu-haswell", "Portable Computing Language",
+                                                gpu=False))
 
 
 def test_device_by_name_part(two_devices):

@@ -2,7 +2,9 @@
 
 Choice, in order: an explicit ``device`` argument (``--device`` on the command line), else the
 ``PYOPENCL_CTX`` environment variable (pyopencl's convention), else the first GPU, else PoCL's CPU
-device (shipped by the ``pocl-binary-distribution`` wheel), else any device.
+device (shipped by the ``pocl-binary-distribution`` wheel), else any device. A simulator (Oclgrind,
+which checks every memory access and runs thousands of times slower) is never the default: it
+runs only when named.
 
 A device is named as pyopencl does: ``"P"`` or ``"P:D"`` (platform and device indices, as
 ``zpnlos devices`` lists them), or a case-insensitive part of the device or platform name.
@@ -76,15 +78,31 @@ def choose_device(spec: str | None = None) -> DeviceChoice:
     env = os.environ.get("PYOPENCL_CTX", "").strip()
     if env:
         return _match(devices, env, f"PYOPENCL_CTX={env}")
-    for p, d, device in devices:
+    real = [(p, d, device) for p, d, device in devices if not is_simulator(device)]
+    if not real:
+        p, d, device = devices[0]
+        raise DeviceError(
+            f"only a simulator ({device.name.strip()}) is installed, never a default; name it "
+            f"with --device {p}:{d} (or PYOPENCL_CTX={p}:{d}), or install a device")
+    for p, d, device in real:
         if device.type & cl.device_type.GPU:
             return DeviceChoice(p, d, device, "first GPU")
-    for p, d, device in devices:
+    for p, d, device in real:
         if "portable computing language" in device.platform.name.lower() and (
                 device.type & cl.device_type.CPU):
             return DeviceChoice(p, d, device, "PoCL CPU device (no GPU found)")
-    p, d, device = devices[0]
+    p, d, device = real[0]
     return DeviceChoice(p, d, device, "first device (no GPU or PoCL found)")
+
+
+SIMULATORS = ("oclgrind",)  # platform or device names of OpenCL simulators
+
+
+def is_simulator(device) -> bool:
+    """Whether ``device`` is an OpenCL simulator (Oclgrind), told by its platform or name: it
+    reports every device type, GPU included, so its type cannot tell."""
+    names = f"{device.name} {device.platform.name}".lower()
+    return any(name in names for name in SIMULATORS)
 
 
 def _match(devices, spec: str, reason: str) -> DeviceChoice:
