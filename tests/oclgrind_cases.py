@@ -1,0 +1,115 @@
+"""One tiny case of the project's kernels, run in this process on whatever device PYOPENCL_CTX
+names (Oclgrind, for ``tests/backends/test_oclgrind.py``, which starts this script in a process of
+its own with the simulator's ICD environment): ``python tests/oclgrind_cases.py CASE``.
+
+Each case reconstructs (or renders) an 8² capture with 4 planes and reikna's FFTs on the device
+and again on the NumPy backend, and prints one line ``CASE-RESULT {json}``: the device, the
+reikna snippets built into the computations (``kernels_cl/*.mako``), and the largest difference
+of the two volumes (or captures) over the largest value. Oclgrind itself reports each kernel it
+ran (``OCLGRIND_INST_COUNTS``) and every error it found (``OCLGRIND_LOG``).
+
+``--plant-out-of-bounds`` makes ``plane_magnitude`` write one element past its output first (the
+test's check that an error report is caught).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # the checkout's zpnlos_cl first, as in the tests
+    sys.path.insert(0, str(ROOT))
+
+from zpnlos_cl import point_capture, reconstruct, render  # noqa: E402
+from zpnlos_cl.backends.opencl import device as devices  # noqa: E402
+from zpnlos_cl.backends.opencl.fft import graph  # noqa: E402
+
+POINT = (0.05, -0.05, 0.4)
+DEPTHS = dict(z_min=0.3, z_max=0.5, planes=4)
+# the devices' positions, so that the device-path phase (apply_sensor_phase) runs
+DEVICES = ((0.0, 0.3, -0.6), (0.0, -0.3, -0.6))
+
+# case: (capture options, reconstruction options; None: a render instead)
+CASES = {
+    "bzp-fly": ({}, dict(lens="bzp", storage="fly")),
+    "rsd-spectral": ({}, dict(lens="rsd", storage="spectral")),
+    "rsd-asm": ({}, dict(lens="rsd", storage="asm")),
+    "pzp2-spatial": ({}, dict(lens="pzp", bits=2, storage="spatial")),
+    "pulse-device-dft": ({"devices": DEVICES}, dict(lens="rsd", storage="fly", cycles=2)),
+    "confocal-pulse": ({"confocal": True}, dict(lens="rsd", storage="fly", cycles=2)),
+    "confocal-pulse-spectral": ({"confocal": True},
+                                dict(lens="bzp", storage="spectral", cycles=2)),
+    "render": ({}, None),
+}
+
+
+def record_snippets() -> list[str]:
+    """The names of the ``.mako`` snippets built from now on (reikna fuses them into its FFT
+    kernels, so Oclgrind reports those as ``kernel_fft``)."""
+    built: list[str] = []
+    original = graph.transformation
+
+    def recording(name, parameters, **kwargs):
+        built.append(name)
+        return original(name, parameters, **kwargs)
+
+    graph.transformation = recording
+    return built
+
+
+def plant_out_of_bounds() -> None:
+    """Prepend to ``accumulate.cl`` a copy of ``plane_magnitude`` that writes one past the end."""
+    original = devices.kernel_source
+
+    def planted(name: str, suffix: str = ".cl") -> str:
+        text = original(name, suffix)
+        if name == "accumulate" and suffix == ".cl":
+            text = text.replace("__kernel void plane_magnitude(", "__kernel void plane_magnitude_ok(")
+            text = (text + "\n__kernel void plane_magnitude(__global float *volume, "
+                    "__global const float2 *frame, int p0, int valid, int ny, int nx, int fy, "
+                    "int fx, int oy, int ox)\n{\n    int i = get_global_id(0);\n"
+                    "    if (i < valid * ny * nx) volume[i + 1] = length(frame[0]);\n}\n")
+        return text
+
+    devices.kernel_source = planted
+
+
+def run(case: str) -> dict:
+    capture_options, options = CASES[case]
+    if options is None:
+        scene = dict(wall_points=8, wall_size=0.5, bins_per_wavelength=4.0)
+        device_side = render("point", **scene).H
+        host_side = render("point", backend="numpy", **scene).H
+    else:
+        capture = point_capture([POINT], wall_points=8, wall_size=0.5, **capture_options)
+        if case == "pulse-device-dft":  # the DFT of H as the GPU runs it, not the host's BLAS
+            module = importlib.import_module("zpnlos_cl.backends.opencl.phasor_field")
+            module.dft_on_host = lambda device: False
+        options = dict(options, **DEPTHS)
+        device_side = reconstruct(capture, fft="reikna", **options).volume
+        host_side = reconstruct(capture, backend="numpy", **options).volume
+    scale = float(np.abs(host_side).max())
+    return {"case": case, "device": devices.get_device().name,
+            "difference": float(np.abs(device_side - host_side).max()) / scale,
+            "peak": float(np.abs(device_side).max()), "scale": scale}
+
+
+def main(argv: list[str]) -> int:
+    warnings.simplefilter("ignore")  # a 2-cycle pulse's band-limit warning is not the point
+    snippets = record_snippets()
+    if "--plant-out-of-bounds" in argv:
+        plant_out_of_bounds()
+    result = run(argv[1])
+    result["snippets"] = sorted(set(snippets))
+    print("CASE-RESULT " + json.dumps(result), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
