@@ -13,16 +13,19 @@ import pyopencl as cl
 
 
 class BufferCount:
-    """Bytes of the counted buffers alive now (``live``) and at most at once (``peak``)."""
+    """Bytes of the counted buffers alive now (``live``), at most at once (``peak``) and of the
+    largest one (``largest``)."""
 
     def __init__(self):
         self.live = 0
         self.peak = 0
         self.buffers = 0
+        self.largest = 0
 
     def add(self, size: int) -> None:
         self.live += size
         self.buffers += 1
+        self.largest = max(self.largest, size)
         self.peak = max(self.peak, self.live)
 
     def remove(self, size: int) -> None:

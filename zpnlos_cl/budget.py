@@ -56,6 +56,9 @@ class Plan:
         fields_on_host: the phasor fields wait in host memory and go to the device a group at a
             time (when they do not fit on it).
         block_bins: time bins of H sent to the device at once.
+        pieces: the volume's planes run as this many consecutive ranges, each with a bank of
+            its own planes, built when its turn comes (1: one bank of every plane; more where
+            that bank would not fit the device's largest buffer or the budget).
         buffers: name -> bytes of every buffer held at the peak (each a separate allocation).
         passes: FFT-frame passes (forward and inverse FFTs of one frame each), the relative time.
         budget: the memory budget it was chosen within (bytes; None: the device's limits).
@@ -67,6 +70,7 @@ class Plan:
     group: int
     fields_on_host: bool
     block_bins: int
+    pieces: int = 1
     buffers: dict[str, int] = field(default_factory=dict)
     passes: float = 0.0
     model: object = None

@@ -22,6 +22,7 @@ from .fft import check_fft
 from .fft.vkfft import can_import_pyvkfft, require_vkfft, verdict
 from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
+from .pieces import PiecewisePropagator
 from .propagator import OpenCLPropagator
 
 
@@ -96,8 +97,11 @@ class OpenCLBackend:
                            laser_points(capture), self.fft, options, pulse_sum)
         return plan
 
-    def propagator(self, plan: Plan) -> OpenCLPropagator:
-        """The propagator that runs ``plan`` (compiles its computations)."""
+    def propagator(self, plan: Plan) -> OpenCLPropagator | PiecewisePropagator:
+        """The propagator that runs ``plan`` (compiles its computations): one plane range
+        after the other where the plan splits its bank (:mod:`.pieces`)."""
+        if plan.pieces > 1:
+            return PiecewisePropagator(self.device, self.allocator, plan)
         return OpenCLPropagator(self.device, self.allocator, plan)
 
     def phasor_field(self, capture, frequencies, plan: Plan):

@@ -12,6 +12,7 @@ their sum the budget and the device's global memory.
 
 from __future__ import annotations
 
+import dataclasses
 import weakref
 
 import numpy as np
@@ -33,6 +34,10 @@ FFT_TEMPORARIES = 2
 DFT_LAUNCH = 0.1
 # relative time of one frequency's multiply-add (or asm transfer function) over one frame
 MULTIPLY_ADD = 0.25
+# relative time of each plane range beyond the first (its set-up: a bank of its own, maybe a
+# compile), so that a bank of every plane is preferred wherever it fits
+PIECE_SETUP = 1.0
+BANKED = ("spatial", "spectral")  # storage modes that hold a bank of every plane
 
 
 def candidate_batches(planes: int, largest: int, multiple: int) -> list[int]:
@@ -45,6 +50,27 @@ def candidate_batches(planes: int, largest: int, multiple: int) -> list[int]:
         if size <= multiple:
             return sizes
         size //= 2
+
+
+def candidate_pieces(planes: int, storage_mode: str) -> list[int]:
+    """Plane ranges to split a banked reconstruction into (each range's bank a buffer of its
+    own planes only): 1, then ranges of half as many planes, down to one plane each."""
+    if storage_mode not in BANKED:
+        return [1]
+    counts, per = [], planes
+    while True:
+        count = -(-planes // per)
+        if count not in counts:
+            counts.append(count)
+        if per == 1:
+            return counts
+        per = -(-per // 2)
+
+
+def piece_ranges(planes: int, pieces: int) -> list[tuple[int, int]]:
+    """The plane ranges ``[(p0, p1), ...]`` of a plan of ``pieces`` pieces."""
+    per = -(-planes // pieces)
+    return [(p0, min(planes, p0 + per)) for p0 in range(0, planes, per)]
 
 
 def candidate_groups(frequencies: int) -> list[int]:
@@ -140,7 +166,9 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
     each plane batch size, field group size and histogram block (the default of about
     CHUNK_BYTES, or one bin at a time). A multi-laser capture has one field per laser and
     frequency, each propagated on its own: L lasers cost L times the kernel FFTs of one.
-    ``pulse_sum``: ``per-frequency`` or ``spectral`` (a confocal pulse)."""
+    ``pulse_sum``: ``per-frequency`` or ``spectral`` (a confocal pulse). A banked storage also
+    splits its planes into ranges (:func:`candidate_pieces`), each with a bank of its own
+    planes: the way a bank too large for the device's largest buffer still runs."""
     paired = pairs_planes(lens, geometry)
     ny, nx = geometry.capture_shape
     points = laser_points(capture)
@@ -149,21 +177,26 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
     blocks = sorted({min(capture.n_bins, max(1, CHUNK_BYTES // (FLOAT32 * ny * nx))), 1},
                     reverse=True)
     out = []
-    for batch in candidate_batches(len(grid.z), largest_batch, 2 if paired else 1):
-        half = batch // 2 if paired else batch
-        for group in candidate_groups(nf):
-            for block_bins in blocks:
-                buffers = plan_buffers(lens, storage_mode, geometry, frequencies, grid, batch,
-                                       half, group, block_bins,
-                                       capture.t_accounts_first_and_last_bounces, capture.n_bins,
-                                       fft, lasers, pulse_sum)
-                # one pass over H per group and laser it holds
-                launches = -(-capture.n_bins // block_bins) * (-(-nf // group) + lasers - 1)
-                passes = frame_passes(storage_mode, len(grid.z), nf, batch, half, group,
-                                      len(frequencies), pulse_sum)
-                out.append(Plan(batch=batch, group=group, fields_on_host=group < nf,
-                                block_bins=block_bins, buffers=buffers,
-                                passes=passes + DFT_LAUNCH * launches))
+    for pieces in candidate_pieces(len(grid.z), storage_mode):
+        per = -(-len(grid.z) // pieces)
+        pieces = len(piece_ranges(len(grid.z), pieces))
+        piece = dataclasses.replace(grid, z=grid.z[:per])  # the largest range's planes
+        for batch in candidate_batches(per, largest_batch, 2 if paired else 1):
+            half = batch // 2 if paired else batch
+            for group in candidate_groups(nf):
+                for block_bins in blocks:
+                    buffers = plan_buffers(lens, storage_mode, geometry, frequencies, piece,
+                                           batch, half, group, block_bins,
+                                           capture.t_accounts_first_and_last_bounces,
+                                           capture.n_bins, fft, lasers, pulse_sum)
+                    # one pass over H per group and laser it holds
+                    launches = -(-capture.n_bins // block_bins) * (-(-nf // group) + lasers - 1)
+                    passes = pieces * frame_passes(storage_mode, per, nf, batch, half, group,
+                                                   len(frequencies), pulse_sum)
+                    out.append(Plan(batch=batch, group=group, fields_on_host=group < nf,
+                                    block_bins=block_bins, pieces=pieces, buffers=buffers,
+                                    passes=passes + DFT_LAUNCH * launches
+                                    + PIECE_SETUP * (pieces - 1)))
     return out
 
 
