@@ -32,6 +32,7 @@ from zpnlos_cl.backends.opencl.fft import graph  # noqa: E402
 
 POINT = (0.05, -0.05, 0.4)
 DEPTHS = dict(z_min=0.3, z_max=0.5, planes=4)
+SPLIT_LIMIT = 1024  # bytes: the largest buffer of the split case's device
 # the devices' positions, so that the device-path phase (apply_sensor_phase) runs
 DEVICES = ((0.0, 0.3, -0.6), (0.0, -0.3, -0.6))
 
@@ -39,6 +40,8 @@ DEVICES = ((0.0, 0.3, -0.6), (0.0, -0.3, -0.6))
 CASES = {
     "bzp-fly": ({}, dict(lens="bzp", storage="fly")),
     "rsd-spectral": ({}, dict(lens="rsd", storage="spectral")),
+    # the same on a device of 1 KiB buffers: its bank (2 KiB) split with the planes
+    "rsd-spectral-split": ({}, dict(lens="rsd", storage="spectral")),
     "rsd-asm": ({}, dict(lens="rsd", storage="asm")),
     "pzp2-spatial": ({}, dict(lens="pzp", bits=2, storage="spatial")),
     "pulse-device-dft": ({"devices": DEVICES}, dict(lens="rsd", storage="fly", cycles=2)),
@@ -82,6 +85,7 @@ def plant_out_of_bounds() -> None:
 
 def run(case: str) -> dict:
     capture_options, options = CASES[case]
+    bank_bytes = 0
     if options is None:
         scene = dict(wall_points=8, wall_size=0.5, bins_per_wavelength=4.0)
         device_side = render("point", **scene).H
@@ -92,10 +96,14 @@ def run(case: str) -> dict:
             module = importlib.import_module("zpnlos_cl.backends.opencl.phasor_field")
             module.dft_on_host = lambda device: False
         options = dict(options, **DEPTHS)
-        device_side = reconstruct(capture, fft="reikna", **options).volume
         host_side = reconstruct(capture, backend="numpy", **options).volume
+        if case == "rsd-spectral-split":
+            devices.Device.max_allocation = property(lambda self: SPLIT_LIMIT)
+        recon = reconstruct(capture, fft="reikna", **options)
+        device_side, bank_bytes = recon.volume, recon.bank_bytes
     scale = float(np.abs(host_side).max())
     return {"case": case, "device": devices.get_device().name,
+            "bank_bytes": bank_bytes,
             "difference": float(np.abs(device_side - host_side).max()) / scale,
             "peak": float(np.abs(device_side).max()), "scale": scale}
 

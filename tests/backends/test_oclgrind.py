@@ -34,6 +34,8 @@ EXPECTED = {
     "bzp-fly": ({"kernel_fft", "plane_magnitude"},
                 {"field_pad", "lens_fly", "pair_split", "spectrum_multiply"}),
     "rsd-spectral": ({"kernel_fft", "plane_magnitude"}, {"field_pad", "lens_fly", "bank_multiply"}),
+    "rsd-spectral-split": ({"kernel_fft", "plane_magnitude"},
+                           {"field_pad", "lens_fly", "bank_multiply"}),
     "rsd-asm": ({"kernel_fft", "asm_sum", "plane_magnitude"}, {"field_pad"}),
     "pzp2-spatial": ({"write_bank", "kernel_fft", "plane_magnitude"},
                      {"field_pad", "lens_unpack", "spectrum_multiply"}),
@@ -66,8 +68,8 @@ pytestmark = pytest.mark.skipif(RUNTIME is None, reason="Oclgrind is not install
 
 @dataclass
 class Report:
-    """What one case under Oclgrind said: the errors it reported, the kernels it launched (name
-    -> launches), and the case's own result line."""
+    """What one case under Oclgrind said: the errors it reported, the kernels it ran (name ->
+    reports of their instruction counts), and the case's own result line."""
 
     errors: list[str]
     launches: Counter
@@ -134,6 +136,9 @@ def test_every_kernel_runs_on_oclgrind_with_no_error(case, reports):
     assert snippets <= set(report.result["snippets"])
     assert report.result["peak"] > 0  # it focused: the same volume as the NumPy reference
     assert report.result["difference"] < TOLERANCE
+    if case == "rsd-spectral-split":  # its bank was split to fit 1 KiB buffers
+        whole = reports["rsd-spectral"]
+        assert 0 < report.result["bank_bytes"] <= 1024 < whole.result["bank_bytes"]
 
 
 def test_a_planted_out_of_bounds_write_is_reported(tmp_path):
