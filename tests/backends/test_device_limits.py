@@ -89,6 +89,22 @@ def test_a_bank_split_under_a_small_buffer_limit_gives_the_same_volume(
     assert float(np.abs(split.volume - whole.volume).max()) <= 1e-5 * scale
 
 
+def test_a_reconstructor_of_a_split_bank_gives_every_capture_its_volume(monkeypatch, device):
+    from zpnlos_cl import Reconstructor
+
+    captures = [point_capture([(x, -0.05, 0.5)], wall_points=32) for x in (-0.1, 0.1)]
+    depths = dict(z_min=0.4, z_max=0.6, planes=9, fft="reikna", sampling="native")
+    alone = [reconstruct(c, "rsd", storage="spectral", device=device, **depths) for c in captures]
+    limit_allocation(monkeypatch, alone[0].bank_bytes // 3)
+    rec = Reconstructor(captures[0].geometry, "rsd", storage="spectral", device=device, **depths)
+    assert rec.plan.pieces > 1
+    for capture, whole in zip(captures, alone):
+        split = rec(capture)
+        scale = float(whole.volume.max())
+        assert float(np.abs(split.volume - whole.volume).max()) <= 1e-5 * scale
+        assert split.timings["total"] >= split.timings["propagation"] > 0
+
+
 def test_no_kernel_needs_double_precision_or_local_memory():
     sources = [path for folder in KERNEL_DIRS if folder.is_dir()
                for path in sorted(folder.iterdir()) if path.suffix in (".cl", ".mako")]

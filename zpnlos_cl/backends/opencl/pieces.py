@@ -7,7 +7,8 @@ built when its turn comes and released after it. The volume is the same as one b
 plane is propagated the same way, from the same fields.
 
 The banks are then built per reconstruction, not once per :class:`~zpnlos_cl.Reconstructor`
-(they are not all held at once); their time is counted in ``generation_s``.
+(they are not all held at once): their time is part of ``propagation_s`` (and also reported
+alone, ``generation_s``).
 """
 
 from __future__ import annotations
@@ -73,6 +74,6 @@ class PiecewisePropagator:
             report.generation_s += part.report.generation_s
             report.inverse_ffts += part.report.inverse_ffts
             report.bank_bytes = max(report.bank_bytes, part.report.bank_bytes)
-        report.propagation_s = time.perf_counter() - start - report.generation_s
+        report.propagation_s = time.perf_counter() - start  # the pieces' banks included
         report.allocated_bytes = self.allocator.peak
         return out
