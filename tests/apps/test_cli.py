@@ -284,7 +284,11 @@ def test_plan_lists_what_fits_a_budget_and_what_it_would_pick(capture_file):
     assert report["budget_bytes"] == 700_000 and report["frequencies"] > 1
     fitting = [row for row in report["rows"] if row["fits"]]
     assert fitting and all(row["device_bytes"] <= 700_000 for row in fitting)
-    assert any(not row["fits"] for row in report["rows"])  # a pulse's spectral banks do not
+    # a pulse's spectral banks fit only split with the planes (a bank of each range's planes)
+    spectral = [row for row in report["rows"] if row["storage"] == "spectral"]
+    assert spectral and all(not row["fits"] or row["pieces"] > 1 for row in spectral)
+    assert any(row["fits"] and row["pieces"] > 1 for row in spectral)
+    assert all(row["pieces"] == 1 for row in fitting if row["storage"] == "fly")
     assert report["pick"]["lens"] == "bZP" and report["pick"]["relative_time"] >= 1
     assert report["choices"]["storage"]["value"] == "fly"  # bZP: nothing to store, no bank
     text = zpnlos("plan", capture_file, "--memory-budget", "4MB", "--quiet")

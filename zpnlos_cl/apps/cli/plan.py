@@ -69,7 +69,9 @@ def cmd_plan(args) -> int:
         raise OptionError(f"no storage of {chosen.lens.label} fits; "
                           + next(r["reason"] for r in rows if r["lens"] == chosen.lens.label))
     print(f"fastest that fits: {pick['lens']} {pick['storage']}, batch {pick['batch']}, "
-          f"{pick['group']} frequencies at a time, {human_bytes(pick['device_bytes'])}")
+          f"{pick['group']} frequencies at a time, {human_bytes(pick['device_bytes'])}"
+          + (f", planes in {pick['pieces']} ranges with a bank each" if pick["pieces"] > 1
+             else ""))
     print("the reconstruction takes: " + "; ".join(
         f"{name} {c.value} ({c.why})" for name, c in chosen.choices.items()))
     return 0
@@ -104,7 +106,7 @@ def plan_row(chosen, lens, mode: str, budget) -> dict:
     except ZpnlosError as error:
         return row | {"reason": str(error)}
     return row | {"fits": True, "device_bytes": plan.total, "batch": plan.batch,
-                  "group": plan.group, "passes": plan.passes}
+                  "group": plan.group, "pieces": plan.pieces, "passes": plan.passes}
 
 
 def add_parser(commands, common) -> None:
