@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 from pathlib import Path
 
@@ -233,21 +232,35 @@ def test_mistakes_exit_2_with_one_line_and_leave_no_file(capture_file, tmp_path,
     assert set(os.listdir(tmp_path)) == before
 
 
-def test_ctrl_c_stops_cleanly_without_half_files(tmp_path):
-    capture = tmp_path / "wide.h5"
-    assert zpnlos("synth", "point", "-o", capture, "--wall-points", "48",
-                  "--quiet").returncode == 0
+# the CLI with its progress bar replaced by one that says when the first batch of planes is done
+# and then waits for the signal: the SIGINT comes from outside while the planes are being made
+WAITS_FOR_SIGINT = """
+import signal, sys
+import zpnlos_cl.apps.cli.reconstructing as reconstructing
+from zpnlos_cl.apps.cli.main import main
+
+def progress_bar(total, description, quiet, unit="plane"):
+    def update(planes):
+        print("planes done", flush=True)
+        signal.pause()
+    return update, lambda: None
+
+reconstructing.progress_bar = progress_bar
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_ctrl_c_stops_cleanly_without_half_files(capture_file, tmp_path):
     work = tmp_path / "work"
     work.mkdir()
-    command = [sys.executable, "-m", "zpnlos_cl", "reconstruct", capture, "-o", work / "big.h5",
-               "--backend", "numpy", "--planes", "30000", "--quiet"]  # about half a minute
+    command = [sys.executable, "-c", WAITS_FOR_SIGINT, "reconstruct", capture_file, "-o",
+               work / "big.h5", "--backend", "numpy", "--planes", "64", "--quiet"]
     # a background CI job may inherit SIGINT ignored; give the child the default disposition so
     # that Python installs its KeyboardInterrupt handler, as in a terminal
     process = subprocess.Popen(list(map(str, command)), stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, env=ENV,
                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(5)
-    assert process.poll() is None, "the reconstruction ended before it could be interrupted"
+    assert process.stdout.readline() == "planes done\n", process.communicate(timeout=60)
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr

@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from .. import interrupt
 from ..budget import Plan, choose
 from ..capture.model import laser_captures, laser_points
 from ..errors import OptionError
@@ -337,6 +338,7 @@ class NumpyPropagator:
         for p0, p1 in self.batches:
             if self.pulse_sum == "spectral":
                 volume[p0:p1] = np.abs(self.summed_planes(spectra, fields, p0, p1))
+                interrupt.check()
                 if progress is not None:
                     progress(p1 - p0)
                 continue
@@ -350,6 +352,7 @@ class NumpyPropagator:
                     planes *= self.phases(j, p0, p1)
                 total = total + planes
             volume[p0:p1] = np.abs(total)
+            interrupt.check()
             if progress is not None:
                 progress(p1 - p0)
         self.report.propagation_s = time.perf_counter() - start

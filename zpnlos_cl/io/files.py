@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import interrupt
 from ..errors import OptionError, first_line
 
 
@@ -25,7 +26,8 @@ def new_file_mode() -> int:
 @contextlib.contextmanager
 def atomic_path(path):
     """Yield a temporary path in ``path``'s folder; rename it to ``path`` when the block ends,
-    delete it if the block fails or is interrupted (so no half file is ever left).
+    delete it if the block fails or is interrupted (so no half file is ever left), also when
+    the interruption's KeyboardInterrupt was swallowed on the way (:mod:`zpnlos_cl.interrupt`).
 
     The temporary file (mkstemp makes it 0600) is given the user's normal mode, 0666 & ~umask,
     before it is handed out, so the finished file has the permissions of any file a tool writes.
@@ -44,6 +46,7 @@ def atomic_path(path):
         os.close(fd)
     try:
         yield tmp
+        interrupt.check()  # an interruption Python swallowed keeps the file out of place
         os.replace(tmp, path)
     except OSError as error:
         with contextlib.suppress(OSError):

@@ -54,6 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import interrupt
 from ..capture.model import Capture, bin_ranges, laser_captures
 from ..errors import CaptureError, OptionError, ZpnlosWarning
 
@@ -324,7 +325,9 @@ def time_chunks(capture: Capture, bins: int | None = None,
 
 
 def read_bins(capture: Capture, k0: int, k1: int) -> np.ndarray:
-    """Histograms of bins k0..k1−1 as C-contiguous float32 (T_chunk, Ny·Nx); checks for NaN/inf."""
+    """Histograms of bins k0..k1−1 as C-contiguous float32 (T_chunk, Ny·Nx); checks for NaN/inf.
+    Every block of bins is read here: an interruption stops the read of the next one."""
+    interrupt.check()
     block = np.ascontiguousarray(np.asarray(capture.H[k0:k1], dtype=np.float32))
     if not np.all(np.isfinite(block)):
         raise CaptureError(

@@ -7,6 +7,7 @@ import os
 import sys
 import traceback
 
+from ... import interrupt
 from ...errors import ZpnlosError
 from . import batch, bench, compare, demo, devices, info, plan, reconstruct, synth, watch
 from .common import EXIT_USAGE, Parser
@@ -59,7 +60,10 @@ def main(argv: list[str] | None = None) -> int:
     elif extra:
         parser.error(f"unrecognized arguments: {' '.join(extra)}")
     try:
-        return args.func(args)
+        with interrupt.handling():  # a Ctrl-C that Python swallowed still stops the command
+            status = args.func(args)
+            interrupt.check()
+        return status
     except ZpnlosError as error:
         sys.stderr.write(f"zpnlos {args.command}: error: {error}\n")
         return EXIT_USAGE

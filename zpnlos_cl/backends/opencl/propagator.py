@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from ... import interrupt
 from ...budget import Plan
 from ...errors import DeviceError
 from ...physics import storage
@@ -140,6 +141,7 @@ class OpenCLPropagator:
         for p0, p1 in loop:
             planes.get(ary=host)
             out[p0:p1] = host[:p1 - p0]
+            interrupt.check()
             if progress is not None:
                 progress(p1 - p0)
         self.report.propagation_s = time.perf_counter() - start
