@@ -5,6 +5,7 @@ a given option always wins."""
 import json
 import warnings
 
+import numpy as np
 import pytest
 
 from zpnlos_cl import OptionError, point_capture, reconstruct, rmse, setup
@@ -64,6 +65,57 @@ def test_the_guard_measures_what_it_says(device):
                   sampling="native", z_min=0.4, z_max=0.9, planes=3)
         chosen[name] = asm_guard(s.geometry, s.lens, s.frequencies.kernel_values, s.grid.z)
     assert 0 < chosen["large"] < DEFAULT_TOLERANCE < chosen["small"]
+
+
+def focused_planes(geometry, frequency, depth, points):
+    """|Φ| on the voxels of one plane, computed here from the conventions (docs/conventions.md)
+    for the field that focuses on ``points`` (fractions of the voxel extent):
+    Σ_p exp(−2πi f R_p)/R_p on the wall, propagated with the RSD kernel exp(+2πi f R)/R sampled
+    on the kernel lattice (N + M − 1 offsets from (a − (N − 1))Δ, a linear convolution) and with
+    asm's transfer function; ``(asm, kernel)``."""
+    from zpnlos_cl.physics.lenses import RsdTransfer
+
+    (sy, sx), (ay, ax) = geometry.spacing, geometry.voxel_start
+    (ny, nx), (my, mx) = geometry.wall_shape, geometry.voxel_shape
+    wy, wx = sy * np.arange(ny)[:, None], sx * np.arange(nx)[None, :]
+    field = 0
+    for fy, fx in points:
+        r = np.sqrt((wy - (ay + fy * (my - 1)) * sy) ** 2 + (wx - (ax + fx * (mx - 1)) * sx) ** 2
+                    + depth ** 2)
+        field = field + np.exp(-2j * np.pi * frequency * r) / r
+    ky = sy * (ay - (ny - 1) + np.arange(ny + my - 1))[:, None]
+    kx = sx * (ax - (nx - 1) + np.arange(nx + mx - 1))[None, :]
+    r = np.sqrt(ky ** 2 + kx ** 2 + depth ** 2)
+    kernel = np.exp(2j * np.pi * frequency * r) / r
+    shape = geometry.fft_shape
+    spectrum = np.fft.fft2(field, s=shape)
+    crop = (slice(ny - 1, ny - 1 + my), slice(nx - 1, nx - 1 + mx))
+    direct = np.abs(np.fft.ifft2(spectrum * np.fft.fft2(kernel, s=shape))[crop])
+    asm = np.abs(np.fft.ifft2(spectrum * RsdTransfer(geometry, 1.0 / frequency)(depth))[crop])
+    return asm, direct
+
+
+CENTRE_AND_CORNERS = ((0.5, 0.5), (0.1, 0.1), (0.1, 0.9), (0.9, 0.1), (0.9, 0.9))
+
+
+def test_the_guard_is_asm_against_the_kernel_at_the_centre_and_corners_of_both_end_planes():
+    """Pinned against a reference computed here: the largest max-normalised RMSE of |Φ| between
+    asm and the sampled kernel, for point reflectors at the voxels' centre and near their four
+    corners, at the nearest and the farthest plane (a wide 64² wall, where the nearest plane
+    and the corners are where asm departs most)."""
+    s = quiet(setup, capture_of(dict(wall_points=64, wall_size=2.0)), "rsd", backend="numpy",
+              storage="asm", sampling="native", z_min=0.3, z_max=1.2, planes=3)
+    (f,) = s.frequencies.kernel_values
+    error = {(z, points): rmse(*focused_planes(s.geometry, f, z, points))
+             for z in (s.grid.z[0], s.grid.z[-1])
+             for points in (CENTRE_AND_CORNERS, CENTRE_AND_CORNERS[:1])}
+    near, far = s.grid.z[0], s.grid.z[-1]
+    # the case has power: the nearest plane and the corners each decide the number
+    assert error[near, CENTRE_AND_CORNERS] > 1.5 * error[far, CENTRE_AND_CORNERS]
+    assert error[near, CENTRE_AND_CORNERS] > 1.5 * error[near, CENTRE_AND_CORNERS[:1]]
+    guard = asm_guard(s.geometry, s.lens, s.frequencies.kernel_values, s.grid.z)
+    assert guard == pytest.approx(max(error[near, CENTRE_AND_CORNERS],
+                                      error[far, CENTRE_AND_CORNERS]), rel=1e-9)
 
 
 def test_the_lattice_is_the_coarsest_the_lens_allows_by_default():

@@ -3,6 +3,7 @@ capture's geometry alone gives every capture of that geometry the volume a one-s
 reconstruct() gives, compiles and makes its bank once, refuses another geometry in one line,
 and streams captures in order."""
 
+import contextlib
 import dataclasses
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 from zpnlos_cl import (CaptureError, CaptureGeometry, DeviceError, OptionError, Options,
                        Reconstructor, point_capture, reconstruct)
 from zpnlos_cl.backends.opencl.cache import cache_of
+from device_buffers import counted_buffers
 
 BINS = 96  # one time window for every scene, so that they share a geometry
 DEPTHS = dict(z_min=0.3, z_max=0.7, planes=6)
@@ -43,17 +45,65 @@ def test_every_capture_of_the_geometry_gets_the_one_shot_volume(device, lens, st
     assert len({peak(r.volume) for r in got}) == 3  # three scenes, three focal spots
 
 
+@contextlib.contextmanager
+def counted_work():
+    """Count, through wrappers installed here, the OpenCL programs built and kernels launched
+    (``pyopencl.Program.build``, ``pyopencl.Kernel.__call__``) and the device buffers created
+    (by size, :func:`device_buffers.counted_buffers`); yields a dict of the counts."""
+    import pyopencl as cl
+
+    counts = {"builds": 0, "launches": 0, "sizes": []}
+    build, launch = cl.Program.build, cl.Kernel.__call__
+
+    def counted_build(self, *args, **kwargs):
+        counts["builds"] += 1
+        return build(self, *args, **kwargs)
+
+    def counted_launch(self, *args, **kwargs):
+        counts["launches"] += 1
+        return launch(self, *args, **kwargs)
+
+    original = cl.Buffer.__init__
+    cl.Program.build, cl.Kernel.__call__ = counted_build, counted_launch
+    try:
+        with counted_buffers():
+            made = cl.Buffer  # the counting subclass: note each buffer's size as it is made
+
+            def sized(self, *args, **kwargs):
+                original_init(self, *args, **kwargs)
+                counts["sizes"].append(int(self.size))
+
+            original_init, made.__init__ = made.__init__, sized
+            yield counts
+    finally:
+        cl.Program.build, cl.Kernel.__call__ = build, launch
+        assert cl.Buffer.__init__ is original
+
+
 def test_the_bank_is_made_once_and_compiling_is_paid_once(device):
+    """Counted outside the library: the spectral bank of a pulse (F × P complex64 frames of the
+    FFT size, computed here; larger than any batch of planes) is allocated once, at set-up; the
+    captures after the first build no program, allocate nothing that large and launch the same
+    kernels as each other, fewer than the set-up and first capture did."""
     captures = [scene(k) for k in range(3)]
-    rec = Reconstructor(captures[0], "bzp", storage="spectral", device=device, **DEPTHS)
-    first, second, third = (rec(c) for c in captures)
-    assert first.timings["generation"] > 0 and first.bank_bytes > 0
-    assert second.timings["generation"] == 0 and third.timings["generation"] == 0
-    assert second.bank_bytes == first.bank_bytes  # the same bank, still on the device
-    assert second.timings["compile"] == 0 and second.timings["setup"] == 0
-    assert first.timings["setup"] > 0  # the first carries the set-up, the others do not
-    assert all(r.timings["total"] >= sum(v for k, v in r.timings.items() if k != "total")
-               for r in (first, second))
+    with counted_work() as setup_work:
+        rec = Reconstructor(captures[0], "bzp", storage="spectral", cycles=4, device=device,
+                            **DEPTHS)
+        first = rec(captures[0])
+    fy, fx = rec.setup.geometry.fft_shape
+    frequencies = len(rec.setup.frequencies)
+    bank = frequencies * DEPTHS["planes"] * fy * fx * 8
+    assert frequencies > 1 and first.bank_bytes == bank
+    assert setup_work["sizes"].count(bank) == 1 and max(setup_work["sizes"]) == bank
+    later = []
+    for capture in captures[1:]:
+        with counted_work() as work:
+            rec(capture)
+        later.append(work)
+    for work in later:
+        assert work["builds"] == 0 and max(work["sizes"], default=0) < bank
+        assert 0 < work["launches"] < setup_work["launches"]
+    assert later[0]["launches"] == later[1]["launches"]
 
 
 def test_a_second_reconstructor_of_the_same_sizes_compiles_nothing(device):
