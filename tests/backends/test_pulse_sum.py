@@ -52,17 +52,58 @@ def test_auto_sums_a_confocal_pulse_on_the_spectra_and_a_laser_points_per_freque
     assert resolve_pulse_sum(None, is_pulse=False, confocal=True) == "per-frequency"
 
 
+def counted_inverse_ffts(monkeypatch, backend: str) -> list:
+    """Record every inverse FFT the propagation runs, through a wrapper installed here: on NumPy
+    the planes each ``numpy.fft.ifft2`` call transforms; on OpenCL the frames of each call of
+    the compiled inverse FFT (``Computations.inverse``, reikna's or VkFFT's). The list grows
+    with one entry per call."""
+    calls = []
+    if backend == "numpy":
+        ifft2 = np.fft.ifft2
+
+        def counted(a, *args, **kwargs):
+            calls.append(int(np.prod(np.shape(a)[:-2], dtype=int)))
+            return ifft2(a, *args, **kwargs)
+
+        monkeypatch.setattr(np.fft, "ifft2", counted)
+        return calls
+    from zpnlos_cl.backends.opencl.fft.graph import Computations
+
+    get = Computations.__getattribute__
+
+    def attribute(self, name):
+        value = get(self, name)
+        if name != "inverse":
+            return value
+
+        def inverse(*args, **kwargs):
+            calls.append(int(kwargs["output"].shape[0]))
+            return value(*args, **kwargs)
+
+        return inverse
+
+    monkeypatch.setattr(Computations, "__getattribute__", attribute)
+    return calls
+
+
 @pytest.mark.parametrize("backend", ["opencl", "numpy"])
-def test_a_confocal_pulse_needs_one_inverse_fft_per_plane(confocal_16, device, backend):
+def test_a_confocal_pulse_needs_one_inverse_fft_per_plane(confocal_16, device, backend,
+                                                          monkeypatch):
     options = dict(storage="asm", cycles=4, backend=backend, **NATIVE,
                    device=device if backend == "opencl" else None)
+    calls = counted_inverse_ffts(monkeypatch, backend)
     summed = reconstruct(confocal_16, "rsd", **options)
+    spectral_calls, calls[:] = list(calls), []
     reference = reconstruct(confocal_16, "rsd", pulse_sum="per-frequency", **options)
     planes, frequencies = len(summed.z), len(summed.frequencies)
-    assert frequencies > 4
-    assert summed.pulse_sum == "spectral" and summed.inverse_ffts == planes
+    assert frequencies > 4 and summed.pulse_sum == "spectral"
     assert reference.pulse_sum == "per-frequency"
-    assert reference.inverse_ffts == planes * frequencies
+    if backend == "numpy":  # every plane transformed once, or once per frequency
+        assert sum(spectral_calls) == planes and sum(calls) == planes * frequencies
+    else:  # one inverse FFT of a batch of frames per batch of planes, or per batch and frequency
+        batch = spectral_calls[0]
+        assert len(spectral_calls) == -(-planes // batch) and set(spectral_calls) == {batch}
+        assert len(calls) == frequencies * len(spectral_calls)
     assert summed.modelled()["inverse_ffts_per_plane"] == 1
     assert "spectral pulse sum, 1 inverse FFT per plane" in summed.modelled_line()
     assert f"per-frequency pulse sum, {frequencies} inverse FFTs per plane" in \
