@@ -1,6 +1,7 @@
 """Where a lens fails: each warning of zpnlos_cl.physics.limits fires in its region and not outside it,
 reconstruct() emits each distinct one once, and the command line still works when they fire."""
 
+import math
 import os
 import subprocess
 import sys
@@ -46,18 +47,41 @@ def test_paper_setting_warns_only_fzp_and_the_paper_trimmed_window():
             assert warn(lens, np.linspace(0.01, 3.0, 50), lam_d) == []
 
 
+def lowest_spurious_order(lens: Lens) -> int:
+    """|n| of a quantised lens's lowest spurious harmonic, from the conventions: the square wave
+    of bZP and FZP has ±3, ±5, …; a b-bit phase zone plate has n = 1 + k·2^b (k ≠ 0), of which
+    −1 (b = 1) is the twin image, not a harmonic that aliases."""
+    if lens.name in ("bzp", "fzp"):
+        return 3
+    return min({abs(1 + k * 2**lens.bits) for k in range(-3, 4) if k != 0} - {1})
+
+
+def alias_depth(lens: Lens, wavelength: float, spacing: float, half_width: float) -> float:
+    """The depth nearer than which harmonic n aliases inside the clean radius ρ·half_width
+    (ρ: the measured ``HARMONIC_LIMITS``), written out here from the conventions: harmonic n
+    aliases where n·sinθ > λ/(2Δ), with tanθ = r/z, so at r = ρ·W/2 the plane z = r / tanθ."""
+    rho = HARMONIC_LIMITS[lens.bits if lens.name == "pzp" else lens.name]
+    sine = wavelength / (2 * lowest_spurious_order(lens) * spacing)
+    return rho * half_width * math.sqrt(1 - sine**2) / sine
+
+
 def test_harmonic_aliasing_fires_for_near_planes_only():
     for lens in (Lens("bzp"), Lens("fzp"), Lens("pzp", bits=1), Lens("pzp", bits=2)):
-        limit = harmonic_depth(lens, 4 * DELTA, DELTA, 1.0)
-        assert 0.15 < limit < 0.4  # measured: 0.34 m (bZP) and 0.22 m (2-bit) on a 2 m wall
+        limit = alias_depth(lens, 4 * DELTA, DELTA, 1.0)
+        assert 0.15 < limit < 0.4  # measured: 0.34 m (bZP) and 0.17 m (2-bit) on a 2 m wall
         near = [m for m in warn(lens, np.linspace(0.5 * limit, 1.5, 64)) if "harmonic" in m]
         assert len(near) == 1 and "3rd harmonic" in near[0] and f"{limit:.3g} m" in near[0]
         far = [m for m in warn(lens, np.linspace(1.01 * limit, 1.5, 64)) if "harmonic" in m]
         assert far == []
-    # more phase bits push the failure nearer; beyond 4 bits none was measured
-    edges = [harmonic_depth(Lens("pzp", bits=b), 4 * DELTA, DELTA, 1.0) for b in (1, 2, 3, 4)]
+        assert harmonic_depth(lens, 4 * DELTA, DELTA, 1.0) == pytest.approx(limit, rel=1e-12)
+    # more phase bits push the failure nearer (harmonics 3, 3, 7, 15); beyond 4 bits none was
+    # measured
+    edges = [alias_depth(Lens("pzp", bits=b), 4 * DELTA, DELTA, 1.0) for b in (1, 2, 3, 4)]
+    assert [lowest_spurious_order(Lens("pzp", bits=b)) for b in (1, 2, 3, 4)] == [3, 3, 7, 15]
     assert edges == sorted(edges, reverse=True) and 0.05 < edges[3] < 0.1
-    assert warn(Lens("pzp", bits=4), [0.05, 0.5]) and not warn(Lens("pzp", bits=4), [0.08, 0.5])
+    for bits, edge in zip((3, 4), edges[2:]):
+        lens = Lens("pzp", bits=bits)
+        assert warn(lens, [0.9 * edge, 0.5]) and not warn(lens, [1.1 * edge, 0.5])
     for bits in range(5, 9):
         assert warn(Lens("pzp", bits=bits), [0.01, 0.02]) == []
 
