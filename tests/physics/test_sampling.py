@@ -11,8 +11,7 @@ import pytest
 
 from zpnlos_cl import Lens, point_capture, reconstruct, setup
 from zpnlos_cl.errors import OptionError
-from zpnlos_cl.physics.limits import alias_free_spacing
-from zpnlos_cl.physics.sampling import largest_sine, resample_field
+from zpnlos_cl.physics.sampling import resample_field
 
 AUTO_RMSE = 0.02  # of max-normalised volumes at shared voxels (measured 0.005 on 32², 64²)
 
@@ -142,17 +141,19 @@ def test_auto_never_picks_a_lattice_on_which_a_quantised_lens_aliases(lens, z_mi
 
 
 def test_auto_coarsens_a_quantised_lens_only_where_its_harmonic_allows():
+    """The bounds written out here (see the test above): bZP's 3rd harmonic aliases on spacing s
+    where 3·sinθ > λ/(2s), RSD only past the field's own λ/2."""
     capture = point_capture([(0.0, 0.0, 0.5)], wall_points=32)
     near = setup(capture, "bzp", backend="numpy", depths=[0.5], sampling="auto")
     assert near.geometry.wall_shape == capture.shape  # the paper's geometry: native
     far = setup(capture, "bzp", backend="numpy", wavelength_delta=16, depths=[1.5],
                 sampling="auto")
-    lam = far.frequencies.wavelength_m
-    safe = alias_free_spacing(Lens("bzp"), lam, largest_sine(capture, [1.5]))
-    assert capture.delta < max(far.geometry.spacing) <= min(safe, lam / 2)
+    lam = 16 * capture.delta
+    safe = lam / (2 * FIRST_HARMONIC["bZP"] * largest_sine_of_the_geometry(capture, 1.5))
+    assert capture.delta < max(far.geometry.spacing) <= min(safe, lam / 2) * (1 + 1e-9)
     rsd = setup(capture, "rsd", backend="numpy", wavelength_delta=16, depths=[1.5],
                 sampling="auto")
-    assert max(rsd.geometry.spacing) > max(far.geometry.spacing)  # RSD: λ/2
+    assert max(far.geometry.spacing) < max(rsd.geometry.spacing) <= lam / 2 * (1 + 1e-9)
 
 
 def test_a_given_spacing_is_used_and_checked(capture):
