@@ -17,8 +17,15 @@ if str(ROOT) not in sys.path:
 
 from bench.core import docs_numbers  # noqa: E402
 
-RESULTS = "bench/results/2026-12-14-vm/results.json"
-RSD_FLY = "timing/runs/lens=rsd,storage=fly,backend=opencl/propagation_s"
+RESULTS = "bench/results/2026-12-16-fast-defaults/defaults.json"  # a clean run of this history
+RSD_FLY = "single/runs/name=--sampling%20native/timings_s/total"
+
+
+def clean(data: dict) -> dict:
+    """A made-up result with the provenance of a clean tree at this checkout's HEAD."""
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
+                            text=True, check=True).stdout.strip()
+    return dict(data, provenance={"commit": commit, "clean": True})
 
 
 @pytest.fixture
@@ -57,11 +64,11 @@ def test_a_bare_number_in_a_table_needs_a_source(pages):
 
 def test_a_sourced_number_that_differs_from_its_file_fails(pages):
     readme = pages / "README.md"
-    readme.write_text(readme.read_text() + f"\nRSD took [13.8 s]({RESULTS}#{RSD_FLY}).\n")
+    readme.write_text(readme.read_text() + f"\nRSD took [3.55 s]({RESULTS}#{RSD_FLY}).\n")
     problems = docs_numbers.check_docs(pages)
-    assert len(problems) == 1 and "13.8 differs from" in problems[0], problems
-    readme.write_text(readme.read_text().replace("[13.8 s]", "[14.8 s]"))
-    assert docs_numbers.check_docs(pages) == []  # the stored 14.82 s, as rounded
+    assert len(problems) == 1 and "3.55 differs from" in problems[0], problems
+    readme.write_text(readme.read_text().replace("[3.55 s]", "[2.55 s]"))
+    assert docs_numbers.check_docs(pages) == []  # the stored 2.553 s, as rounded
 
 
 def test_a_doctored_docs_page_fails(pages):
@@ -79,14 +86,14 @@ def test_a_doctored_docs_page_fails(pages):
 def test_a_key_that_leads_nowhere_or_a_missing_file_fails(pages):
     readme = pages / "README.md"
     base = readme.read_text()
-    readme.write_text(base + f"\n[14.8 s]({RESULTS}#timing/runs/lens=nosuch/propagation_s)\n")
-    assert "0 elements match lens=nosuch" in docs_numbers.check_docs(pages)[0]
+    readme.write_text(base + f"\n[14.8 s]({RESULTS}#single/runs/name=nosuch/timings_s/total)\n")
+    assert "0 elements match name=nosuch" in docs_numbers.check_docs(pages)[0]
     readme.write_text(base + "\n[14.8 s](bench/results/none/results.json#a)\n")
     assert "does not exist" in docs_numbers.check_docs(pages)[0]
 
 
-def test_bounds_code_and_links_to_the_code_need_no_result():
-    page = "Goals: at least 2×, under 7 %, ≥ 3×; `--budget 64MiB`; [64 MiB](../bench/core/provenance.py)."
+def test_goals_code_and_named_constants_need_no_result():
+    page = "Goals: at least 2×, under 7 %, ≥ 3×; `--budget 64MiB`; [64 MiB](../zpnlos_cl/capture/lazy.py#BLOCK_BYTES)."
     path = ROOT / "build" / "docs-numbers-test.md"
     path.parent.mkdir(exist_ok=True)
     path.write_text(page + "\n")
@@ -130,8 +137,8 @@ def test_a_newer_run_refreshes_the_numbers_in_the_form_they_were_written(tmp_pat
     for name, total, ratio in (("old", 14.8181, 0.5), ("new", 12.24, 0.3)):
         folder = tmp_path / "bench" / "results" / name
         folder.mkdir(parents=True)
-        (folder / "results.json").write_text(json.dumps(
-            {"runs": [{"lens": "rsd", "total_s": total}, {"lens": "bzp", "total_s": ratio}]}))
+        (folder / "results.json").write_text(json.dumps(clean(
+            {"runs": [{"lens": "rsd", "total_s": total}, {"lens": "bzp", "total_s": ratio}]})))
     page = ("RSD took [14.8 s](bench/results/old/results.json#runs/lens=rsd/total_s), the runs "
             "[0.50–14.82 s](bench/results/old/results.json#runs/*/total_s).\n")
     (tmp_path / "README.md").write_text(page)
@@ -155,7 +162,7 @@ def test_a_run_redone_into_its_own_folder_refreshes_its_numbers(tmp_path):
     for name, total in (("run", 9.0), ("other", 3.0)):
         folder = tmp_path / "bench" / "results" / name
         folder.mkdir(parents=True)
-        (folder / "results.json").write_text(json.dumps({"total_s": total}))
+        (folder / "results.json").write_text(json.dumps(clean({"total_s": total})))
     (tmp_path / "README.md").write_text(
         "It took [5.1 s](bench/results/run/results.json#total_s), the other "
         "[2.0 s](bench/results/other/results.json#total_s).\n")
@@ -175,7 +182,7 @@ def test_a_comma_inside_a_selected_value_is_a_problem_not_a_crash(tmp_path):
 
     folder = tmp_path / "bench" / "results" / "run"
     folder.mkdir(parents=True)
-    (folder / "r.json").write_text(json.dumps({"rows": [{"case": "a, b", "total_s": 2.0}]}))
+    (folder / "r.json").write_text(json.dumps(clean({"rows": [{"case": "a, b", "total_s": 2.0}]})))
     (tmp_path / "README.md").write_text(
         "It took [2.0 s](bench/results/run/r.json#rows/case=a,%20b/total_s).\n")
     problems = check_docs(tmp_path)

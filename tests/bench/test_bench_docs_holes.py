@@ -86,7 +86,7 @@ def test_every_load_average_on_the_pages_is_checked(pages):
                         if p.startswith(page.relative_to(pages).as_posix())]
             assert problems, f"{page.name}: load average {match.group(1)} -> {doctored} passed"
             page.write_text(text)
-    assert found >= 3
+    assert found >= 2  # the batch run and the defaults run
 
 
 def test_a_load_average_written_in_prose_needs_a_source(tmp_path):
