@@ -5,7 +5,9 @@
 where the new folder's file holds the same key — and writes the number its new source holds, as
 the old text wrote it (the same decimals, unit and range form). It prints every number that
 moved by more than ``NOTE_CHANGE`` (10 %), with its line: the prose around those is for a person
-to read again. A link whose key the new file lacks keeps its old source (and is printed).
+to read again. A link whose key the new file lacks keeps its old source (and is printed), and a
+new run's file that cannot be traced to a clean commit of this history is named first (the check
+refuses it).
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ import sys
 from pathlib import Path
 from urllib.parse import unquote
 
-from bench.core.docs_numbers import LINK, ROOT, NoValue, lookup, numbers_in, pages, scale
+from bench.core.docs_numbers import (LINK, ROOT, NoValue, lookup, numbers_in, pages,
+                                     provenance_problem, scale)
 
 NOTE_CHANGE = 0.10
 
@@ -64,8 +67,14 @@ def refresh_link(text: str, target: str, page: Path, moves: dict) -> tuple[str, 
 
 
 def refresh(moves: dict, root: Path = ROOT) -> list[str]:
-    """Rewrite every page (module notes); the lines to read again."""
+    """Rewrite every page (module notes); the lines to read again, first the new runs' files
+    that the check will refuse (:func:`bench.core.docs_numbers.provenance_problem`)."""
     notes = []
+    for new in sorted(set(moves.values())):
+        for file in sorted((Path(root) / "bench" / "results" / new).glob("*.json")):
+            problem = provenance_problem(file, root)
+            if problem:
+                notes.append(f"{file.relative_to(root)}: {problem}")
     for page in pages(root):
         lines = page.read_text().splitlines(keepends=True)
         for number, line in enumerate(lines):

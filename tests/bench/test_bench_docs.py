@@ -190,3 +190,23 @@ def test_a_comma_inside_a_selected_value_is_a_problem_not_a_crash(tmp_path):
     (tmp_path / "README.md").write_text(
         "It took [2.0 s](bench/results/run/r.json#rows/case=a%2C%20b/total_s).\n")
     assert check_docs(tmp_path) == []
+
+
+def test_a_refresh_to_a_run_that_cannot_be_traced_says_so(tmp_path):
+    """``docs_refresh OLD=NEW`` onto a run of a tree with uncommitted changes rewrites the pages
+    and names the run the check will refuse."""
+    import json
+
+    from bench.core.docs_refresh import refresh
+
+    for name, tree in (("old", True), ("new", False)):
+        folder = tmp_path / "bench" / "results" / name
+        folder.mkdir(parents=True)
+        data = clean({"total_s": 2.0})
+        data["provenance"]["clean"] = tree
+        (folder / "results.json").write_text(json.dumps(data))
+    (tmp_path / "README.md").write_text(
+        "It took [2.0 s](bench/results/old/results.json#total_s).\n")
+    notes = refresh({"old": "new"}, tmp_path)
+    assert any("bench/results/new/results.json" in n and "uncommitted changes" in n
+               for n in notes), notes
