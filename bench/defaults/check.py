@@ -17,6 +17,7 @@ import json
 from pathlib import Path
 
 from bench.core.common import clean
+from bench.core.problems import check_provenance
 from bench.defaults.findings import CONFOCAL_RMSE_GOAL, derive_defaults
 from bench.defaults.report import CHART
 
@@ -79,8 +80,6 @@ def check_focus(defaults: dict, problems) -> None:
 
 def check_defaults(defaults: dict, problems) -> None:
     """Problems of the experiment's results structure (``defaults.json``)."""
-    from bench.paper.check import check_provenance
-
     check_provenance(defaults.get("provenance"), "defaults", problems)
     missing = [s for s in SECTIONS if s not in defaults]
     if missing:

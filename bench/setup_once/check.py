@@ -6,13 +6,12 @@ those the times give, and the targets' verdicts follow their numbers."""
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 from zpnlos_cl import Lens
 from zpnlos_cl.physics.storage import storages_for
 
+from bench.core.problems import Problems
 from bench.setup_once.run import crossover, label, targets
 
 EQUAL_TOLERANCE = 1e-5
@@ -21,7 +20,7 @@ FILES = ("setup_once.json", "setup_once.md", "setup_once_per_capture.png")
 
 def check_setup_once(results: dict) -> list[str]:
     """Problems with the experiment's results structure (empty: complete and right)."""
-    problems = []
+    problems = Problems()
     runs, meta = results.get("runs", []), results.get("meta", {})
     sizes, lenses = meta.get("sizes", []), meta.get("lenses", [])
     if not runs or not sizes or not lenses:
@@ -39,30 +38,18 @@ def check_setup_once(results: dict) -> list[str]:
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 problems.append(f"{where}: {key} {value!r} is not a finite number")
         if not r.get("equal", 1.0) <= EQUAL_TOLERANCE:
-            problems.append(f"wrong result: {where}: the stream's volume differs from the "
+            problems.wrong(f"{where}: the stream's volume differs from the "
                             f"one-shot one by {r.get('equal')!r} of its maximum")
         if not r.get("first_s", 0) >= r.get("setup_s", 0):
-            problems.append(f"wrong result: {where}: the first capture took less than its set-up")
+            problems.wrong(f"{where}: the first capture took less than its set-up")
         fly = next((f for f in runs if (f["size"], f["lens"], f["storage"]) ==
                     (r["size"], r["lens"], "fly")), None)
         if fly is not None and r["storage"] != "fly":
             expected = crossover(r["first_s"], r["per_capture_s"], fly["first_s"],
                                  fly["per_capture_s"])
             if r.get("overtakes_fly_after") != expected:
-                problems.append(f"wrong result: {where}: overtakes fly after "
+                problems.wrong(f"{where}: overtakes fly after "
                                 f"{r.get('overtakes_fly_after')!r}, the times give {expected!r}")
     if results.get("targets") != targets(runs, results.get("baselines", [])):
-        problems.append("wrong result: setup-once: the targets are not those the runs give")
+        problems.wrong("setup-once: the targets are not those the runs give")
     return problems
-
-
-def check_setup_once_folder(out: Path) -> list[str]:
-    """Problems with ``setup_once.json`` in ``out`` and its files (none when it is absent)."""
-    out = Path(out)
-    if not (out / FILES[0]).is_file():
-        return []
-    results = json.loads((out / FILES[0]).read_text())
-    problems = check_setup_once(results)
-    if not isinstance(results.get("provenance"), dict):
-        problems.append("setup_once.provenance missing (the commit, versions, device and load)")
-    return problems + [f"{name} missing" for name in FILES[1:] if not (out / name).is_file()]

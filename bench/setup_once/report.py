@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from bench.core import provenance
+from bench.core.experiment import write_record
 from bench.core.common import clean
 
 CAPTURE_COUNTS = np.unique(np.round(np.logspace(0, 3, 120)).astype(int))  # 1 … 1000 captures
@@ -110,10 +111,14 @@ def markdown(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_setup_once(results: dict, out: Path, began: dict) -> list[str]:
+def write_setup_once(results: dict, out: Path, began: dict | None = None) -> list[str]:
     """Write the experiment's three files to ``out`` (setup_once.json with the run's
-    provenance, ``began`` from :func:`bench.core.provenance.begin`); their names."""
+    provenance: ``began`` from :func:`bench.core.provenance.begin`, or None to keep the one
+    ``results`` holds); their names."""
     out = Path(out)
-    results = provenance.write_json(out / "setup_once.json", clean(results), began)
+    if began is None:
+        results = write_record(out / "setup_once.json", results)
+    else:
+        results = provenance.write_json(out / "setup_once.json", clean(results), began)
     (out / "setup_once.md").write_text(markdown(results))
     return ["setup_once.json", "setup_once.md", chart(results, out)]

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from bench.core import provenance
+from bench.core.experiment import write_record
 from bench.paper.charts import pyplot, save
 from bench.core.common import clean
 
@@ -158,10 +159,13 @@ def chart_sized(results: dict, out: Path) -> None:
     save(figure, out / "sized_speed_accuracy.png")
 
 
-def write_sized(results: dict, out: Path, began: dict) -> list[str]:
-    """sized.json (with its provenance, ``began`` from :func:`bench.core.provenance.begin`), sized.md
-    and the chart in ``out``; their names."""
-    results = provenance.write_json(out / "sized.json", clean(results), began, allow_nan=False)
+def write_sized(results: dict, out: Path, began: dict | None = None) -> list[str]:
+    """sized.json (with its provenance: ``began`` from :func:`bench.core.provenance.begin`, or
+    None to keep the one ``results`` holds), sized.md and the chart in ``out``; their names."""
+    if began is None:
+        results = write_record(out / "sized.json", results)
+    else:
+        results = provenance.write_json(out / "sized.json", clean(results), began, allow_nan=False)
     (out / "sized.md").write_text(sized_text(results))
     chart_sized(results, out)
     return ["sized.json", "sized.md", "sized_speed_accuracy.png"]

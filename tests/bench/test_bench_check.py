@@ -19,8 +19,10 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:  # the bench package lives in the checkout, beside tests/
     sys.path.insert(0, str(ROOT))
 
-from bench.paper import check; from bench.core import config  # noqa: E402
-from bench.focus import run as focus; from bench.timing import run as timing  # noqa: E402
+from bench.core import config  # noqa: E402
+from bench.paper import check  # noqa: E402
+from bench.focus import run as focus  # noqa: E402
+from bench.timing import run as timing  # noqa: E402
 
 WALL, PLANES, FFT = 8, 4, [16, 16]
 BACKENDS = ["opencl", "numpy"]

@@ -14,7 +14,8 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:  # the bench package lives in the checkout, beside tests/
     sys.path.insert(0, str(ROOT))
 
-from bench.paper import check; from bench.trimmings import findings as ft  # noqa: E402
+from bench.paper import check  # noqa: E402
+from bench.trimmings import findings as ft  # noqa: E402
 from bench.core.config import COLUMNS, PAPER_TABLE1  # noqa: E402
 from bench.trimmings import run as tr  # noqa: E402
 from bench.trimmings.report import trimmings_text, verdict_line  # noqa: E402
