@@ -40,10 +40,11 @@ from .pipeline.setup import setup
 from .synth.points import point_capture
 from .synth.rendering import render
 from .synth.scenes import SCENE_NAMES, Scene, depth_from_info, points_scene, scene
+from .version import package_version
 from .volume.depths import depth_planes
 from .volume.grid import VolumeGrid
 
-__version__ = "0.1.0"
+__version__ = package_version()
 
 __all__ = [
     "BACKENDS", "BatchRow", "BatchSummary", "Capture", "CaptureError", "CaptureFile",

@@ -37,9 +37,14 @@ def parse_size(value) -> int:
     return int(size)
 
 
-def human(count: float) -> str:
-    """``64.0 MiB``-style text of a byte count."""
-    for unit, size in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+BINARY_UNITS = (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10))
+DECIMAL_UNITS = (("GB", 10**9), ("MB", 10**6), ("kB", 10**3))  # the paper's MB
+
+
+def human(count: float, decimal: bool = False) -> str:
+    """Text of a byte count, the one formatter of sizes: ``64.0 MiB`` (powers of 1024), or with
+    ``decimal`` ``64.0 MB`` (powers of 1000, as the paper's MB); below a kilobyte ``129 B``."""
+    for unit, size in DECIMAL_UNITS if decimal else BINARY_UNITS:
         if count >= size:
             return f"{count / size:.1f} {unit}"
     return f"{int(count)} B"

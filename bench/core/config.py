@@ -7,6 +7,7 @@ from __future__ import annotations
 
 
 from zpnlos_cl import Lens, matched_window
+from zpnlos_cl.backends import BACKENDS  # noqa: F401 (the timing runs' backends)
 from zpnlos_cl.physics import storage
 
 SCENES = ("R", "nlos", "cube", "chair")
@@ -24,8 +25,8 @@ PAPER_TABLE1 = {
 # our keys for the paper's rows: its trimmed RSD is the complex128 match (``trimmed-paper``)
 PAPER_ROWS = {"trimmed": "trimmed-paper", "bzp": "bzp", "szp": "szp"}
 PAPER_GENERATION_S = {"rsd": 3.5, "bzp": 1.0, "szp": 1.4, "trimmed": 0.2}
-STORAGES = ("fly", "spatial", "spectral")
-BACKENDS = ("opencl", "numpy")
+# the library's storage modes but asm (the timing runs' storages: a bank of each lens, or none)
+STORAGES = tuple(s for s in storage.STORAGES if s != "asm")
 WALL_SIZE_M = 2.0
 WAVELENGTH_DELTA = 4.0  # the paper's λ = 4Δ
 GT_TOLERANCE_M = 0.06  # a voxel belongs to a target's silhouette when its true depth is this close

@@ -3,16 +3,14 @@
 
 from __future__ import annotations
 
+from zpnlos_cl.budget import human
+
 from bench.core.config import STORAGES
 
 
 def fmt_bytes(n: int) -> str:
-    if n == 0:
-        return "0"
-    for unit, size in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
-        if n >= size:
-            return f"{n / size:.1f} {unit}"
-    return f"{n} B"
+    """A table's byte count: ``0`` for none, else :func:`zpnlos_cl.budget.human` (``64.0 MiB``)."""
+    return "0" if n == 0 else human(n)
 
 
 def bold(finding) -> str:

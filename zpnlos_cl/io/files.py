@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import version
 from ..errors import OptionError, first_line
 
 
@@ -82,7 +83,6 @@ def file_sha256(path) -> str:
 
 
 def package_version() -> str:
-    """The version of zpnlos-cl that writes a file (stored in it)."""
-    from .. import __version__
-
-    return __version__
+    """The version of zpnlos-cl that writes a file (stored in it): the installed distribution's
+    (pyproject.toml's ``version``, the one place it is written)."""
+    return version.package_version()

@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..backends import BACKENDS
 from ..budget import parse_size
 from ..errors import OptionError
 from ..physics.lenses import LENS_NAMES, Lens
@@ -36,7 +37,7 @@ from ..physics.sampling import parse_sampling
 from ..physics.storage import STORAGES, check_storage
 from ..volume.grid import check_range
 
-BACKEND_NAMES = ("opencl", "numpy")  # zpnlos_cl.backends.BACKENDS (tested equal)
+BACKEND_NAMES = BACKENDS  # the backends' one list
 FFT_NAMES = ("reikna", "vkfft")  # zpnlos_cl.backends.opencl.fft.FFT_LIBRARIES (tested equal)
 
 

@@ -28,6 +28,7 @@ import time
 from ..capture.lazy import hold_bins
 from ..physics.lenses import Lens
 from .reconstructor import Reconstructor
+from .option_docs import docstring_list
 from .result import Reconstruction
 from .setup import build_options, setup
 
@@ -47,44 +48,11 @@ def reconstruct(capture, lens: str | Lens = "bzp", *, device=None, out=None, pro
         out: where the volume's planes go as their batches finish: an array or HDF5 dataset of
             the volume's shape (default: a new host array). ``Reconstruction.volume`` is it.
         progress: optional callable receiving the number of planes finished at each step.
-        options: the reconstruction options (:class:`~zpnlos_cl.pipeline.options.Options`; or
-            ``options=Options(...)`` itself):
+        options: the reconstruction options, each a field of
+            :class:`~zpnlos_cl.pipeline.options.Options` (or ``options=Options(...)`` itself),
+            described once there (this list is made from the fields' help):
 
-            * ``bits`` (``pzp``: 1 to 8, default 2), ``window`` (``trimmed``: odd samples,
-              default memory-matched to the int8 bZP bank), ``packed`` (quantised lenses: bit
-              depth, True, or one byte per value);
-            * ``storage``: ``fly``, ``spatial``, ``spectral``, or ``asm`` (RSD only: its
-              band-limited angular spectrum, one FFT per plane instead of two);
-            * ``backend``: ``opencl`` (default) or ``numpy`` (the float64 reference); ``fft``:
-              the OpenCL backend's FFT library, ``reikna`` (default) or ``vkfft`` (refused in
-              one line where it is missing or fails its self-check on the device);
-            * ``wavelength_m`` (metres) or ``wavelength_delta`` (units of Δ; default 4Δ, 8Δ for
-              a confocal capture, whose lenses work at λ/2); ``cycles``: 0 for a single
-              frequency, else the virtual pulse's length in periods; ``frequencies``: a pulse's
-              ``volume`` (default: the step sized to the paths the voxels can receive, only
-              those bins of H summed; :func:`~zpnlos_cl.physics.phasor_field.volume_pulse`) or
-              ``window`` (the DFT bins of the capture's whole time window);
-            * ``depths`` (metres), or ``z_min``, ``z_max``, ``planes``: unset ends from the
-              depths the capture holds signal for (the near end from its first return), spaced
-              by Δ; ``z_auto``: both unset ends from the range of its hidden-scene light
-              (:func:`~zpnlos_cl.capture.signal.signal_depth_range`);
-            * ``x_range``, ``y_range``: ``(A, B)`` metres, the voxels' extent, snapped to the
-              propagation lattice (smaller than the wall, offset or beyond it);
-            * ``sampling``: ``native`` (the capture's lattice, default), ``auto`` (the coarsest
-              the band, 1/(2 f_max), and the lens allow; :mod:`zpnlos_cl.physics.sampling`) or
-              a spacing in metres; the field is resampled band-limited, the voxels follow;
-            * ``laser``: laser K (0-based) of a multi-laser capture alone; None (default)
-              combines every laser coherently (one propagation per laser);
-            * ``pulse_sum``: where a pulse's frequencies are summed: ``auto`` (default: on the
-              spectra, before one inverse FFT per plane, for a confocal capture, where that is
-              exact; after one inverse FFT per frequency for a laser point, whose illumination
-              phase varies over each plane; :mod:`zpnlos_cl.physics.pulse_sum`) or
-              ``per-frequency`` (the reference); a value other than ``auto`` is refused for a
-              single frequency;
-            * ``memory_budget``: device memory to hold at most (bytes, or text such as
-              ``"64MB"``, ``"1.5GiB"``; host work memory for NumPy); every buffer counts, FFT
-              temporaries included; a budget no plan meets is refused before any work, naming
-              the smallest that would.
+{options}
     """
     start = time.perf_counter()
     chosen = build_options(lens, options.pop("options", None), options)
@@ -95,6 +63,10 @@ def reconstruct(capture, lens: str | Lens = "bzp", *, device=None, out=None, pro
         return reconstructor(capture, out=out, progress=progress)
     finally:
         reconstructor.close()
+
+
+if reconstruct.__doc__:  # made from the fields (absent under python -OO)
+    reconstruct.__doc__ = reconstruct.__doc__.replace("{options}", docstring_list())
 
 
 def hold_once(capture, options):

@@ -29,11 +29,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..capture.model import Capture, MultiLaserCapture, wall_axis
+from ..backends import BACKENDS
 from ..errors import OptionError
+from ..version import package_version
 from .scenes import MAX_INFO_TRIANGLES, Scene, SurfaceSamples, depth_map, sample_scene
 from .scenes import scene as build_scene
 
-BACKENDS = ("opencl", "numpy")
 EVALS_PER_LAUNCH = 2**27  # sample × wall-point evaluations per kernel launch (about 0.5 s on CPU)
 EVALS_PER_BLOCK = 2**21  # the same for one NumPy block
 LANES = 8  # wall points per work item (kernels_cl/render_transient.cl)
@@ -276,14 +277,12 @@ def scene_info(chosen: Scene, axis: np.ndarray, wall_size: float, wall_points: i
                delta_t: float, t_start: float, n_bins: int, noise: dict | None, seed: int,
                backend: str, device_name: str) -> dict:
     """The JSON-ready description of a rendered capture (geometry, options, ground truth)."""
-    from .. import __version__
-
     geometry = dict(chosen.info)
     if 0 < len(chosen.triangles) <= MAX_INFO_TRIANGLES:
         geometry["triangles_m"] = chosen.triangles.tolist()
     depth = depth_map(chosen, axis, axis)
     return {
-        "generator": f"zpnlos-cl {__version__} rendering.render",
+        "generator": f"zpnlos-cl {package_version()} rendering.render",
         "scene": chosen.name,
         "model": "three-bounce Lambertian (laser spot -> surface -> wall); no interreflection, "
                  "no occlusion" + ("; confocal (laser spot = wall point)" if laser is None else ""),

@@ -9,6 +9,7 @@ import json
 import sys
 from pathlib import Path
 
+from ...budget import human
 from ...errors import OptionError
 
 EXIT_USAGE = 2
@@ -59,11 +60,8 @@ def progress_bar(total: int | None, description: str, quiet: bool, unit: str = "
 
 
 def human_bytes(count: int) -> str:
-    """``0 B``, ``129 kB``, ``64.0 MB`` (powers of 1000, as the paper's MB)."""
-    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
-        if count >= size:
-            return f"{count / size:.1f} {unit}"
-    return f"{count} B"
+    """``0 B``, ``129.0 kB``, ``64.0 MB``: :func:`zpnlos_cl.budget.human` in powers of 1000."""
+    return human(count, decimal=True)
 
 
 def print_json(data) -> None:
