@@ -33,3 +33,13 @@ def point_32():
     from zpnlos_cl import point_capture
 
     return point_capture([(0.1, -0.05, 0.5)], wall_points=32)
+
+
+def pytest_collection_modifyitems(items):
+    """The markers that follow from where a test is and what it uses: ``bench`` for every test
+    of tests/bench/, ``device`` for every test that takes the ``device`` fixture."""
+    for item in items:
+        if "tests/bench/" in item.nodeid or item.nodeid.startswith("bench/"):
+            item.add_marker(pytest.mark.bench)
+        if "device" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.device)

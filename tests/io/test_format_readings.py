@@ -17,19 +17,6 @@ from zpnlos_cl import CaptureError, CaptureSequence, MultiLaserCapture, ZpnlosWa
 from zpnlos_cl.io.formats import open_capture, read_capture
 
 
-def assert_capture(capture, H, x, y, laser=None):
-    """The capture holds H (followed by zero bins, where the file has more), the wall axes and
-    the laser point."""
-    H = np.pad(H, ((0, capture.n_bins - len(H)), (0, 0), (0, 0)))
-    np.testing.assert_allclose(np.asarray(capture.H), H, atol=1e-5)
-    np.testing.assert_allclose(capture.sensor_x, x, atol=1e-9)
-    np.testing.assert_allclose(capture.sensor_y, y, atol=1e-9)
-    if laser is None:
-        assert capture.confocal and capture.laser is None
-    else:
-        np.testing.assert_allclose(capture.laser, laser, atol=1e-9)
-
-
 def quietly(function, *args, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ZpnlosWarning)
@@ -39,7 +26,7 @@ def quietly(function, *args, **kwargs):
 # --- Liu et al. 2020: rect_data (X, Y, T), 1-based SPAD_index ---------------------------------
 
 @pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_liu_2020_rect_data_is_x_y_t_with_a_1_based_spad_index(tmp_path, version):
+def test_liu_2020_rect_data_is_x_y_t_with_a_1_based_spad_index(assert_capture, tmp_path, version):
     x, y = liu_axes(N, N - 4, DELTA)  # 20 x 16: a swapped axis cannot fit
     laser = (x[12], y[5], 0.0)  # SPAD_index (13, 6), off-centre on both axes
     H = analytic_H(x, y, laser)
@@ -78,7 +65,8 @@ def lct_file(tmp_path, version, width=0.5, n=N + 1):
 
 
 @pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_lct_release_file_reads_as_a_confocal_wall_of_twice_width(tmp_path, version):
+def test_lct_release_file_reads_as_a_confocal_wall_of_twice_width(assert_capture, tmp_path,
+                                                                  version):
     path, axis, H = lct_file(tmp_path, version)
     with pytest.warns(ZpnlosWarning, match="first 600 bins"):
         read = open_capture(path, bin_width=DT)
@@ -107,7 +95,7 @@ def test_lct_files_that_are_not_the_releases_are_refused(tmp_path, fields, words
 # --- the f-k release: meas (y, x, t) rectified by tof.mat; 4-D interactive sequences ----------
 
 @pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_fk_meas_is_rectified_by_its_tof_mat(tmp_path, version):
+def test_fk_meas_is_rectified_by_its_tof_mat(assert_capture, tmp_path, version):
     x, y = fk_axes(WALL, N + 1, N + 1)
     H = analytic_H(x, y, None, n_bins=80)
     shifts = np.random.default_rng(3).integers(0, 6, size=(N + 1, N + 1))
@@ -133,7 +121,8 @@ def test_fk_meas_is_rectified_by_its_tof_mat(tmp_path, version):
 
 
 @pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_fk_interactive_meas_is_a_lazy_sequence_of_one_geometry(tmp_path, version, monkeypatch):
+def test_fk_interactive_meas_is_a_lazy_sequence_of_one_geometry(assert_capture, tmp_path, version,
+                                                                monkeypatch):
     x, y = fk_axes(WALL, N + 1, N - 3)  # 21 x 17
     frames = [(-0.15 + 0.15 * k, 0.1 - 0.05 * k, 0.45) for k in range(3)]  # a moving point
     Hs = [analytic_H(x, y, None, n_bins=90, points=[p]) for p in frames]
@@ -246,8 +235,9 @@ def write_znlos_layout(path, Hs, x, y, lasers, *, colour=True, spatial_first=Fal
 
 
 @pytest.mark.parametrize("spatial_first", [False, True], ids=["channels-first", "spatial-first"])
-def test_znlos_one_laser_with_its_axes_next_to_the_bounces_reads_by_the_grids(tmp_path,
-                                                                             spatial_first):
+def test_znlos_one_laser_with_its_axes_next_to_the_bounces_reads_by_the_grids(assert_capture,
+                                                                              tmp_path,
+                                                                              spatial_first):
     x, y = liu_axes(N, N - 4, DELTA)
     laser = np.array([[[0.1, 0.05, 0.0]]])
     H = analytic_H(x, y, laser[0, 0], DEVICES, n_bins=200)
@@ -259,7 +249,7 @@ def test_znlos_one_laser_with_its_axes_next_to_the_bounces_reads_by_the_grids(tm
 
 
 @pytest.mark.parametrize("spatial_first", [False, True], ids=["channels-first", "spatial-first"])
-def test_znlos_4d_and_6d_data_have_no_colour_axis(tmp_path, spatial_first):
+def test_znlos_4d_and_6d_data_have_no_colour_axis(assert_capture, tmp_path, spatial_first):
     x, y = liu_axes(N, N - 4, DELTA)
     H = analytic_H(x, y, None, DEVICES, n_bins=200)
     confocal = read_capture(write_znlos_layout(tmp_path / "c.hdf5", [H], x, y, None,
@@ -313,7 +303,8 @@ def test_znlos_data_order_attribute_decides_what_the_shapes_cannot(tmp_path):
         read_capture(wrong)
 
 
-def test_znlos_normals_facing_away_are_not_followed_and_no_scene_is_mirrored(tmp_path):
+def test_znlos_normals_facing_away_are_not_followed_and_no_scene_is_mirrored(assert_capture,
+                                                                             tmp_path):
     x, y = liu_axes(N, N - 4, DELTA)
     laser = np.array([[[0.1, 0.05, 0.0]]])
     H = analytic_H(x, y, laser[0, 0], DEVICES, n_bins=200)
@@ -414,6 +405,7 @@ def drawn_panel(png, x, y):
     return rgb[top:bottom, left:right, 1], letter_image(columns, rows)
 
 
+@pytest.mark.slow
 def test_a_letter_reads_as_in_the_scene_from_every_format(tmp_path):
     """From every format, the reconstruction of an F and the figure drawn of it show the F as
     the scene put it (not mirrored, upside down or transposed)."""

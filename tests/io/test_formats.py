@@ -87,16 +87,8 @@ def focuses_on_both_points(capture, frame_back=lambda p: p):
         assert error <= 1.01 * DELTA, (point, found)
 
 
-def same_capture(capture, H, x, y, laser, t_start=0.0):
-    assert np.array_equal(np.asarray(capture.H), H)
-    np.testing.assert_allclose(capture.sensor_x, x, atol=1e-6)
-    np.testing.assert_allclose(capture.sensor_y, y, atol=1e-6)
-    if laser is None:
-        assert capture.confocal and capture.laser is None
-    else:
-        np.testing.assert_allclose(capture.laser, laser, atol=1e-6)
-    assert capture.delta_t == pytest.approx(DT, rel=1e-9)
-    assert capture.t_start == pytest.approx(t_start)
+# what a reader must give exactly: the values of H, the axes, DT, no time offset
+EXACT = dict(delta_t=DT, t_start=0.0, exact=True, atol=1e-6)
 
 
 # --- tal HDF5 -----------------------------------------------------------------------------------
@@ -126,7 +118,7 @@ def write_tal(path, H, h_format, sensor_grid, laser_grid, *, devices=(None, None
     return path
 
 
-def test_tal_t_sx_sy_single_laser_reads_and_focuses(tmp_path):
+def test_tal_t_sx_sy_single_laser_reads_and_focuses(assert_capture, tmp_path):
     x, y = axes()
     laser = (0.1, -0.05, 0.0)
     H = analytic_H(x, y, laser)
@@ -134,11 +126,11 @@ def test_tal_t_sx_sy_single_laser_reads_and_focuses(tmp_path):
                      np.reshape(laser, (1, 1, 3)))
     read = open_capture(path)
     assert (read.format, read.detail) == ("HDF5_TAL", "T_Sx_Sy")
-    same_capture(read.capture, H, x, y, laser)
+    assert_capture(read.capture, H, x, y, laser, **EXACT)
     focuses_on_both_points(read.capture)
 
 
-def test_tal_t_si_list_with_device_paths_reads_and_focuses(tmp_path):
+def test_tal_t_si_list_with_device_paths_reads_and_focuses(assert_capture, tmp_path):
     x, y = axes()
     laser, devices = (0.0, 0.1, 0.0), ((0.5, 0.2, 1.0), (-0.4, 0.0, 1.2))
     H = analytic_H(x, y, laser, devices)
@@ -146,29 +138,29 @@ def test_tal_t_si_list_with_device_paths_reads_and_focuses(tmp_path):
     path = write_tal(tmp_path / "a.hdf5", H.reshape(len(H), -1), "T_Si", grid,
                      np.reshape(laser, (1, 3)), devices=devices, flag=True)
     capture = read_capture(path)
-    same_capture(capture, H, x, y, laser)
+    assert_capture(capture, H, x, y, laser, **EXACT)
     assert capture.t_accounts_first_and_last_bounces
     np.testing.assert_allclose(capture.laser_device, devices[0], atol=1e-6)
     focuses_on_both_points(capture)
 
 
-def test_tal_confocal_is_a_confocal_capture(tmp_path):
+def test_tal_confocal_is_a_confocal_capture(assert_capture, tmp_path):
     x, y = axes()
     H = analytic_H(x, y, None)
     grid = grid_xy3(x, y)
     capture = read_capture(write_tal(tmp_path / "c.hdf5", H.transpose(0, 2, 1), "T_Sx_Sy", grid,
                                      grid))
-    same_capture(capture, H, x, y, None)
+    assert_capture(capture, H, x, y, None, **EXACT)
     listed = grid.transpose(1, 0, 2).reshape(-1, 3)
     capture = read_capture(write_tal(tmp_path / "l.hdf5", H.reshape(len(H), -1), "T_Si",
                                      listed, listed))
-    same_capture(capture, H, x, y, None)
+    assert_capture(capture, H, x, y, None, **EXACT)
 
 
 LASERS = [(-0.2, 0.0, 0.0), (0.2, 0.0, 0.0), (-0.2, 0.15, 0.0), (0.2, 0.15, 0.0)]
 
 
-def test_tal_exhaustive_formats_give_one_capture_per_laser(tmp_path):
+def test_tal_exhaustive_formats_give_one_capture_per_laser(assert_capture, tmp_path):
     x, y = axes()
     n_bins = 70
     Hs = [analytic_H(x, y, laser, n_bins=n_bins) for laser in LASERS]
@@ -188,7 +180,7 @@ def test_tal_exhaustive_formats_give_one_capture_per_laser(tmp_path):
     H3 = np.stack([H.reshape(n_bins, -1) for H in Hs], 1)
     multi = read_capture(write_tal(tmp_path / "l.hdf5", H3, "T_Li_Si", listed, np.array(LASERS)))
     for capture, laser, H in zip(multi, LASERS, Hs):
-        same_capture(capture, H, x, y, laser)
+        assert_capture(capture, H, x, y, laser, **EXACT)
 
 
 # --- Z-NLOS HDF5 --------------------------------------------------------------------------------
@@ -342,7 +334,7 @@ MAT_VERSIONS = ["v5", "v7.3"]
 
 
 @pytest.mark.parametrize("version", MAT_VERSIONS)
-def test_liu_phasor_fields_swaps_laser_and_sensor_and_focuses(tmp_path, version):
+def test_liu_phasor_fields_swaps_laser_and_sensor_and_focuses(assert_capture, tmp_path, version):
     """MAT_PHASOR_FIELDS: one camera point, the laser scanning the wall: by reciprocity the scan
     is the sensor grid and the camera point the laser point."""
     x, y = axes()
@@ -358,7 +350,7 @@ def test_liu_phasor_fields_swaps_laser_and_sensor_and_focuses(tmp_path, version)
                                       "sampling_grid_spacing": DELTA}, version)
     read = open_capture(path)
     assert (read.format, read.detail) == ("MAT_PHASOR_FIELDS", f"MATLAB {version}")
-    same_capture(read.capture, H, x, y, camera)
+    assert_capture(read.capture, H, x, y, camera, **EXACT)
     np.testing.assert_allclose(read.capture.laser_device, origins["camera"])
     np.testing.assert_allclose(read.capture.sensor_device, origins["laser"])
     assert read.capture.scene_info["volume"]["maximal_pos"] == [0.5, 0.5, 0.8]
@@ -466,7 +458,7 @@ def test_each_malformed_file_gives_its_one_line_error(tmp_path, name, make, mess
     assert "\n" not in str(error.value)
 
 
-def test_a_capture_is_the_same_object_whatever_the_format(tmp_path):
+def test_a_capture_is_the_same_object_whatever_the_format(assert_capture, tmp_path):
     """The same single-laser wall through two formats (tal, Liu's MAT_PHASOR_FIELDS) gives equal
     Captures: histograms, axes, laser, bins."""
     x, y = axes()
@@ -481,7 +473,7 @@ def test_a_capture_is_the_same_object_whatever_the_format(tmp_path):
         "cameraOrigin": np.zeros(3)}}, "v5"))
     for capture in (tal, pf):
         assert isinstance(capture, Capture) and capture.shape == (len(y), len(x))
-        same_capture(capture, H, x, y, laser)
+        assert_capture(capture, H, x, y, laser, **EXACT)
 
 
 # --- zpnlos info --------------------------------------------------------------------------------
@@ -552,6 +544,7 @@ def test_every_confocal_format_reconstructs_its_points_at_their_places(tmp_path)
         focuses_on_both_points(capture)
 
 
+@pytest.mark.slow
 def test_every_multi_laser_format_reconstructs_its_points_at_their_places(tmp_path):
     x, y = axes()
     n_bins = 200

@@ -18,10 +18,18 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
-from typing import Any, Callable, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Protocol
 
 from ..budget import Plan
 from ..errors import OptionError
+
+if TYPE_CHECKING:  # the types of a Model's fields, for the type checker only
+    import numpy as np
+
+    from ..physics.geometry import PlaneGeometry
+    from ..physics.lenses import Lens
+    from ..physics.phasor_field import Frequencies
+    from ..volume.grid import VolumeGrid
 
 BACKENDS = ("opencl", "numpy")
 
@@ -45,14 +53,14 @@ class Model:
             per plane; :mod:`zpnlos_cl.physics.pulse_sum`).
     """
 
-    lens: Any
+    lens: Lens
     storage: str
-    geometry: Any
-    frequencies: Any
-    grid: Any
-    lasers: Any = None
+    geometry: PlaneGeometry
+    frequencies: Frequencies
+    grid: VolumeGrid
+    lasers: np.ndarray | None = None
     fft: str = ""
-    options: Any = None
+    options: Any = None  # pipeline's Options: a layer above, so not named here
     pulse_sum: str = "per-frequency"
 
 

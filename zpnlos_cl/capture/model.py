@@ -109,7 +109,7 @@ class Capture(WallGeometry):
         confocal: laser and sensor share each wall point (hidden path 2 |x_v − x_s|).
     """
 
-    H: Any
+    H: Any  # np.ndarray, or an h5py dataset / lazy bins read a block at a time
     sensor_x: np.ndarray
     sensor_y: np.ndarray
     laser: np.ndarray

@@ -128,4 +128,4 @@ def _capture(layout: Layout):
         return capture(layout.reads[0], None)
     if len(lasers) == 1:
         return capture(layout.reads[0], lasers[0])
-    return MultiLaserCapture([capture(r, l) for r, l in zip(layout.reads, lasers)])
+    return MultiLaserCapture([capture(r, laser) for r, laser in zip(layout.reads, lasers)])
