@@ -1,21 +1,19 @@
 """The benchmark package: the paper's Table 1, speed against accuracy, where each lens fails.
 
-    config.py          sizes, lens sets, scenes and targets, the paper's numbers, lens keys/labels
-    common.py          small shared helpers (a recorded reconstruct(), JSON cleaning, logging)
-    experiments/       one module per experiment: accuracy, timing, focus, sweeps, budget, sized,
-                       trimmings
-    findings.py        rules that turn results into findings (verdicts, ratios, counts) as data;
-                       the trimmings' rule in findings_trimmings.py
-    charts.py          the PNG charts, drawn from results (data only)
-    report.py          summary.md, formatted from results and findings; its timing section in
-                       report_timing.py, the failure sweeps in report_sweeps.py; trimmings.md and
-                       its charts in report_trimmings.py
-    check.py           what ``--check`` verifies: complete and *right* (bank bytes, backends,
-                       focusing, provenance) and the docs' numbers (docs_numbers.py)
-    provenance.py      what every result file records of its run: commit, clean tree,
-                       versions, device, load before and after, command
-    docs_numbers.py    every measured number of the README and docs/ against the committed
-                       result file and key it links to
+    registry.py        every experiment run.py runs, one line each (--only/--skip name them)
+    core/              what the experiments share: experiment (the protocol: run(ctx) -> record,
+                       report(record, out), check(record, out) -> problems; the Context),
+                       problems (Problems, the provenance check), config (sizes, lens sets,
+                       scenes, the paper's numbers), common, provenance, docs_numbers,
+                       docs_refresh
+    accuracy/ trimmings/ timing/ focus/ sweeps/ budget/ sized/ defaults/ setup_once/
+                       one folder per experiment: run.py (the measurement), experiment.py (the
+                       protocol), check.py, report.py and findings.py where it has them
+    paper/             the paper run: its sections gathered into results.json, the findings,
+                       summary.md and the charts
+    peers/             f-k migration in NumPy, tal in its own environment
+    lens_table/ render/ batch_throughput/ fft_check/ asm_accuracy/ illumination_cost/
+                       scripts run alone (``python -m bench.NAME.run``)
     run.py             the command line (``python bench/run.py``, ``zpnlos bench``)
 
 Importing the package sets the one bench-wide default of ``POCL_CACHE_DIR``: compiled OpenCL
