@@ -5,9 +5,14 @@ that show it: reconstruct()'s docstring and the reference table of docs/reconstr
 
 from __future__ import annotations
 
+import re
 import textwrap
 
 from .options import option_fields
+
+
+# a size a user types (``64MB``, ``1.5GiB``): shown as code, being input, not a measured number
+SIZE = re.compile(r"\b\d+(?:\.\d+)?\s?(?:[kKMGT]i?B)\b")
 
 
 def flag_of(spec) -> str | None:
@@ -29,7 +34,7 @@ def markdown_table(fields=None) -> str:
     rows = ["| option | flag | default | what it does |", "|---|---|---|---|"]
     for spec in option_fields() if fields is None else fields:
         flag = flag_of(spec)
-        help_text = spec.metadata["help"].replace("|", "\\|")
+        help_text = SIZE.sub(lambda m: f"`{m.group(0)}`", spec.metadata["help"].replace("|", "\\|"))
         rows.append(f"| `{spec.name}` | {f'`{flag}`' if flag else '–'} | {default_text(spec)} "
                     f"| {help_text} |")
     return "\n".join(rows) + "\n"
