@@ -56,7 +56,7 @@ def ahn_confocal(H, x, y, *, z_wall, delta, t_start, obj_name="test"):
     transient[i, j, k] = H[k, j, i] and l row i·N + j (0-based) the wall point
     (x[i], y[j], z_wall); the hidden object towards −z (at the origin, target_dist = z_wall)."""
     xs, ys = np.meshgrid(x, y, indexing="ij")
-    l = np.stack([xs, ys, np.full_like(xs, z_wall)], -1).reshape(-1, 3)
+    l = np.stack([xs, ys, np.full_like(xs, z_wall)], -1).reshape(-1, 3)  # noqa: E741 (their name)
     n_t = len(H)
     return {"NLOSDATA": {
         "obj_name": obj_name, "is_confocal": np.uint8(1),
@@ -71,7 +71,7 @@ def ahn_5d(Hs, x, y, lasers, *, z_wall, delta, t_start):
     x fastest (row r is (x[r % nx], y[r // nx]))."""
     xs, ys = np.meshgrid(x, y)  # [y, x]
     s = np.stack([xs, ys, np.full_like(xs, z_wall)], -1).reshape(-1, 3)
-    l = np.array([(lx, ly, z_wall) for lx, ly, *_ in lasers], float)
+    l = np.array([(lx, ly, z_wall) for lx, ly, *_ in lasers], float)  # noqa: E741 (their name)
     n_t = len(Hs[0])
     transient = np.stack([np.asarray(H).reshape(n_t, -1).T for H in Hs])
     return {"NLOSDATA": {

@@ -73,7 +73,8 @@ def plant_out_of_bounds() -> None:
     def planted(name: str, suffix: str = ".cl") -> str:
         text = original(name, suffix)
         if name == "accumulate" and suffix == ".cl":
-            text = text.replace("__kernel void plane_magnitude(", "__kernel void plane_magnitude_ok(")
+            text = text.replace("__kernel void plane_magnitude(",
+                                "__kernel void plane_magnitude_ok(")
             text = (text + "\n__kernel void plane_magnitude(__global float *volume, "
                     "__global const float2 *frame, int p0, int valid, int ny, int nx, int fy, "
                     "int fx, int oy, int ox)\n{\n    int i = get_global_id(0);\n"

@@ -6,7 +6,7 @@ the machine's load average before and after, the command — written by :func:`w
     ...
     provenance.write_json(out / "x.json", result, began)  # adds the load after, then writes
 
-``began`` is a plain dict (JSON-ready), so a run that stops and resumes (``--only-budget``) can
+``began`` is a plain dict (JSON-ready), so a run that stops and resumes (``--only budget``) can
 keep the one it started with.
 """
 

@@ -4,9 +4,9 @@ tiny captures (8² walls, 4 planes, reikna's FFTs) report no error, each kernel 
 and the volume is the NumPy reference's. A planted out-of-bounds write is caught.
 
 Each case runs ``tests/oclgrind_cases.py`` in a process of its own, with an ICD folder naming only
-Oclgrind's runtime, under a timeout; the cases run side by side, one per core. Skipped where Oclgrind is not installed (``.ci/run`` installs
-Debian's ``oclgrind``). Oclgrind's uninitialised-memory check stays off: it stops on ``sincos``
-with a private pointer.
+Oclgrind's runtime, under a timeout; the cases run side by side, one per core. Skipped where
+Oclgrind is not installed (``.ci/run`` installs Debian's ``oclgrind``). Oclgrind's
+uninitialised-memory check stays off: it stops on ``sincos`` with a private pointer.
 """
 
 from __future__ import annotations

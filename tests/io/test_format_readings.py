@@ -356,7 +356,8 @@ APART = ((1.5, 0.0, 0.3), (-1.5, 0.0, 0.3))  # devices on either side of the wal
 
 
 @pytest.mark.parametrize("lasers_inward", [False, True], ids=["README order", "NLOSData order"])
-def test_znlos_grids_of_one_shape_are_told_apart_by_where_the_light_can_arrive(tmp_path,
+def test_znlos_grids_of_one_shape_are_told_apart_by_where_the_light_can_arrive(
+        assert_capture, tmp_path,
                                                                               lasers_inward):
     """Both axis pairs fit two 6 x 6 grids: the grids' positions decide. Under the wrong pair,
     light would reach the sensor before the shortest path device -> laser point -> sensor point
@@ -383,7 +384,8 @@ def test_znlos_grids_of_one_shape_that_nothing_tells_apart_are_refused(tmp_path)
     assert "\n" not in str(error.value)
 
 
-def test_znlos_grids_of_one_shape_at_one_place_with_one_device_read_either_way(tmp_path):
+def test_znlos_grids_of_one_shape_at_one_place_with_one_device_read_either_way(
+        assert_capture, tmp_path):
     """Equal grids and the laser and the sensor at one place: the two axis pairs are the same
     capture (reciprocity), read in the documented order."""
     device = (0.1, -0.4, 1.0)

@@ -224,7 +224,7 @@ def test_our_tal_files_say_their_bins_are_centres_and_read_back_where_they_were(
 
 
 def test_tal_normals_facing_away_from_the_devices_do_not_turn_the_scene_behind_the_wall(
-        tmp_path):
+        assert_capture, tmp_path):
     """tal's reconstructions ignore the normals; the devices are where the file says: the wall
     faces them (a warning names the normals), and the points focus where they are."""
     x, y = axes()
@@ -234,7 +234,7 @@ def test_tal_normals_facing_away_from_the_devices_do_not_turn_the_scene_behind_t
                      np.reshape(laser, (1, 1, 3)), devices=devices, flag=True, normal_sign=-1.0)
     with pytest.warns(ZpnlosWarning, match="normals point away from the devices"):
         capture = read_capture(path)
-    same_capture(capture, H, x, y, laser)
+    assert_capture(capture, H, x, y, laser, **EXACT)
     focuses_on_both_points(capture)
     behind = (devices[0], (-0.4, 0.0, -1.2))
     with pytest.raises(CaptureError, match="devices lie on opposite sides"):

@@ -14,6 +14,7 @@ alone, ``generation_s``).
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 import time
 
 import numpy as np
@@ -26,7 +27,7 @@ from .propagator import OpenCLPropagator
 
 def piece_plan(plan: Plan, p0: int, p1: int) -> Plan:
     """The plan of planes p0 … p1 − 1 alone: the same batch, group and blocks, one bank."""
-    model = plan.model
+    model: Any = plan.model  # the backend's Model (a dataclass), attached after choose()
     grid = dataclasses.replace(model.grid, z=model.grid.z[p0:p1])
     return dataclasses.replace(plan, pieces=1, model=dataclasses.replace(model, grid=grid))
 

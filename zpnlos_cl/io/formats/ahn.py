@@ -32,7 +32,8 @@ from .matlab import field, histograms, numbers, points, scalar
 
 WHERE = "NLOSDATA."
 WALL_TOLERANCE = 1e-6  # metres: how far a point may sit off the wall plane z = z_wall
-NO_WALL_RETURN = ("no wall return in the file: the release's transients hold no direct light (zeros "
+NO_WALL_RETURN = ("no wall return in the file: the release's transients hold no direct light "
+                  "(zeros "
                   "before the hidden scene's); --remove-first-bounce would remove the hidden "
                   "scene's light")
 
@@ -69,7 +70,8 @@ def read_convnlos(fields: dict, source: str, handle=None):
     info = {"original_format": "MAT_CONVNLOS", "wall_z_m": z_wall, "wall_return_in_file": False}
     if target is not None:
         info["target_dist_m"] = target
-    flat = lambda p: np.concatenate([p[:, :2], np.zeros((len(p), 1))], axis=1)
+    def flat(p):
+        return np.concatenate([p[:, :2], np.zeros((len(p), 1))], axis=1)
     conventions = {
         "axis_order": ("transient (N, N, T): transient(i, j, :) is l((i-1)*N + j, :)"
                        if confocal else "transient (n_l, n_s, T): transient(l, s, :)"),
