@@ -1,5 +1,5 @@
 """The package's layers (the README's "Layout"): a module imports only from its own layer or
-lower ones — errors, units, budget, version → capture → io → volume → physics → backends →
+lower ones — errors, units, budget, version, interrupt → capture → io → volume → physics → backends →
 pipeline → synth, analysis → apps — imports inside functions included; and no module of the
 package or of bench/ is in an import circle."""
 
@@ -9,7 +9,7 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-LAYERS = (("errors", "units", "budget", "version"), ("capture",), ("io",), ("volume",),
+LAYERS = (("errors", "units", "budget", "version", "interrupt"), ("capture",), ("io",), ("volume",),
           ("physics",), ("backends",), ("pipeline",), ("synth", "analysis"), ("apps",))
 # the one known upward import, left for the pass that changes pipeline/ (parts 2 and 3 of issue
 # 26): the planner's asm guard measures with the paper's metric from analysis/
