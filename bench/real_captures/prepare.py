@@ -1,0 +1,94 @@
+"""Each dataset's capture as its authors' code prepares it for their own reconstructions, for
+the peers (f-k migration, the light-cone transform), written here from that code:
+
+* LCT release (``cnlos_reconstruction.m``): ``rect_data`` (N, N, M) at 4 ps summed in pairs
+  twice (16 ps), its first 600 / 4 = 150 bins set to zero (the direct light), then
+  ``permute(rect_data, [3 2 1])``; drawn after flipping its last axis, depth cropped to
+  ``z_offset`` … ``z_offset + round(M · 2 · width / (range / 2))`` bins (16 ps bins).
+* Wu et al. 2021 (``demo_NLOS_over_1400m.m``, ``sp1400.m``): ``sig_in`` (N, N, T) clipped at 0,
+  ``permute(…, [3 2 1])``; ``tic_x``/``tic_y`` from −width to +width along its first and second
+  axes; the picture kept between the demo's ``depth_min`` and ``depth_max``.
+* Xiao et al. (``demo.py``, ``utils.process_signal``, ``parameters.py``): ``sig`` (32, 32, 512)
+  divided by its maximum and transposed to (t, first, second); 32 ps bins, a 0.82 m wall; drawn
+  with ``imshow`` (first axis down the picture, second across it).
+
+A :class:`Prepared` holds ``H`` ``[t, row, column]`` float32 as the release draws it (row 0 at
+the top of its front view), the wall point of each row (``y``) and column (``x``) in our frame
+(x right, y up, metres), the bin width (metres of path, c = 1) and the release's depth window.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+C = 299_792_458.0  # m/s; the releases use 3e8 (their depth ticks), the bins are times
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A capture as its release prepares it (module notes): ``H`` [t, row, column] float32."""
+
+    H: np.ndarray
+    x: np.ndarray  # metres, per column (our frame: x to the right of the front view)
+    y: np.ndarray  # metres, per row (our frame: y up the front view)
+    delta_t: float  # metres of path per bin
+    wall_size: float  # metres, the square wall's side
+    depth_window: tuple[float, float]  # metres: the depths the release draws
+    diffuse: bool = False
+
+
+def _load(path, name: str) -> dict:
+    from scipy.io import loadmat
+
+    return loadmat(str(path), variable_names=[name, "width", "timeRes"])
+
+
+def lct_release(path, z_offset_bins: int, diffuse: bool = False) -> Prepared:
+    """The LCT release's preparation of one of its ``data_*.mat`` (module notes);
+    ``z_offset_bins`` the scene's ``z_offset`` at 4 ps (its switch in cnlos_reconstruction)."""
+    fields = _load(path, "rect_data")
+    data, width = np.asarray(fields["rect_data"], np.float64), float(np.ravel(fields["width"])[0])
+    bin_s, trim, offset = 4e-12, 600, z_offset_bins
+    for _ in range(2):  # K = 2: 16 ps
+        data = data[:, :, 0::2] + data[:, :, 1::2]
+        bin_s, trim, offset = 2 * bin_s, round(trim / 2), round(offset / 2)
+    data[:, :, :trim] = 0
+    N, M = data.shape[0], data.shape[2]
+    delta_t = bin_s * C
+    reach = M * delta_t  # path of M bins; depth = path / 2
+    shown = round(M * 2 * width / (reach / 2))
+    H = np.transpose(data, (2, 1, 0))[:, :, ::-1]  # [t, j, i] then the drawing's flip of i
+    axis = np.linspace(-width, width, N)
+    depths = np.linspace(0, reach / 2, M)  # the release's tic_z
+    last = min(offset + shown, M) - 1
+    # rect_data(i, j) is x = width - iΔ, y = width - jΔ (the reader's frame): after the flip,
+    # column c is x = -width + cΔ and row j is y = width - jΔ
+    return Prepared(np.ascontiguousarray(H, np.float32), axis, axis[::-1].copy(), delta_t,
+                    2 * width, (float(depths[offset]), float(depths[last])), diffuse)
+
+
+def wu(path, depth_window: tuple[float, float]) -> Prepared:
+    """Wu et al.'s ``sig_in`` as its demo prepares it (module notes); the demo's depth window."""
+    fields = _load(path, "sig_in")
+    data = np.maximum(np.asarray(fields["sig_in"], np.float64), 0)
+    width, bin_s = float(np.ravel(fields["width"])[0]), float(np.ravel(fields["timeRes"])[0])
+    H = np.transpose(data, (2, 1, 0))  # [t, second axis (y), first axis (x)]
+    tic_x = np.linspace(-width, width, data.shape[0])
+    tic_y = np.linspace(-width, width, data.shape[1])
+    return Prepared(np.ascontiguousarray(H, np.float32), tic_x, tic_y, bin_s * C, 2 * width,
+                    depth_window)
+
+
+def xiao(path, wall_size: float = 0.82, bin_s: float = 32e-12) -> Prepared:
+    """Xiao et al.'s ``sig`` as its demo prepares it (module notes): normalised, (t, first,
+    second); the whole window drawn."""
+    data = np.asarray(_load(path, "sig")["sig"], np.float64)
+    data = data / data.max()
+    H = np.transpose(data, (2, 0, 1))
+    half = wall_size / 2
+    n_rows, n_cols = H.shape[1], H.shape[2]
+    return Prepared(np.ascontiguousarray(H, np.float32), np.linspace(-half, half, n_cols),
+                    np.linspace(half, -half, n_rows), bin_s * C, wall_size,
+                    (0.0, H.shape[0] * bin_s * C / 2))
