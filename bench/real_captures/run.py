@@ -158,7 +158,12 @@ def run(ctx) -> dict:
     warm_up_peers()
     state, images = {"warmed": set(), "cold": set()}, {}
     started = time.perf_counter()
-    rows = [run_capture(cap, lenses, ctx, state, images) for cap in chosen]
+    rows = []
+    ctx.out.mkdir(parents=True, exist_ok=True)
+    for cap in chosen:  # each capture's record kept as it finishes (a stopped run leaves them)
+        rows.append(run_capture(cap, lenses, ctx, state, images))
+        provenance.write_json(ctx.out / "real_captures.partial.json", {"captures": clean(rows)},
+                              began)
     record = {"experiment": "real_captures", "quick": bool(ctx.quick),
               "lenses": [lz[0] for lz in lenses], "default_lens": DEFAULT_LENS,
               "extra_flags": list(ctx.flags), "table": [c.name for c in CAPTURES],
@@ -168,7 +173,9 @@ def run(ctx) -> dict:
     record["findings"] = derive(record)
     ctx.out.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(ctx.out / "front_views.npz", **images)
-    return provenance.write_json(ctx.out / "real_captures.json", record, began)
+    payload = provenance.write_json(ctx.out / "real_captures.json", record, began)
+    (ctx.out / "real_captures.partial.json").unlink(missing_ok=True)
+    return payload
 
 
 def main(argv=None) -> int:
