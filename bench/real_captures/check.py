@@ -79,7 +79,8 @@ def check(record: dict, out) -> list[str]:
     for capture in record.get("captures", []):
         _check_capture(capture, record.get("lenses", []), views, problems)
     stored = record.get("findings")
-    fresh = derive({k: v for k, v in record.items() if k not in ("findings", "provenance")})
+    fresh = derive({k: v for k, v in record.items()
+                    if k not in ("findings", "provenance", "findings_from")})
     if json.loads(json.dumps(stored)) != json.loads(json.dumps(fresh)):
         problems.append("wrong result: the findings do not follow from the record's numbers")
     for name in ("real_captures.md", "real_captures.png"):

@@ -6,8 +6,10 @@ numbers (never from prose).
 * The whole command warm at most ``warm_vs_fk_max`` × f-k's time (median over the LCT scenes).
 * With empty caches at most ``cold_vs_warm_max`` × warm (every cold run).
 * f-k *fails* on a capture where its front view is mostly noise: the share of its variance
-  finer than a 3 × 3 mean (:func:`.compare.noise_share`) at least ``noise_share_max`` (the
-  LCT release's scenes: under a tenth of it; pure noise: most of it).
+  finer than a 3 × 3 mean (:func:`.compare.noise_share`) at least ``noise_share_max``. Set from
+  the first run's front views: the LCT release's 64² scenes under 0.01 and its 32² outdoor S at
+  0.05 (a noisy but clear S), Wu et al.'s H at 0.17 (no object to be seen); pure noise is most
+  of it.
 * A bar group is *resolved* where its contrast (:func:`.compare.bar_contrast`) is at least
   ``bar_contrast_min``; the diffraction limit is λ_c/2 · z / aperture (confocal: the lenses work
   at half the phasor-field wavelength), λ_c the command's reported wavelength.
@@ -18,7 +20,7 @@ from __future__ import annotations
 import statistics
 
 TARGETS = {"ncc_min": 0.7, "depth_max_m": 0.03, "warm_vs_fk_max": 1.0, "cold_vs_warm_max": 3.0,
-           "noise_share_max": 0.05, "bar_contrast_min": 0.1}
+           "noise_share_max": 0.1, "bar_contrast_min": 0.1}
 TARGET_DATASET = "lct"
 
 

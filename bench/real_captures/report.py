@@ -33,7 +33,7 @@ def figure(record: dict, out: Path) -> Path:
     captures = record["captures"]
     fig, axes = plt.subplots(len(captures), len(methods), squeeze=False,
                              figsize=(1.9 * len(methods), 2.0 * len(captures)))
-    for row, capture in zip(axes, captures):
+    for index, (row, capture) in enumerate(zip(axes, captures)):
         name = capture["name"]
         x, y = views[f"{name}/x"], views[f"{name}/y"]
         lens_rows = {r["lens"]: r for r in capture.get("lenses", [])}
@@ -56,7 +56,7 @@ def figure(record: dict, out: Path) -> Path:
                 ax.set_xlabel(note, fontsize=7)
             if ax is row[0]:
                 ax.set_ylabel(name, fontsize=7)
-            if row is axes[0]:
+            if index == 0:
                 ax.set_title(LABEL.get(method, method), fontsize=8)
     fig.tight_layout()
     path = out / "real_captures.png"
@@ -108,7 +108,9 @@ def charts(record: dict) -> list[str]:
     lines = []
     for name, methods in record["findings"]["charts"].items():
         limit = methods.get("diffraction_limit_m")
-        parts = [f"{LABEL.get(m, m)} {_fmt(v['finest_resolved_m'] and v['finest_resolved_m'] * 100, '.1f', 'none')} cm"
+        parts = [f"{LABEL.get(m, m)} "
+                 f"{_fmt(v['finest_resolved_m'] and v['finest_resolved_m'] * 100, '.1f', 'none')}"
+                 f"{' cm' if v['finest_resolved_m'] else ''}"
                  f" (contrast {', '.join(_fmt(c) for c in v['contrasts'])})"
                  for m, v in methods.items() if isinstance(v, dict)]
         lines.append(f"- {name}: diffraction limit {_fmt(limit and limit * 100, '.1f')} cm; "
@@ -121,7 +123,7 @@ def report(record: dict, out) -> Path:
     out = Path(out)
     figure(record, out)
     f = record["findings"]
-    fails = [f"- {x['capture']} (range {_fmt(x['range_m'], 'g', '?')} m): f-k's front view is "
+    fails = [f"- {x['capture']} (range {_fmt(x['range_m'], 'g', 'about 1')} m): f-k's front view is "
              f"{x['noise_share']:.0%} noise (finer than a 3 × 3 mean)" for x in f["fk_fails"]] or ["- none"]
     readers = [f"- {x['capture']}: {x['error']}" for x in f["no_reader"]] or ["- none"]
     text = ["# Real captures against f-k and LCT", "", provenance.line(record.get("provenance")),

@@ -178,6 +178,21 @@ def run(ctx) -> dict:
     return payload
 
 
+def rederive(out: Path) -> dict:
+    """An earlier run's record with its findings derived again by this checkout's rules (the
+    measurements and their provenance kept; ``findings_from`` names the commit whose rules
+    gave them)."""
+    import json
+
+    path = out / "real_captures.json"
+    record = json.loads(path.read_text())
+    record["findings"] = derive({k: v for k, v in record.items()
+                                 if k not in ("findings", "provenance", "findings_from")})
+    record["findings_from"] = provenance.commit()
+    path.write_text(json.dumps(record, indent=1) + "\n")
+    return record
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.real_captures.run",
                                      description=__doc__.split("\n\n")[0])
@@ -187,12 +202,14 @@ def main(argv=None) -> int:
     parser.add_argument("--device", default=None)
     parser.add_argument("--flags", default="", help="options added to every command")
     parser.add_argument("--lenses", default="", help="lenses, comma-separated (default: all)")
+    parser.add_argument("--report-only", action="store_true",
+                        help="derive the findings of the run in --out again, redo its report")
     args = parser.parse_args(argv)
     ctx = Context(args.out, args.quick, args.device,
                   tuple(n for n in args.only.split(",") if n), tuple(shlex.split(args.flags)),
                   tuple(n for n in args.lenses.split(",") if n))
     try:
-        record = run(ctx)
+        record = rederive(ctx.out) if args.report_only else run(ctx)
     except ValueError as error:
         parser.error(str(error))
     from .check import check
