@@ -76,8 +76,7 @@ CAPTURES: tuple[Capture, ...] = (
     Capture("wu_mannequin", "wu", DATA / "wu" / "mannequin.mat",
             partial(prepare.wu, DATA / "wu" / "mannequin.mat", (0.6, 1.0)), range_m=1430.0),
     *(Capture(f"xiao_{k}", "xiao", DATA / "xiao" / f"{k}.mat",
-              partial(prepare.xiao, DATA / "xiao" / f"{k}.mat"),
-              flags=("--bin-width", "32ps", "--wall-size", "0.82"), range_m=18.0)
+              partial(prepare.xiao, DATA / "xiao" / f"{k}.mat"), range_m=18.0)
       for k in range(1, 6)),
 )
 

@@ -6,11 +6,17 @@ the peers (f-k migration, the light-cone transform), written here from that code
   ``permute(rect_data, [3 2 1])``; drawn after flipping its last axis, depth cropped to
   ``z_offset`` … ``z_offset + round(M · 2 · width / (range / 2))`` bins (16 ps bins).
 * Wu et al. 2021 (``demo_NLOS_over_1400m.m``, ``sp1400.m``): ``sig_in`` (N, N, T) clipped at 0,
-  ``permute(…, [3 2 1])``; ``tic_x``/``tic_y`` from −width to +width along its first and second
-  axes; the picture kept between the demo's ``depth_min`` and ``depth_max``.
+  ``permute(…, [3 2 1])``; the picture kept between the demo's ``depth_min`` and ``depth_max``.
+  Its ``scatter3`` under MATLAB's default 3-D view shows the first axis from right to left and
+  the second upwards: ``sig_in(a, b)`` is x = width − aΔ, y = −width + bΔ (0-based).
 * Xiao et al. (``demo.py``, ``utils.process_signal``, ``parameters.py``): ``sig`` (32, 32, 512)
-  divided by its maximum and transposed to (t, first, second); 32 ps bins, a 0.82 m wall; drawn
-  with ``imshow`` (first axis down the picture, second across it).
+  divided by its maximum and transposed to (t, first, second); 32 ps bins, a 0.82 m wall. Its
+  solver turns the volume (``rot90``, ``transpose``, ``rot90`` in ``tfphasor.py``) so that
+  ``imshow`` draws the first axis from the bottom up and the second from left to right:
+  ``sig(a, b)`` is x = −wall/2 + bΔ, y = −wall/2 + aΔ.
+
+(The Wu and Xiao frames are the readers' of those formats, which read the authors' drawing code
+the same way.)
 
 A :class:`Prepared` holds ``H`` ``[t, row, column]`` float32 as the release draws it (row 0 at
 the top of its front view), the wall point of each row (``y``) and column (``x``) in our frame
@@ -75,9 +81,9 @@ def wu(path, depth_window: tuple[float, float]) -> Prepared:
     data = np.maximum(np.asarray(fields["sig_in"], np.float64), 0)
     width, bin_s = float(np.ravel(fields["width"])[0]), float(np.ravel(fields["timeRes"])[0])
     H = np.transpose(data, (2, 1, 0))  # [t, second axis (y), first axis (x)]
-    tic_x = np.linspace(-width, width, data.shape[0])
-    tic_y = np.linspace(-width, width, data.shape[1])
-    return Prepared(np.ascontiguousarray(H, np.float32), tic_x, tic_y, bin_s * C, 2 * width,
+    x = np.linspace(width, -width, data.shape[0])  # per column: the first axis, right to left
+    y = np.linspace(-width, width, data.shape[1])  # per row: the second axis, upwards
+    return Prepared(np.ascontiguousarray(H, np.float32), x, y, bin_s * C, 2 * width,
                     depth_window)
 
 
@@ -90,5 +96,5 @@ def xiao(path, wall_size: float = 0.82, bin_s: float = 32e-12) -> Prepared:
     half = wall_size / 2
     n_rows, n_cols = H.shape[1], H.shape[2]
     return Prepared(np.ascontiguousarray(H, np.float32), np.linspace(-half, half, n_cols),
-                    np.linspace(half, -half, n_rows), bin_s * C, wall_size,
+                    np.linspace(-half, half, n_rows), bin_s * C, wall_size,
                     (0.0, H.shape[0] * bin_s * C / 2))

@@ -46,6 +46,7 @@ def figure(record: dict, out: Path) -> Path:
                         ha="center", va="center", transform=ax.transAxes)
             else:
                 image = views[key][::-1] if y[0] < y[-1] else views[key]  # y up
+                image = image[:, ::-1] if x[0] > x[-1] else image  # x to the right
                 ax.imshow(image / max(float(image.max()), 1e-30), cmap="gray",
                           extent=[x.min(), x.max(), y.min(), y.max()], vmin=0, vmax=1)
                 if method == "fk":
