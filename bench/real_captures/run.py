@@ -146,7 +146,11 @@ def run_capture(cap, lenses, ctx, state: dict, images: dict) -> dict:
 
 def run(ctx) -> dict:
     """The experiment (module notes); writes ``real_captures.json`` and ``front_views.npz`` in
-    ``ctx.out`` and returns the record."""
+    ``ctx.out`` and returns the record. ``ctx`` needs ``out``, ``quick`` and ``device`` (the
+    benchmark's registry gives those); ``only``, ``flags`` and ``lenses`` (:class:`Context`) are
+    optional."""
+    ctx = Context(Path(ctx.out), bool(ctx.quick), ctx.device, tuple(getattr(ctx, "only", ())),
+                  tuple(getattr(ctx, "flags", ())), tuple(getattr(ctx, "lenses", ())))
     began = provenance.begin(device=ctx.device)
     names = list(ctx.only) or (list(QUICK) if ctx.quick else None)
     chosen = select(names)

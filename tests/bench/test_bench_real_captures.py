@@ -137,3 +137,16 @@ def test_the_targets_follow_from_the_numbers(scene):
     # the noise scene's stand-in (LCT on noise) does not match f-k's noise: NCC target not met
     assert fast["findings"]["lct_scenes"]["point"]["met_ncc"] is True
     assert fast["findings"]["met_ncc"] is False
+
+
+def test_run_takes_the_registrys_context_and_refuses_an_unknown_capture(tmp_path):
+    """The registry's ctx has only out, quick and device; the rest has defaults."""
+    from types import SimpleNamespace
+
+    from bench.real_captures import run
+
+    ctx = SimpleNamespace(out=tmp_path, quick=False, device=None, only=("no_such_capture",))
+    with pytest.raises(ValueError, match="unknown capture no_such_capture"):
+        run(ctx)
+    with pytest.raises(ValueError, match="unknown lens"):
+        run(SimpleNamespace(out=tmp_path, quick=True, device=None, lenses=("fzq",)))
