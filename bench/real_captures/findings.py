@@ -85,7 +85,7 @@ def derive(record: dict, targets: dict = TARGETS) -> dict:
         per_lens[capture["name"]] = {lens: scene_verdict(capture, lens, targets)
                                      for lens in record["lenses"]}
         if capture["dataset"] == TARGET_DATASET:
-            scenes[capture["name"]] = per_lens[capture["name"]][default]
+            scenes[capture["name"]] = per_lens[capture["name"]].get(default, {"ran": False})
         if capture.get("chart"):
             charts[capture["name"]] = bars(dict(capture, _default_lens=default), targets)
     ran = [v for v in scenes.values() if v["ran"]]

@@ -168,6 +168,7 @@ def run(ctx) -> dict:
         rows.append(run_capture(cap, lenses, ctx, state, images))
         provenance.write_json(ctx.out / "real_captures.partial.json", {"captures": clean(rows)},
                               began)
+        np.savez_compressed(ctx.out / "front_views.npz", **images)
     record = {"experiment": "real_captures", "quick": bool(ctx.quick),
               "lenses": [lz[0] for lz in lenses], "default_lens": DEFAULT_LENS,
               "extra_flags": list(ctx.flags), "table": [c.name for c in CAPTURES],

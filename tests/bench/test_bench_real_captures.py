@@ -150,3 +150,13 @@ def test_run_takes_the_registrys_context_and_refuses_an_unknown_capture(tmp_path
         run(ctx)
     with pytest.raises(ValueError, match="unknown lens"):
         run(SimpleNamespace(out=tmp_path, quick=True, device=None, lenses=("fzq",)))
+
+
+def test_a_run_without_the_default_lens_has_findings_and_no_scene_verdict(scene):
+    record, _ = record_of(scene)
+    for capture in record["captures"]:
+        capture["lenses"][0]["lens"] = "rsd"
+    record["lenses"] = ["rsd"]
+    found = derive(record)
+    assert found["scenes_ran"] == 0 and found["met_ncc"] is False
+    assert found["per_capture"]["point"]["rsd"]["ran"] is True
