@@ -93,7 +93,8 @@ def table(record: dict) -> list[str]:
 def verdicts(record: dict) -> list[str]:
     f = record["findings"]
     t = f["targets"]
-    yes = {True: "met", False: "**not met**"}
+    yes = {True: "met", False: "**not met**"} if f["scenes_ran"] else \
+        {True: "not evaluated", False: "not evaluated (the default lens did not run)"}
     return [
         f"- Command: {'plain (defaults)' if f['plain_command'] else 'with extra flags `' + ' '.join(record['extra_flags']) + '` (not the plain command)'}.",
         f"- NCC ≥ {t['ncc_min']} against f-k on every LCT scene ({f['scenes_ran']} of "
