@@ -22,7 +22,7 @@ def _link(text: str, target: str, key: str) -> str:
 def rows(record: dict, target: str) -> list[str]:
     """The Markdown table (module notes); ``target`` the JSON's path from the page."""
     lines = ["| capture | lens | warm | empty caches | device memory | f-k | LCT | NCC vs f-k "
-             "| median depth − f-k (m) |", "|" + " --- |" * 9]
+             "| depth offset from f-k (m) |", "|" + " --- |" * 9]
     for capture in record["captures"]:
         name = quote(capture["name"])
         base = f"captures/name={name}"
@@ -47,10 +47,11 @@ def rows(record: dict, target: str) -> list[str]:
             agreement = row.get("vs_fk", {})
             cells.append(_link(f"{agreement['ncc']:.2f}", target, f"{key}/vs_fk/ncc")
                          if "ncc" in agreement else "–")
-            depth = agreement.get("median_depth_difference_m")
-            cells.append(_link(f"{depth:.3f}", target,
-                               f"{key}/vs_fk/median_depth_difference_m")
-                         if depth is not None else "–")
+            offset = record["findings"]["per_capture"][capture["name"]][row["lens"]].get(
+                "depth_offset_m")  # |median depth − f-k's|: the docs' numbers have no sign
+            cells.append(_link(f"{offset:.3f}", target,
+                               f"findings/per_capture/{name}/{row['lens']}/depth_offset_m")
+                         if offset is not None else "–")
             lines.append("| " + " | ".join(cells) + " |")
     return lines
 

@@ -43,6 +43,7 @@ def scene_verdict(capture: dict, lens: str, targets: dict) -> dict:
     warm = row["warm"]["wall_s"]
     out = {"ran": True, "ncc": fk["ncc"], "met_ncc": fk["ncc"] >= targets["ncc_min"],
            "median_depth_difference_m": depth,
+           "depth_offset_m": None if depth is None else abs(depth),
            "met_depth": depth is not None and abs(depth) <= targets["depth_max_m"],
            "warm_s": warm, "fk_s": capture["fk"]["time_s"],
            "warm_vs_fk": warm / capture["fk"]["time_s"],
