@@ -18,6 +18,7 @@ from bench.core.experiment import read_record, section_of
 from bench.defaults import experiment as defaults
 from bench.focus import experiment as focus
 from bench.paper import experiment as paper
+from bench import real_captures
 from bench.setup_once import experiment as setup_once
 from bench.sized import experiment as sized
 from bench.sweeps import experiment as sweeps
@@ -32,6 +33,7 @@ class Entry:
     name: str
     experiment: ModuleType
     file: str
+    opt_in: bool = False  # runs only when named in --only (it needs files a checkout lacks)
 
 
 EXPERIMENTS = (
@@ -45,6 +47,7 @@ EXPERIMENTS = (
     Entry("defaults", defaults, "defaults.json"),
     Entry("setup_once", setup_once, "setup_once.json"),
     Entry("paper", paper, "results.json"),  # last: gathers the sections above
+    Entry("real_captures", real_captures, "real_captures.json", opt_in=True),  # measured files
 )
 NAMES = tuple(entry.name for entry in EXPERIMENTS)
 
@@ -58,7 +61,8 @@ def select(only: str | None = None, skip: str | None = None) -> list[Entry]:
     if unknown:
         raise ValueError(f"unknown experiment {', '.join(unknown)}; the experiments are "
                          f"{', '.join(known)}")
-    wanted = {n.strip() for n in only.split(",")} if only else set(known)
+    wanted = ({n.strip() for n in only.split(",")} if only
+              else {entry.name for entry in EXPERIMENTS if not entry.opt_in})
     wanted -= {n.strip() for n in (skip or "").split(",")}
     if wanted & set(paper.PARTS) and "paper" not in {n.strip() for n in (skip or "").split(",")}:
         wanted.add("paper")

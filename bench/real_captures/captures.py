@@ -9,13 +9,17 @@ one more line of :data:`CAPTURES`.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 
 from . import prepare
 
-DATA = Path("/work/data")
+# the releases' files, one folder per dataset (lct/, wu/, xiao/: the files as their releases
+# name them); ZPNLOS_MEASURED_DIR points elsewhere, the checkout's ignored build/measured/ else
+DATA = Path(os.environ.get("ZPNLOS_MEASURED_DIR",
+                           Path(__file__).resolve().parents[2] / "build" / "measured"))
 
 
 @dataclass(frozen=True)

@@ -96,7 +96,9 @@ def verdicts(record: dict) -> list[str]:
     yes = {True: "met", False: "**not met**"} if f["scenes_ran"] else \
         {True: "not evaluated", False: "not evaluated (the default lens did not run)"}
     return [
-        f"- Command: {'plain (defaults)' if f['plain_command'] else 'with extra flags `' + ' '.join(record['extra_flags']) + '` (not the plain command)'}.",
+        "- Command: " + ("plain (defaults)" if f["plain_command"] else
+                         "with extra flags `" + " ".join(record["extra_flags"])
+                         + "` (not the plain command)") + ".",
         f"- NCC ≥ {t['ncc_min']} against f-k on every LCT scene ({f['scenes_ran']} of "
         f"{f['scenes']} ran): {yes[f['met_ncc']]}.",
         f"- Median depth within {t['depth_max_m'] * 100:g} cm of f-k's: {yes[f['met_depth']]}.",
@@ -125,8 +127,9 @@ def report(record: dict, out) -> Path:
     out = Path(out)
     figure(record, out)
     f = record["findings"]
-    fails = [f"- {x['capture']} (range {_fmt(x['range_m'], 'g', 'about 1')} m): f-k's front view is "
-             f"{x['noise_share']:.0%} noise (finer than a 3 × 3 mean)" for x in f["fk_fails"]] or ["- none"]
+    fails = [f"- {x['capture']} (range {_fmt(x['range_m'], 'g', 'about 1')} m): f-k's front "
+             f"view is {x['noise_share']:.0%} noise (finer than a 3 × 3 mean)"
+             for x in f["fk_fails"]] or ["- none"]
     readers = [f"- {x['capture']}: {x['error']}" for x in f["no_reader"]] or ["- none"]
     text = ["# Real captures against f-k and LCT", "", provenance.line(record.get("provenance")),
             "", "## Verdicts", "", *verdicts(record), "", "## Per capture", "", *table(record),

@@ -154,6 +154,11 @@ def run(ctx) -> dict:
     began = provenance.begin(device=ctx.device)
     names = list(ctx.only) or (list(QUICK) if ctx.quick else None)
     chosen = select(names)
+    absent = [cap.name for cap in chosen if not cap.path.exists()]
+    chosen = [cap for cap in chosen if cap.path.exists()]
+    if not chosen:
+        raise ValueError(f"no measured capture file under {DATA} (ZPNLOS_MEASURED_DIR); put the "
+                         "releases' files there as docs/real-captures.md says")
     wanted = ctx.lenses or ((DEFAULT_LENS,) if ctx.quick else tuple(lz[0] for lz in LENSES))
     lenses = [lz for lz in LENSES if lz[0] in wanted]
     if len(lenses) != len(wanted):
@@ -172,7 +177,8 @@ def run(ctx) -> dict:
     record = {"experiment": "real_captures", "quick": bool(ctx.quick),
               "lenses": [lz[0] for lz in lenses], "default_lens": DEFAULT_LENS,
               "extra_flags": list(ctx.flags), "table": [c.name for c in CAPTURES],
-              "selected": [c.name for c in chosen], "only": bool(ctx.only), "captures": rows,
+              "selected": [c.name for c in chosen], "absent_files": absent,
+              "only": bool(ctx.only), "captures": rows,
               "total_s": time.perf_counter() - started}
     record = clean(record)
     record["findings"] = derive(record)
