@@ -7,8 +7,10 @@ import warnings
 
 import pytest
 
-from zpnlos_cl import OptionError, point_capture, reconstruct, rmse, setup
-from zpnlos_cl.pipeline.choices import DEFAULT_TOLERANCE, asm_guard
+import numpy as np
+
+from zpnlos_cl import OptionError, Reconstructor, point_capture, reconstruct, rmse, setup
+from zpnlos_cl.pipeline.choices import DEFAULT_TOLERANCE, asm_guard, plane_error
 
 SMALL = dict(wall_points=32)  # 1 m wall: the band limit cuts much of the kernel
 LARGE = dict(wall_points=128, wall_size=2.0)  # 2 m wall, the paper's spacing
@@ -41,6 +43,60 @@ def test_asm_is_taken_only_where_a_scene_agrees_with_the_kernel_within_the_toler
     fly = quiet(reconstruct, capture, "rsd", storage="fly", **options)
     assert auto.storage == "asm"
     assert rmse(auto.volume, fly.volume) <= DEFAULT_TOLERANCE
+
+
+# a 2 m wall of 128² points on its 64² auto lattice, planes from 0.1 m: asm departs from the
+# kernel at the nearest planes (widest angles) and agrees from about 0.5 m on
+SPLIT_CAPTURE = dict(wall_points=128, wall_size=2.0)
+SPLIT_PLANES = dict(z_min=0.1, z_max=1.6, planes=16)
+
+
+def split_capture():
+    return point_capture([(0.2, -0.1, 0.9), (-0.3, 0.2, 0.4)], **SPLIT_CAPTURE)
+
+
+def test_rsd_takes_asm_for_the_planes_where_it_agrees_and_fly_for_the_nearer_ones():
+    s = quiet(setup, split_capture(), "rsd", backend="numpy", **SPLIT_PLANES)
+    k = s.split
+    assert s.storage == "fly+asm" and 0 < k < len(s.grid.z)
+    error = lambda z: plane_error(s.asm_geometry, s.lens, s.frequencies.kernel_values, z)  # noqa: E731
+    assert error(s.grid.z[k]) <= DEFAULT_TOLERANCE < error(s.grid.z[k - 1])
+    assert error(s.grid.z[-1]) <= DEFAULT_TOLERANCE
+    chosen = s.choices["storage"]
+    assert chosen.value == "fly+asm" and chosen.as_dict()["first_asm_plane"] == k
+    assert chosen.why.startswith(f"fly for the {k} planes nearer than")
+    parts = [(p0, p1, part.storage, len(part.grid.z)) for p0, p1, part in s.parts()]
+    assert parts == [(0, k, "fly", k), (k, 16, "asm", 16 - k)]
+
+
+def test_the_mixed_volume_is_fly_where_fly_runs_and_within_the_tolerance_where_asm_does(device):
+    capture = split_capture()
+    mixed = quiet(reconstruct, capture, "rsd", backend="numpy", **SPLIT_PLANES)
+    fly = quiet(reconstruct, capture, "rsd", backend="numpy", storage="fly", **SPLIT_PLANES)
+    k = mixed.choices["storage"]["first_asm_plane"]
+    assert mixed.storage == "fly+asm"
+    assert np.array_equal(mixed.volume[:k], fly.volume[:k])
+    peak = np.abs(fly.volume).max()
+    for plane in range(k, len(mixed.z)):
+        difference = np.sqrt(np.mean((mixed.volume[plane] - fly.volume[plane]) ** 2)) / peak
+        assert difference <= DEFAULT_TOLERANCE, plane
+    device_mixed = quiet(reconstruct, capture, "rsd", device=device, **SPLIT_PLANES)
+    assert device_mixed.storage == "fly+asm"
+    assert np.abs(device_mixed.volume - mixed.volume).max() <= 1e-5 * mixed.volume.max()
+
+
+def test_a_mixed_reconstruction_writes_every_plane_into_a_dataset(tmp_path):
+    import h5py
+
+    capture = split_capture()
+    with quiet(Reconstructor, capture, "rsd", backend="numpy", **SPLIT_PLANES) as rec:
+        assert rec.setup.storage == "fly+asm"
+        with h5py.File(tmp_path / "v.h5", "w") as f:
+            dataset = f.create_dataset("v", rec.shape, np.float32, fillvalue=np.nan)
+            rec(capture, out=dataset)
+            written = dataset[...]
+    expected = quiet(reconstruct, capture, "rsd", backend="numpy", **SPLIT_PLANES)
+    assert np.array_equal(written, expected.volume)
 
 
 def test_the_tolerance_moves_the_choice_and_a_given_storage_wins():

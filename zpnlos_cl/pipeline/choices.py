@@ -1,9 +1,10 @@
 """What the planner picks where an option is left to it, and why — once, at set-up.
 
 * ``storage="auto"`` (the default): for RSD, ``asm`` (its angular spectrum: one FFT per plane
-  and frequency instead of two) when it agrees with the sampled kernel (``fly``) within
-  ``tolerance`` on this geometry (:func:`asm_guard`), else ``fly``; every other lens ``fly``
-  (nothing to store, no bank to make).
+  and frequency instead of two) for the planes where it agrees with the sampled kernel
+  (``fly``) within ``tolerance`` on this geometry, ``fly`` for the others (:func:`asm_split`):
+  ``asm`` for all of them, ``fly`` for all, or ``fly+asm`` — the nearer planes ``fly``, the
+  farther ``asm``; every other lens ``fly`` (nothing to store, no bank to make).
 * ``fft=None`` (the default): the fastest FFT library installed that passes its self-check on
   the device — VkFFT where the extra is installed, else reikna (the OpenCL backend decides it:
   :func:`zpnlos_cl.backends.opencl.choose_fft`).
@@ -22,6 +23,14 @@ frame ``asm`` would run on, and takes the largest max-normalised RMSE of |Φ| be
 field filling the whole band, like speckle, would weigh the band edge that no focused image
 depends on: on the paper's geometry it put asm 3e-2 from the kernel where these points put it
 at 4e-3.)
+
+Per plane (:func:`asm_split`): ``asm`` departs from the kernel most at the nearest planes (the
+widest angles), so the guard measures the farthest plane and the nearest: both within the
+tolerance, every plane is ``asm``; the farthest over it, every plane is ``fly``; else it bisects
+for the nearest plane that is within the tolerance (log₂ P more planes measured), and the planes
+from there on are ``asm`` — the same two-end check as the whole volume's, applied to the ``asm``
+part — and the nearer ones ``fly``. A cliff of an order of magnitude in time at the threshold
+becomes a share of the planes.
 """
 
 from __future__ import annotations
@@ -39,9 +48,11 @@ class Choice:
 
     value: object
     why: str
+    split: int | None = None  # storage ``fly+asm``: the first ``asm`` plane (nearer ones fly)
 
     def as_dict(self) -> dict:
-        return {"value": self.value, "why": self.why}
+        extra = {} if self.split is None else {"first_asm_plane": self.split}
+        return {"value": self.value, "why": self.why} | extra
 
 
 GUARD_POINTS = ((0.5, 0.5), (0.1, 0.1), (0.1, 0.9), (0.9, 0.1), (0.9, 0.9))  # of the voxels
@@ -63,10 +74,10 @@ def point_field(geometry, frequency: float, depth: float) -> np.ndarray:
     return field
 
 
-def asm_guard(geometry, lens, kernel_frequencies, depths) -> float:
-    """The largest max-normalised RMSE of |Φ| between ``asm`` and the sampled RSD kernel on
-    ``geometry`` (the frame ``asm`` runs on) at the nearest and farthest of ``depths`` (module
-    notes)."""
+def plane_error(geometry, lens, kernel_frequencies, depth: float) -> float:
+    """The largest max-normalised RMSE of |Φ| between ``asm`` and the sampled RSD kernel at
+    plane ``depth`` (metres) on ``geometry`` (the frame ``asm`` runs on), at the band's lowest
+    and highest kernel frequencies (module notes)."""
     from ..analysis.metrics import rmse
     from ..backends.numpy import kernel_plane
     from ..physics.lenses import RsdTransfer
@@ -76,29 +87,82 @@ def asm_guard(geometry, lens, kernel_frequencies, depths) -> float:
     for f in sorted(set(float(v) for v in (np.min(kernel_frequencies),
                                            np.max(kernel_frequencies)))):
         transfer = RsdTransfer(geometry, 1.0 / f)
-        for z in sorted({float(np.min(depths)), float(np.max(depths))}):
-            field = np.fft.fft2(point_field(geometry, f, z), s=geometry.fft_shape)
-            sampled = np.fft.fft2(kernel_plane(lens, geometry, z, 1.0 / f), s=geometry.fft_shape)
-            a = np.abs(np.fft.ifft2(field * transfer(z))[cy:cy + ny, cx:cx + nx])
-            b = np.abs(np.fft.ifft2(field * sampled)[cy:cy + ny, cx:cx + nx])
-            worst = max(worst, rmse(a, b))
+        field = np.fft.fft2(point_field(geometry, f, depth), s=geometry.fft_shape)
+        sampled = np.fft.fft2(kernel_plane(lens, geometry, depth, 1.0 / f), s=geometry.fft_shape)
+        a = np.abs(np.fft.ifft2(field * transfer(depth))[cy:cy + ny, cx:cx + nx])
+        b = np.abs(np.fft.ifft2(field * sampled)[cy:cy + ny, cx:cx + nx])
+        worst = max(worst, rmse(a, b))
     return float(worst)
 
 
+def asm_guard(geometry, lens, kernel_frequencies, depths) -> float:
+    """The largest max-normalised RMSE of |Φ| between ``asm`` and the sampled RSD kernel on
+    ``geometry`` (the frame ``asm`` runs on) at the nearest and farthest of ``depths`` (module
+    notes)."""
+    ends = sorted({float(np.min(depths)), float(np.max(depths))})
+    return max(plane_error(geometry, lens, kernel_frequencies, z) for z in ends)
+
+
+@dataclass(frozen=True)
+class Split:
+    """Where ``asm`` holds (:func:`asm_split`): ``first``, the first plane given to ``asm``
+    (0: every plane; P: none), and the guard's errors measured at the nearest ``asm`` plane
+    (``asm_error``, None where no plane is ``asm``) and at the farthest ``fly`` one (``fly_error``,
+    None where none is ``fly``)."""
+
+    first: int
+    asm_error: float | None
+    fly_error: float | None
+
+
+def asm_split(geometry, lens, kernel_frequencies, depths, tolerance: float) -> Split:
+    """The planes of ``depths`` (metres, increasing) that ``asm`` takes within ``tolerance``
+    (module notes): the farthest and nearest measured, then a bisection between them."""
+    z = np.asarray(depths, np.float64)
+    error = lambda k: plane_error(geometry, lens, kernel_frequencies, float(z[k]))  # noqa: E731
+    last = len(z) - 1
+    if last > 0 and not np.all(np.diff(z) > 0):  # planes in no depth order: the whole volume's
+        worst = asm_guard(geometry, lens, kernel_frequencies, z)
+        return Split(0, worst, None) if worst <= tolerance else Split(len(z), None, worst)
+    far = error(last)
+    if far > tolerance:
+        return Split(len(z), None, far)
+    near = far if last == 0 else error(0)
+    if near <= tolerance:
+        return Split(0, max(near, far), None)
+    fails, passes = 0, last  # error(fails) > tolerance >= error(passes)
+    at_fail, at_pass = near, far
+    while passes - fails > 1:
+        mid = (fails + passes) // 2
+        e = error(mid)
+        if e <= tolerance:
+            passes, at_pass = mid, max(e, far)
+        else:
+            fails, at_fail = mid, e
+    return Split(passes, at_pass, at_fail)
+
+
 def choose_storage(options, lens, asm_geometry, kernel_frequencies, depths) -> Choice:
-    """The storage for ``options.storage`` (module notes); ``asm_geometry``: the plane geometry
-    on ``asm``'s frame."""
+    """The storage for ``options.storage`` (module notes): ``asm``, ``fly`` or ``fly+asm`` (its
+    ``split``: the first ``asm`` plane); ``asm_geometry``: the plane geometry on ``asm``'s
+    frame; ``depths``: the planes (metres, increasing)."""
     if options.storage != "auto":
         return Choice(options.storage, "given")
     if lens.name != "rsd":
         return Choice("fly", f"{lens.label} has no angular spectrum; fly needs no bank")
     tolerance = DEFAULT_TOLERANCE if options.tolerance is None else options.tolerance
-    error = asm_guard(asm_geometry, lens, kernel_frequencies, depths)
-    if error <= tolerance:
-        return Choice("asm", f"asm within {error:.1e} of the sampled kernel at the nearest and "
-                             f"farthest planes (tolerance {tolerance:g})")
-    return Choice("fly", f"asm differs by {error:.1e} from the sampled kernel here, over the "
-                         f"tolerance {tolerance:g}")
+    split = asm_split(asm_geometry, lens, kernel_frequencies, depths, tolerance)
+    if split.first == 0:
+        return Choice("asm", f"asm within {split.asm_error:.1e} of the sampled kernel at the "
+                             f"nearest and farthest planes (tolerance {tolerance:g})")
+    if split.asm_error is None:
+        return Choice("fly", f"asm differs by {split.fly_error:.1e} from the sampled kernel "
+                             f"here, over the tolerance {tolerance:g}")
+    z = np.asarray(depths, np.float64)
+    return Choice("fly+asm", f"fly for the {split.first} planes nearer than {z[split.first]:.3g} m "
+                             f"(asm differs by {split.fly_error:.1e} there), asm for the "
+                             f"{len(z) - split.first} from there on (within "
+                             f"{split.asm_error:.1e}; tolerance {tolerance:g})", split.first)
 
 
 def sampling_choice(options, lattice, capture_shape: tuple[int, int]) -> Choice:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import queue
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -73,13 +74,19 @@ class Reconstructor:
     def _begin(self, setup: Setup, started: float) -> None:
         self.setup = setup
         self.options = setup.options
-        self.plan = setup.plan()
-        self._propagator = setup.engine.propagator(self.plan)  # compiles (cached per device)
-        self._propagator.generate()  # the bank, kept on the device
-        report = self._propagator.report
+        self._parts = []  # (p0, p1, plan, propagator): one per storage (fly+asm: two)
+        for p0, p1, part in setup.parts():
+            plan = part.plan()
+            propagator = setup.engine.propagator(plan)  # compiles (cached per device)
+            propagator.generate()  # the bank, kept on the device
+            self._parts.append((p0, p1, plan, propagator))
+        # the fields are made once for every part, as the plan holding the fewest at a time does
+        self.plan = min((plan for _, _, plan, _ in self._parts), key=lambda p: p.group)
+        compile_s = sum(p.report.compile_s for *_, p in self._parts)
+        generation_s = sum(p.report.generation_s for *_, p in self._parts)
         whole = time.perf_counter() - started
-        self.setup_timings = {"compile": report.compile_s, "generation": report.generation_s,
-                              "setup": whole - report.compile_s - report.generation_s}
+        self.setup_timings = {"compile": compile_s, "generation": generation_s,
+                              "setup": whole - compile_s - generation_s}
         self._reported = False
         self._closed = False
 
@@ -107,7 +114,7 @@ class Reconstructor:
             fields = engine.phasor_field(choose_laser(capture, self.options.laser),
                                          self.setup.frequencies, plan)
             phasor_s = time.perf_counter() - start
-            volume = self._propagator.propagate(fields, progress=progress, out=out)
+            volume = self._propagate(fields, progress, out)
         except Exception as error:  # the device failing mid-run is the device's error
             if is_device_error(error):
                 raise DeviceError(f"the OpenCL device {engine.device_name} failed: "
@@ -116,13 +123,24 @@ class Reconstructor:
             raise
         total = time.perf_counter() - start
         timings = {"compile": 0.0, "generation": 0.0, "setup": 0.0, "phasor_field": phasor_s,
-                   "propagation": self._propagator.report.propagation_s}
+                   "propagation": sum(p.report.propagation_s for *_, p in self._parts)}
         if not self._reported:  # the first reconstruction carries the set-up's costs
             timings |= self.setup_timings
             total += sum(self.setup_timings.values())
             self._reported = True
         timings["total"] = total
         return self._result(volume, timings, capture)
+
+    def _propagate(self, fields, progress, out):
+        """Every part's planes (one part, or ``fly+asm``'s two) into ``out`` (default a new
+        array), from the same fields."""
+        if len(self._parts) == 1:
+            return self._parts[0][3].propagate(fields, progress=progress, out=out)
+        volume = np.empty(self.shape, np.float32) if out is None else out
+        for p0, p1, _, propagator in self._parts:
+            target = volume[p0:p1] if isinstance(volume, np.ndarray) else PlaneRange(volume, p0)
+            propagator.propagate(fields, progress=progress, out=target)
+        return volume
 
     def stream(self, captures, outs=None, progress=None):
         """Reconstructions of ``captures`` (any iterable of captures of this geometry, e.g. a
@@ -181,7 +199,7 @@ class Reconstructor:
 
     def close(self) -> None:
         """Release the bank and the device buffers (a later call is refused)."""
-        self._propagator = None
+        self._parts = []
         self._closed = True
 
     def __enter__(self) -> "Reconstructor":
@@ -192,7 +210,7 @@ class Reconstructor:
 
     # -- the result --------------------------------------------------------------------------------
     def _result(self, volume, timings: dict, capture) -> Reconstruction:
-        setup, report = self.setup, self._propagator.report
+        setup, report = self.setup, self._report()
         freqs, grid, chosen = setup.frequencies, setup.grid, setup.capture
         points = laser_points(chosen)
         return Reconstruction(
@@ -210,6 +228,27 @@ class Reconstructor:
             options=self.options,
             choices={name: c.as_dict() for name, c in (setup.choices or {}).items()},
             pulse_sum=self.plan.model.pulse_sum, inverse_ffts=report.inverse_ffts)
+
+
+    def _report(self):
+        """The propagation report of every part together: the first part's frame and batch,
+        the sums of bank bytes and inverse FFTs, the largest planned and allocated bytes."""
+        reports = [p.report for *_, p in self._parts]
+        return replace(reports[0], bank_bytes=sum(r.bank_bytes for r in reports),
+                       planned_bytes=max(r.planned_bytes for r in reports),
+                       allocated_bytes=max(r.allocated_bytes for r in reports),
+                       inverse_ffts=sum(r.inverse_ffts for r in reports))
+
+
+class PlaneRange:
+    """Planes ``p0 …`` of ``target`` (an array or HDF5 dataset ``[z, y, x]``) as a part's own
+    volume: ``view[a:b] = planes`` writes ``target[p0 + a:p0 + b]``."""
+
+    def __init__(self, target, p0: int):
+        self.target, self.p0 = target, p0
+
+    def __setitem__(self, key: slice, value) -> None:
+        self.target[self.p0 + key.start:self.p0 + key.stop] = value
 
 
 def is_device_error(error: Exception) -> bool:

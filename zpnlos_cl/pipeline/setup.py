@@ -17,7 +17,7 @@ Either warns (:class:`~zpnlos_cl.errors.ZpnlosWarning`) where the lens is known 
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -45,7 +45,8 @@ class Setup:
         capture: what it was set up from, for the laser chosen: a capture or a geometry (its H,
             if any, is not read again).
         options: the :class:`~zpnlos_cl.pipeline.options.Options`.
-        lens: the lens; storage: its kernel storage.
+        lens: the lens; storage: its kernel storage (``fly+asm``: the planes before ``split``
+            ``fly``, the others ``asm``, :func:`~.choices.asm_split`).
         frequencies: the :class:`~zpnlos_cl.physics.phasor_field.Frequencies`.
         grid: the voxels (metres).
         engine: the backend, open on its device.
@@ -57,6 +58,8 @@ class Setup:
             it serves have this geometry.
         choices: ``{"storage", "fft", "sampling"}`` -> :class:`~.choices.Choice`: what was
             taken and why (``given`` where the option was given).
+        split: storage ``fly+asm``: the first ``asm`` plane; asm_geometry: its plane geometry
+            (``geometry`` is the ``fly`` planes').
     """
 
     capture: object
@@ -71,6 +74,8 @@ class Setup:
     depth_source: str = "given"
     origin: object = None
     choices: dict = None
+    split: int | None = None
+    asm_geometry: PlaneGeometry | None = None
 
     @property
     def laser(self) -> int | None:
@@ -84,9 +89,27 @@ class Setup:
         from ..budget import parse_size
 
         budget = self.options.memory_budget if budget is None else parse_size(budget)
-        return self.engine.plan(self.capture, lens or self.lens, storage or self.storage,
+        storage = storage or self.storage
+        if storage == "fly+asm":  # every plane on fly: what either part holds at most
+            storage = "fly"
+        return self.engine.plan(self.capture, lens or self.lens, storage,
                                 self.geometry, self.frequencies, self.grid, budget,
                                 options=self.options)
+
+    def parts(self) -> list[tuple[int, int, "Setup"]]:
+        """The planes ``(p0, p1)`` of each storage and the set-up that propagates them: this
+        set-up alone, or for ``fly+asm`` its ``fly`` planes and its ``asm`` planes (the same
+        frequencies, fields and voxels' x and y)."""
+        if self.split is None:
+            return [(0, len(self.grid.z), self)]
+        planes, k = len(self.grid.z), self.split
+
+        def part(p0, p1, storage, geometry):
+            grid = VolumeGrid(self.grid.x, self.grid.y, self.grid.z[p0:p1])
+            return p0, p1, replace(self, storage=storage, grid=grid, geometry=geometry,
+                                   split=None, asm_geometry=None)
+
+        return [part(0, k, "fly", self.geometry), part(k, planes, "asm", self.asm_geometry)]
 
 
 def setup(capture, lens: str | Lens = "bzp", *, device=None, options: Options | None = None,
@@ -127,12 +150,16 @@ def prepare(origin, options: Options, device=None, depths=None,
         return plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, storage), shape,
                               start, capture.shape)
 
-    storage = choose_storage(options, lens, geometry_for("asm"), freqs.kernel_values, grid.z)
+    asm_geometry = geometry_for("asm")
+    storage = choose_storage(options, lens, asm_geometry, freqs.kernel_values, grid.z)
     choices = {"storage": storage,
                "fft": Choice(engine.fft, engine.fft_reason),  # "given" where options.fft is
                "sampling": sampling_choice(options, lattice, capture.shape)}
+    split = storage.value == "fly+asm"
     return Setup(capture, options, lens, storage.value, freqs, grid, engine,
-                 geometry_for(storage.value), lattice, depth_source, origin, choices)
+                 geometry_for("fly" if split else storage.value), lattice, depth_source, origin,
+                 choices, split=storage.split if split else None,
+                 asm_geometry=asm_geometry if split else None)
 
 
 def build_options(lens, options: Options | None, kwargs: dict) -> Options:
