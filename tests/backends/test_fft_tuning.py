@@ -1,8 +1,11 @@
-"""VkFFT's launch parameters measured once per device and frame shape and kept on disk.
+"""VkFFT's launch parameters measured once per device and frame shape and kept on disk, only
+where measuring pays.
 
-The first plan of a frame shape measures (pyvkfft's tuner over TUNE_GRID, the default among
-them) and stores the winner; every later plan of that shape reads it and measures nothing; a
-winner that miscomputes is never kept; reconstructions with the stored parameters equal NumPy's.
+By default a device never measured is not measured (a first run pays no tuning), nor one whose
+measurements all gained under MIN_GAIN; a device where one paid is measured for each new frame
+shape; ``measure`` measures what is not stored. A measured frame shape is stored and never
+measured again; stored parameters are used only where they paid; a winner that miscomputes is
+never kept; reconstructions with the stored parameters equal NumPy's.
 """
 
 import json
@@ -54,9 +57,61 @@ def test_a_frame_shape_is_measured_once_and_the_result_is_reused(device, tuning_
         raise AssertionError("a stored frame shape was measured again")
 
     monkeypatch.setattr(tuning, "measure", measure_again)
-    assert tuning.tuned_parameters(device.queue, (5, 32, 32), True) == entry["parameters"]
+    used = entry["parameters"] if tuning.pays(entry) else {}
+    assert tuning.tuned_parameters(device.queue, (5, 32, 32), True) == used
     with pytest.raises(AssertionError, match="measured again"):
         tuning.tuned_parameters(device.queue, (3, 32, 32), False)  # out of place: another plan
+
+
+def never_measure(*args, **kwargs):
+    raise AssertionError("measured")
+
+
+def stored(folder, device, frames: dict) -> None:
+    """A tuning file for ``device`` in ``folder`` holding ``frames``."""
+    path = tuning.cache_file(device.device)
+    for key, entry in frames.items():
+        tuning.write_entry(path, tuning.device_identity(device.device), key, entry)
+
+
+def test_by_default_a_device_never_measured_is_not_measured(device, tmp_path, monkeypatch):
+    monkeypatch.delenv("ZPNLOS_VKFFT_TUNING", raising=False)
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(tuning, "measure", never_measure)
+    assert tuning.tuning_mode() == "auto"
+    assert tuning.tuned_parameters(device.queue, (2, 16, 16), True) == {}
+    assert not (tmp_path / "fft-tuning").exists()
+
+
+def test_by_default_only_a_device_where_measuring_paid_is_measured_and_only_paying_sets_used(
+        device, tmp_path, monkeypatch):
+    monkeypatch.delenv("ZPNLOS_VKFFT_TUNING", raising=False)
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))
+    small = {"parameters": {"aimThreads": 64}, "gain": 1.02}
+    stored(tmp_path, device, {"16x16 in place": small})
+    monkeypatch.setattr(tuning, "measure", never_measure)
+    assert tuning.tuned_parameters(device.queue, (2, 16, 16), True) == {}  # stored, under 5 %
+    assert tuning.tuned_parameters(device.queue, (2, 24, 24), True) == {}  # not measured
+    paid = {"parameters": {"aimThreads": 128}, "gain": 1.3}
+    stored(tmp_path, device, {"32x32 in place": paid})
+    assert tuning.tuned_parameters(device.queue, (4, 32, 32), True) == {"aimThreads": 128}
+    measured = []
+    monkeypatch.setattr(tuning, "measure", lambda queue, shape, inplace: measured.append(
+        tuple(shape[-2:])) or {"parameters": {"aimThreads": 32}, "gain": 1.1})
+    assert tuning.tuned_parameters(device.queue, (2, 40, 40), True) == {"aimThreads": 32}
+    assert measured == [(40, 40)]
+    assert tuning.tuned_parameters(device.queue, (2, 40, 40), True) == {"aimThreads": 32}
+    assert measured == [(40, 40)]  # stored: not measured again
+
+
+def test_measure_mode_measures_what_is_not_stored(device, tmp_path, monkeypatch):
+    monkeypatch.setenv("ZPNLOS_VKFFT_TUNING", "measure")
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(tuning, "measure", lambda queue, shape, inplace: {
+        "parameters": {"aimThreads": 256}, "gain": 1.5})
+    assert tuning.tuning_mode() == "measure"
+    assert tuning.tuned_parameters(device.queue, (2, 16, 16), True) == {"aimThreads": 256}
+    assert list((tmp_path / "fft-tuning").glob("vkfft-*.json"))
 
 
 def test_a_winner_that_miscomputes_is_not_kept(device, tuning_cache, monkeypatch):

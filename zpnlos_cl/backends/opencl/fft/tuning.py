@@ -1,7 +1,20 @@
-"""VkFFT's launch parameters measured for the device, like FFTW_MEASURE, and kept on disk.
+"""VkFFT's launch parameters measured for the device, like FFTW_MEASURE, and kept on disk —
+only where measuring pays.
 
-The first time a VkFFT plan of a frame shape (Fy, Fx, in place or not) is made on a device,
-pyvkfft's tuner (``pyvkfft.tune.tune_vkfft``) builds the transform with each parameter set of
+When it runs (``ZPNLOS_VKFFT_TUNING``, :func:`tuning_mode`):
+
+* ``auto`` (unset, the default): a frame shape is measured only on a device whose file already
+  holds a measurement that paid (a gain of at least :data:`MIN_GAIN` over VkFFT's defaults on
+  some frame); on a device never measured, or where every measurement gained less, nothing is
+  measured (measuring builds every parameter set: on PoCL's CPU device it took tens of seconds
+  of a first run for a few per cent). Stored parameters are used only where their gain reached
+  MIN_GAIN.
+* ``measure`` (or ``on``): frame shapes not yet stored are measured now — run one command with
+  it once (``ZPNLOS_VKFFT_TUNING=measure zpnlos reconstruct …``) and later commands use the
+  results that paid.
+* ``off``: VkFFT's defaults, stored results ignored, nothing measured.
+
+When a frame shape is measured, pyvkfft's tuner (``pyvkfft.tune.tune_vkfft``) builds the transform with each parameter set of
 :data:`TUNE_GRID` — VkFFT's default among them —, times forward + inverse transforms of a batch
 of about :data:`TUNE_BYTES` of frames (best of three runs each; a batch that size keeps small
 frames from timing launches alone) and keeps the fastest. The winner
@@ -9,14 +22,14 @@ is checked against NumPy's FFT on that batch (a parameter set that miscomputes i
 VkFFT's tuning is experimental) and stored, with every set's time and the gain over the default,
 in one JSON file per device (its platform, name and driver, and the pyvkfft and VkFFT versions)
 in :func:`cache_folder`. Every later plan of that frame shape, in any process, uses the stored
-parameters without measuring again.
+parameters (where they paid) without measuring again.
 
 Where the file goes: ``$ZPNLOS_CACHE_DIR/fft-tuning/`` when that is set (the backend's records
 folder, :mod:`..disk_cache`); else beside PoCL's compiled kernels,
 ``<parent of $POCL_CACHE_DIR>/fft-tuning/`` when ``POCL_CACHE_DIR`` is set (a checkout's
 ``build/`` folder in the tests, the benchmark and CI); else the records folder in the user's
-cache, ``$XDG_CACHE_HOME/zpnlos-cl/fft-tuning/`` (default ``~/.cache``). ``ZPNLOS_VKFFT_TUNING=off``
-turns measuring off (VkFFT's defaults, stored results ignored); deleting the file measures again.
+cache, ``$XDG_CACHE_HOME/zpnlos-cl/fft-tuning/`` (default ``~/.cache``). Deleting the file
+forgets every measurement (and, under ``auto``, that the device's measuring paid).
 """
 
 from __future__ import annotations
@@ -37,12 +50,26 @@ import numpy as np
 TUNE_GRID = {"aimThreads": [-1, 32, 64, 128, 256]}
 TUNE_BYTES = 16 * 2**20  # bytes of the batch measured (the parameters are kept per frame shape)
 ACCURACY = 1e-5  # largest error of the winner over the largest value, against NumPy
+MIN_GAIN = 1.05  # the gain over VkFFT's defaults that stored parameters must reach to be used
+MODES = {"auto": ("", "auto"), "measure": ("measure", "on", "1", "yes"),
+         "off": ("off", "0", "no")}
+
+
+def tuning_mode() -> str:
+    """``auto``, ``measure`` or ``off`` from ``ZPNLOS_VKFFT_TUNING`` (module notes; an unknown
+    value is ``auto``)."""
+    value = os.environ.get("ZPNLOS_VKFFT_TUNING", "").strip().lower()
+    return next((mode for mode, words in MODES.items() if value in words), "auto")
 
 
 def tuning_enabled() -> bool:
-    """Whether VkFFT plans are measured and their stored parameters used
-    (``ZPNLOS_VKFFT_TUNING`` unset or anything but ``off``/``0``/``no``)."""
-    return os.environ.get("ZPNLOS_VKFFT_TUNING", "").strip().lower() not in ("off", "0", "no")
+    """Whether stored VkFFT parameters may be used at all (every mode but ``off``)."""
+    return tuning_mode() != "off"
+
+
+def pays(entry: dict) -> bool:
+    """Whether a stored measurement's winner gained at least MIN_GAIN over VkFFT's defaults."""
+    return bool(entry.get("parameters")) and float(entry.get("gain") or 1.0) >= MIN_GAIN
 
 
 def cache_folder() -> Path:
@@ -102,17 +129,20 @@ def write_entry(path: Path, identity: dict, key: str, entry: dict) -> None:
 
 def tuned_parameters(queue, shape, inplace: bool) -> dict:
     """VkFFT's launch parameters for 2-D transforms of frames ``shape[-2:]`` on ``queue``'s
-    device: stored ones, else measured now and stored (module notes); {} when tuning is off."""
-    if not tuning_enabled():
+    device: stored ones that paid, else measured now and stored where the mode says so (module
+    notes); {} (VkFFT's defaults) otherwise."""
+    mode = tuning_mode()
+    if mode == "off":
         return {}
     path = cache_file(queue.device)
     key = frame_key(shape, inplace)
-    entry = read_cache(path)["frames"].get(key)
-    if entry is None:
+    frames = read_cache(path)["frames"]
+    entry = frames.get(key)
+    if entry is None and (mode == "measure" or any(pays(e) for e in frames.values())):
         entry = measure(queue, shape, inplace)
         with contextlib.suppress(Exception):  # an unwritable cache only costs measuring again
             write_entry(path, device_identity(queue.device), key, entry)
-    return dict(entry.get("parameters", {}))
+    return dict(entry.get("parameters", {})) if entry is not None and pays(entry) else {}
 
 
 def measure(queue, shape, inplace: bool) -> dict:
