@@ -1,0 +1,52 @@
+"""``command_time.md``: the command-time experiment's table (and, beside a "before" file of
+the same experiment, the change), from its JSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from bench.core import provenance
+
+KEYS = ("compile", "setup", "phasor_field", "propagation", "outside_s")
+
+
+def cell(value, digits: int = 2) -> str:
+    return "–" if value is None else f"{value:.{digits}f}"
+
+
+def table(record: dict) -> list[str]:
+    """One row per scene: the whole command warm and empty, f-k, the ratios, the breakdown."""
+    lines = ["| scene | storage | warm s | empty s | f-k s | warm / f-k | empty / warm | "
+             "start-up s | " + " | ".join(k.removesuffix("_s") + " s" for k in KEYS) + " |",
+             "|" + "---|" * (8 + len(KEYS))]
+    for s in record["scenes"]:
+        b = s["breakdown"]
+        lines.append(f"| {s['scene']} | {s['storage']} | {cell(s['warm_s'])} | "
+                     f"{cell(s.get('empty_s'))} | {cell(s['fk_s'])} | {cell(s['warm_over_fk'])} | "
+                     f"{cell(s.get('empty_over_warm'))} | {cell(s['startup_s'])} | "
+                     + " | ".join(cell(b.get(k)) for k in KEYS) + " |")
+    m = record["medians"]
+    lines += ["", f"Median warm / f-k {cell(m['warm_over_fk'])} (largest "
+                  f"{cell(m['warm_over_fk_max'])}); largest empty / warm "
+                  f"{cell(m['empty_over_warm_max'])}."]
+    return lines
+
+
+def write_report(folder, name: str = "command_time") -> Path:
+    """Write ``name.md`` in ``folder`` from ``name.json`` (and ``before.json`` when there)."""
+    folder = Path(folder)
+    record = json.loads((folder / f"{name}.json").read_text())
+    lines = [f"# The whole command against f-k ({name})", "",
+             f"Code `{(record.get('code_commit') or 'unknown')[:12]}`; flags "
+             f"`{' '.join(record['flags'])}`; {record['repeats']} warm runs per scene.", "",
+             *table(record), "", provenance.line(record.get("provenance"))]
+    path = folder / f"{name}.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+if __name__ == "__main__":
+    import sys
+
+    print(write_report(sys.argv[1], *(sys.argv[2:3] or ["command_time"])))

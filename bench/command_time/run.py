@@ -1,0 +1,224 @@
+"""Experiment: the whole ``zpnlos reconstruct`` command on the light-cone-transform release's
+measured captures against f-k migration on the same captures.
+
+For each scene (``/work/data/lct/data_*.mat`` by default; ``--data``), the command
+
+    python -m zpnlos_cl reconstruct FILE --remove-first-bounce --cycles 4 --lens rsd -o OUT --json
+
+(the flags of the measured-capture path; storage, FFT and sampling left to the planner) is timed
+as a subprocess, wall clock, from the interpreter's start to its exit:
+
+* ``warm_s``: the median of ``repeats`` runs after one run that fills the caches (compiled
+  kernels in ``POCL_CACHE_DIR``, the backend's records in ``ZPNLOS_CACHE_DIR``, both this run's
+  own temporary folders, kept between the runs);
+* ``empty_s`` (``--empty``, the scenes named there; default the first two): one run with fresh,
+  empty cache folders — what a first run in a new shape costs;
+* ``breakdown``: what the warm command reports (``timings_s``: compile, setup, phasor field,
+  propagation; the rest of the wall time — start-up imports, reading and cleaning the file,
+  writing the reconstruction — as ``outside_s``) and ``startup_s``, the interpreter importing the
+  command's modules alone (the median of ``repeats`` runs);
+* ``fk_s``: f-k migration (:mod:`bench.peers.fk_numpy`, NumPy float32 on every core) after the
+  release's preparation (the first 600 bins zeroed, bins summed by 4), its FFTs and
+  interpolation alone, in this process: the median of ``repeats`` runs after one on an 8 × 8
+  corner (the FFT library's first use).
+
+``warm_over_fk`` and ``empty_over_warm`` are the ratios per scene; the record's ``medians`` their
+medians and largest values. ``--code DIR`` runs the command from another checkout (its commit is
+recorded): the "before" numbers of a change.
+
+    python -m bench.command_time.run --out DIR [--scenes data_s_u data_outdoor_s] [--repeats 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bench.core import provenance
+from bench.core.common import log
+
+DATA = Path("/work/data/lct")
+FLAGS = ("--remove-first-bounce", "--cycles", "4", "--lens", "rsd")
+RELEASE_TRIM_BINS, RELEASE_SUM = 600, 4  # the release's z_trim and its sum of bins by 4
+BIN_S = 4e-12  # the release's bin_resolution
+LIGHT_SPEED = 299792458.0
+STARTUP = ("import zpnlos_cl.apps.cli.main, zpnlos_cl.apps.cli.reconstruct, "
+           "zpnlos_cl.pipeline.reconstructor, zpnlos_cl.io.formats, pyopencl")
+
+
+def command(code: Path, scene: Path, out: Path) -> list[str]:
+    """The timed command line."""
+    return [sys.executable, "-m", "zpnlos_cl", "reconstruct", str(scene), *FLAGS, "-o", str(out),
+            "--json", "--quiet"]
+
+
+def environment(code: Path, caches: Path) -> dict:
+    """The command's environment: ``code`` first on the path, its caches under ``caches``."""
+    env = dict(os.environ, PYTHONPATH=str(code), POCL_CACHE_DIR=str(caches / "pocl-cache"),
+               ZPNLOS_CACHE_DIR=str(caches / "zpnlos-cache"))
+    env.pop("ZPNLOS_VKFFT_TUNING", None)  # the default's tuning policy
+    return env
+
+
+def timed(argv: list[str], env: dict) -> tuple[float, str]:
+    """Wall seconds of ``argv`` run to its end, and its stdout; a failure is raised."""
+    start = time.perf_counter()
+    done = subprocess.run(argv, env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(argv)} failed ({done.returncode}): "
+                           f"{done.stderr.strip()[-800:]}")
+    return seconds, done.stdout
+
+
+def command_runs(code: Path, scene: Path, caches: Path, repeats: int) -> tuple[list, dict]:
+    """``repeats`` warm wall times of the command (after one that fills ``caches``) and the
+    last run's JSON summary."""
+    env = environment(code, caches)
+    out = caches / "out.h5"
+    timed(command(code, scene, out), env)
+    times, summary = [], {}
+    for _ in range(repeats):
+        seconds, stdout = timed(command(code, scene, out), env)
+        times.append(seconds)
+        summary = json.loads(stdout)
+    return times, summary
+
+
+def empty_run(code: Path, scene: Path) -> tuple[float, dict]:
+    """One run with fresh, empty cache folders: its wall time and JSON summary."""
+    with tempfile.TemporaryDirectory(prefix="zpnlos-empty-") as folder:
+        seconds, stdout = timed(command(code, scene, Path(folder) / "out.h5"),
+                                environment(code, Path(folder)))
+    return seconds, json.loads(stdout)
+
+
+def startup_time(code: Path, caches: Path, repeats: int) -> float:
+    """The median wall time of the interpreter importing the command's modules alone."""
+    env = environment(code, caches)
+    return statistics.median(timed([sys.executable, "-c", STARTUP], env)[0]
+                             for _ in range(repeats))
+
+
+def release_histograms(scene: Path) -> tuple[np.ndarray, float, float]:
+    """The release's preparation of an LCT file: H ``[t, y, x]`` float32 with the first 600
+    bins zeroed and bins summed by 4; the wall's side and the summed bin (metres of path)."""
+    from scipy.io import loadmat
+
+    fields = loadmat(str(scene))
+    H = np.transpose(np.asarray(fields["rect_data"], np.float32), (2, 1, 0)).copy()
+    H[:RELEASE_TRIM_BINS] = 0
+    bins = H.shape[0] // RELEASE_SUM
+    H = H[:bins * RELEASE_SUM].reshape(bins, RELEASE_SUM, *H.shape[1:]).sum(axis=1)
+    return H, 2 * float(np.squeeze(fields["width"])), RELEASE_SUM * BIN_S * LIGHT_SPEED
+
+
+def fk_time(scene: Path, repeats: int) -> tuple[float, list[int]]:
+    """The median seconds of f-k's FFTs and interpolation on the prepared capture, and its
+    shape ``[t, y, x]``."""
+    from bench.peers.fk_numpy import fk_migration
+
+    H, wall, delta_t = release_histograms(scene)
+    fk_migration(H[:, :8, :8], wall, delta_t)  # the FFT library's first use
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fk_migration(H, wall, delta_t)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), list(H.shape)
+
+
+def scene_record(code: Path, scene: Path, repeats: int, empty: bool) -> dict:
+    """Every number of one scene (module notes)."""
+    with tempfile.TemporaryDirectory(prefix="zpnlos-warm-") as folder:
+        caches = Path(folder)
+        log(f"{scene.name}: the command, warm")
+        warm, summary = command_runs(code, scene, caches, repeats)
+        startup = startup_time(code, caches, repeats)
+    timings = summary.get("timings_s", {})
+    warm_s = statistics.median(warm)
+    record = {"scene": scene.stem, "volume_shape": summary.get("shape"),
+              "warm_runs_s": warm, "warm_s": warm_s, "startup_s": startup,
+              "breakdown": {**timings, "outside_s": warm_s - float(timings.get("total", 0.0))},
+              "storage": summary.get("storage"), "fft": summary.get("fft"),
+              "choices": summary.get("choices"), "planes": summary.get("planes"),
+              "frequencies": summary.get("frequencies"), "fft_shape": summary.get("fft_shape")}
+    log(f"{scene.name}: f-k")
+    record["fk_s"], record["fk_shape"] = fk_time(scene, repeats)
+    record["warm_over_fk"] = warm_s / record["fk_s"]
+    if empty:
+        log(f"{scene.name}: the command, empty caches")
+        record["empty_s"], first = empty_run(code, scene)
+        record["empty_breakdown"] = first.get("timings_s")
+        record["empty_over_warm"] = record["empty_s"] / warm_s
+    return record
+
+
+def medians(scenes: list[dict]) -> dict:
+    """The ratios' medians and largest values over the scenes."""
+    ratio = [s["warm_over_fk"] for s in scenes]
+    empty = [s["empty_over_warm"] for s in scenes if "empty_over_warm" in s]
+    return {"warm_over_fk": statistics.median(ratio), "warm_over_fk_max": max(ratio),
+            "empty_over_warm_max": max(empty) if empty else None}
+
+
+def code_commit(code: Path) -> str | None:
+    """The commit of the checkout ``code`` (None where it is no git checkout: an export)."""
+    done = subprocess.run(["git", "-C", str(code), "rev-parse", "HEAD"], capture_output=True,
+                          text=True)
+    return done.stdout.strip() if done.returncode == 0 else None
+
+
+def run(ctx: dict) -> dict:
+    """The experiment's record (JSON-ready) for ``ctx``: ``scenes`` (paths), ``repeats``,
+    ``empty`` (scene names run with empty caches), ``code`` (the checkout run) and
+    ``code_commit`` (its commit, where known)."""
+    code = Path(ctx.get("code") or provenance.CHECKOUT)
+    scenes = [scene_record(code, Path(s), ctx["repeats"], Path(s).stem in ctx["empty"])
+              for s in ctx["scenes"]]
+    return {"flags": list(FLAGS), "repeats": ctx["repeats"], "code": str(code),
+            "code_commit": ctx.get("code_commit") or code_commit(code),
+            "scenes": scenes, "medians": medians(scenes)}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, help="results folder")
+    parser.add_argument("--data", default=str(DATA), help="folder of the LCT data_*.mat files")
+    parser.add_argument("--scenes", nargs="+", default=None,
+                        help="scene names (data_s_u ...; default every data_*.mat)")
+    parser.add_argument("--empty", nargs="*", default=None,
+                        help="scenes run once with empty caches (default the first two)")
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--code", default=None, help="the checkout whose command is timed")
+    parser.add_argument("--code-commit", default=None, help="its commit (an exported tree)")
+    parser.add_argument("--name", default="command_time", help="result file's name")
+    args = parser.parse_args(argv)
+    data = Path(args.data)
+    names = args.scenes or sorted(p.stem for p in data.glob("data_*.mat"))
+    scenes = [data / f"{name}.mat" for name in names]
+    empty = names[:2] if args.empty is None else args.empty
+    from zpnlos_cl.backends.opencl.device import get_device
+
+    began = provenance.begin(device=get_device().name)
+    record = run({"scenes": scenes, "repeats": args.repeats, "empty": empty, "code": args.code,
+                  "code_commit": args.code_commit})
+    out = Path(args.out)
+    provenance.write_json(out / f"{args.name}.json", record, began)
+    from bench.command_time.report import write_report
+
+    write_report(out, args.name)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

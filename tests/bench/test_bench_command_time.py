@@ -1,0 +1,51 @@
+"""The command-time experiment's record is checked for what it claims: ratios and medians that
+its times give, every number finite, provenance recorded; its report shows every scene."""
+
+import copy
+
+from bench.command_time.check import check_command_time, verdicts
+from bench.command_time.report import table
+from bench.command_time.run import medians
+
+
+def scene(name, warm_runs, fk, empty=None):
+    warm = sorted(warm_runs)[len(warm_runs) // 2] if len(warm_runs) % 2 else \
+        sum(sorted(warm_runs)[len(warm_runs) // 2 - 1:len(warm_runs) // 2 + 1]) / 2
+    record = {"scene": name, "storage": "fly", "warm_runs_s": warm_runs, "warm_s": warm,
+              "fk_s": fk, "warm_over_fk": warm / fk, "startup_s": 0.5,
+              "breakdown": {"compile": 0.1, "propagation": 1.0, "outside_s": 1.0}}
+    if empty is not None:
+        record |= {"empty_s": empty, "empty_over_warm": empty / warm}
+    return record
+
+
+def record_of(*scenes):
+    return {"flags": ["--lens", "rsd"], "repeats": 2, "scenes": list(scenes),
+            "medians": medians(list(scenes)), "provenance": {"commit": "abc"}}
+
+
+def test_a_record_whose_numbers_follow_from_its_times_passes_and_says_its_verdicts():
+    record = record_of(scene("a", [2.0, 3.0], 4.0, empty=6.0), scene("b", [5.0, 5.0], 2.0),
+                       scene("c", [1.0, 1.0], 2.0))
+    assert check_command_time(record) == []
+    assert record["medians"]["warm_over_fk"] == 0.625
+    assert verdicts(record)["warm_over_fk"]["met"] is True
+    assert verdicts(record)["empty_over_warm_max"] == {"target": 3.0, "value": 2.4, "met": True}
+    rows = table(record)
+    assert len([r for r in rows if r.startswith("| ") and "scene" not in r]) == 3
+
+
+def test_a_ratio_or_median_that_the_times_do_not_give_is_named():
+    record = record_of(scene("a", [2.0, 3.0], 4.0, empty=6.0), scene("b", [5.0, 5.0], 2.0))
+    wrong = copy.deepcopy(record)
+    wrong["scenes"][0]["warm_over_fk"] = 0.1
+    wrong["scenes"][0]["empty_over_warm"] = 9.0
+    wrong["scenes"][1]["warm_s"] = 4.0
+    wrong["medians"]["warm_over_fk"] = 0.2
+    problems = check_command_time(wrong)
+    assert any("a: warm_over_fk is not" in p for p in problems)
+    assert any("a: empty_over_warm is not" in p for p in problems)
+    assert any("b: warm_s is not the median" in p for p in problems)
+    assert any("median warm / f-k" in p for p in problems)
+    unstamped = dict(record, provenance=None)
+    assert check_command_time(unstamped) == ["command-time: no provenance"]
