@@ -18,30 +18,38 @@ Data flows one way, and the subpackages follow it:
 >>> recon.volume.shape, recon.device, recon.timings["total"]
 """
 
-from .analysis.metrics import correlation, peak_position, plane_rmse, psnr, rmse
-from .apps.batch.run import run_batch  # dask is imported only when a batch runs
-from .apps.batch.summary import BatchRow, BatchSummary
-from .backends import BACKENDS
-from .budget import parse_size
-from .capture.cleanup import clean
-from .capture.model import Capture, CaptureGeometry, MultiLaserCapture, wall_axis
-from .capture.sequence import CaptureSequence
+import importlib
+
 from .errors import CaptureError, DeviceError, OptionError, ZpnlosError, ZpnlosWarning
-from .io.formats import CaptureFile, open_capture, read_capture
-from .io.formats.tal import write_capture
-from .io.reconstructions import ReconstructionFile, read_reconstruction, write_reconstruction
-from .physics.lenses import LENS_NAMES, Lens, matched_window
-from .physics.storage import KERNEL_STORAGES, STORAGES
-from .pipeline.options import Options
-from .pipeline.reconstruct import reconstruct
-from .pipeline.reconstructor import Reconstructor
-from .pipeline.result import Reconstruction
-from .pipeline.setup import setup
-from .synth.points import point_capture
-from .synth.rendering import render
-from .synth.scenes import SCENE_NAMES, Scene, depth_from_info, points_scene, scene
-from .volume.depths import depth_planes
-from .volume.grid import VolumeGrid
+
+# the public names and the module each comes from, imported when first used (PEP 562): the
+# command line imports only what its command needs (start-up time)
+_SOURCES = {
+    "analysis.metrics": "correlation peak_position plane_rmse psnr rmse",
+    "apps.batch.run": "run_batch",
+    "apps.batch.summary": "BatchRow BatchSummary",
+    "backends": "BACKENDS",
+    "budget": "parse_size",
+    "capture.cleanup": "clean",
+    "capture.model": "Capture CaptureGeometry MultiLaserCapture wall_axis",
+    "capture.sequence": "CaptureSequence",
+    "io.formats": "CaptureFile open_capture read_capture",
+    "io.formats.tal": "write_capture",
+    "io.reconstructions": "ReconstructionFile read_reconstruction write_reconstruction",
+    "physics.lenses": "LENS_NAMES Lens matched_window",
+    "physics.storage": "KERNEL_STORAGES STORAGES",
+    "pipeline.options": "Options",
+    "pipeline.reconstruct": "reconstruct",
+    "pipeline.reconstructor": "Reconstructor",
+    "pipeline.result": "Reconstruction",
+    "pipeline.setup": "setup",
+    "synth.points": "point_capture",
+    "synth.rendering": "render",
+    "synth.scenes": "SCENE_NAMES Scene depth_from_info points_scene scene",
+    "volume.depths": "depth_planes",
+    "volume.grid": "VolumeGrid",
+}
+_WHERE = {name: module for module, names in _SOURCES.items() for name in names.split()}
 
 __version__ = "0.1.0"
 
@@ -56,3 +64,17 @@ __all__ = [
     "reconstruct", "render", "rmse", "run_batch", "scene", "setup", "wall_axis",
     "write_capture", "write_reconstruction",
 ]
+
+
+def __getattr__(name: str):
+    """A public name, imported from its module on first use (``_SOURCES``)."""
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
