@@ -27,6 +27,7 @@ medians and largest values. ``--code DIR`` runs the command from another checkou
 recorded): the "before" numbers of a change.
 
     python -m bench.command_time.run --out DIR [--scenes data_s_u data_outdoor_s] [--repeats 2]
+    python -m bench.command_time.run --out DIR --extra "--fft reikna" --name reikna
 """
 
 from __future__ import annotations
@@ -55,10 +56,13 @@ STARTUP = ("import zpnlos_cl.apps.cli.main, zpnlos_cl.apps.cli.reconstruct, "
            "zpnlos_cl.pipeline.reconstructor, zpnlos_cl.io.formats, pyopencl")
 
 
+EXTRA: list[str] = []  # flags added to FLAGS (``--extra``: e.g. ``--fft reikna``)
+
+
 def command(code: Path, scene: Path, out: Path) -> list[str]:
     """The timed command line."""
-    return [sys.executable, "-m", "zpnlos_cl", "reconstruct", str(scene), *FLAGS, "-o", str(out),
-            "--json", "--quiet"]
+    return [sys.executable, "-m", "zpnlos_cl", "reconstruct", str(scene), *FLAGS, *EXTRA,
+            "-o", str(out), "--json", "--quiet"]
 
 
 def environment(code: Path, caches: Path) -> dict:
@@ -183,9 +187,10 @@ def run(ctx: dict) -> dict:
     ``empty`` (scene names run with empty caches), ``code`` (the checkout run) and
     ``code_commit`` (its commit, where known)."""
     code = Path(ctx.get("code") or provenance.CHECKOUT)
+    EXTRA[:] = list(ctx.get("extra") or [])
     scenes = [scene_record(code, Path(s), ctx["repeats"], Path(s).stem in ctx["empty"])
               for s in ctx["scenes"]]
-    return {"flags": list(FLAGS), "repeats": ctx["repeats"], "code": str(code),
+    return {"flags": list(FLAGS) + EXTRA, "repeats": ctx["repeats"], "code": str(code),
             "code_commit": ctx.get("code_commit") or code_commit(code),
             "scenes": scenes, "medians": medians(scenes)}
 
@@ -202,6 +207,8 @@ def main(argv=None) -> int:
     parser.add_argument("--code", default=None, help="the checkout whose command is timed")
     parser.add_argument("--code-commit", default=None, help="its commit (an exported tree)")
     parser.add_argument("--name", default="command_time", help="result file's name")
+    parser.add_argument("--extra", default="", help="flags added to the command's, one string "
+                        "(e.g. '--fft reikna': the install without the VkFFT extra)")
     args = parser.parse_args(argv)
     data = Path(args.data)
     names = args.scenes or sorted(p.stem for p in data.glob("data_*.mat"))
@@ -211,7 +218,7 @@ def main(argv=None) -> int:
 
     began = provenance.begin(device=get_device().name)
     record = run({"scenes": scenes, "repeats": args.repeats, "empty": empty, "code": args.code,
-                  "code_commit": args.code_commit})
+                  "code_commit": args.code_commit, "extra": args.extra.split()})
     out = Path(args.out)
     provenance.write_json(out / f"{args.name}.json", record, began)
     from bench.command_time.report import write_report
