@@ -17,13 +17,19 @@ def test_pyproject_lists_every_subpackage():
 
 
 def test_ci_runs_exactly_the_readmes_test_command():
-    """The README's set-up block is the install-and-demo line and the test line; .ci/run ends with
-    that same test line, so CI runs what a new user runs."""
+    """The README's set-up block is the system packages VkFFT builds against, the install (with
+    the VkFFT extra: the fast path) and demo line, and the test line; .ci/run installs those
+    packages and that extra and ends with that same test line, so CI runs what a new user
+    runs."""
     readme = (ROOT / "README.md").read_text()
     block = readme.split("## Set up and run", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
-    install, test = block.strip().splitlines()
-    assert install == ('python3 -m venv .venv && .venv/bin/pip install ".[test]" && '
-                       ".venv/bin/zpnlos demo")
+    system, install, test = block.strip().splitlines()
+    assert system == "sudo apt-get install -y opencl-headers ocl-icd-opencl-dev"
+    assert install == ('python3 -m venv .venv && VKFFT_BACKEND=opencl .venv/bin/pip install '
+                       '".[test,vkfft]" && .venv/bin/zpnlos demo')
     ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines()
           if line and not line.startswith("#")]
+    assert any("opencl-headers ocl-icd-opencl-dev" in line for line in ci)
+    assert any(line.startswith("VKFFT_BACKEND=opencl") and '".[test,vkfft]"' in line
+               for line in ci)
     assert ci[-1] == test == ".venv/bin/pytest -q"
