@@ -33,7 +33,7 @@ from bench.peers.fk_numpy import fk_depths, fk_migration
 from bench.peers.lct_numpy import lct, lct_depths
 
 from . import command, compare
-from .captures import CAPTURES, select
+from .captures import CAPTURES, DATA, select
 from .findings import derive
 
 LENSES = (("bzp", ()), ("rsd", ("--lens", "rsd")), ("pzp", ("--lens", "pzp")),

@@ -8,7 +8,6 @@ import warnings
 import numpy as np
 import pytest
 
-import numpy as np
 
 from zpnlos_cl import OptionError, Reconstructor, point_capture, reconstruct, rmse, setup
 from zpnlos_cl.pipeline.choices import DEFAULT_TOLERANCE, asm_guard, plane_error

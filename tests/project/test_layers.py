@@ -1,7 +1,7 @@
 """The package's layers (the README's "Layout"): a module imports only from its own layer or
 lower ones — errors, units, budget, version, interrupt → capture → io → volume → physics →
-backends → pipeline → synth, analysis → apps — imports inside functions included; and no module of the
-package or of bench/ is in an import circle."""
+backends → pipeline → synth, analysis → apps — imports inside functions included; and no
+module of the package or of bench/ is in an import circle."""
 
 from __future__ import annotations
 
