@@ -16,8 +16,9 @@ When it runs (``ZPNLOS_VKFFT_TUNING``, :func:`tuning_mode`):
 
 When a frame shape is measured, pyvkfft's tuner (``pyvkfft.tune.tune_vkfft``) builds the
 transform with each parameter set of :data:`TUNE_GRID` — VkFFT's default among them —, times
-forward + inverse transforms of a batch of about :data:`TUNE_BYTES` of frames (best of three runs each; a batch that size keeps small
-frames from timing launches alone) and keeps the fastest. The winner
+forward + inverse transforms of a batch of about :data:`TUNE_BYTES` of frames (best of three
+runs each; a batch that size keeps small frames from timing launches alone) and keeps the
+fastest. The winner
 is checked against NumPy's FFT on that batch (a parameter set that miscomputes is never kept:
 VkFFT's tuning is experimental) and stored, with every set's time and the gain over the default,
 in one JSON file per device (its platform, name and driver, and the pyvkfft and VkFFT versions)
