@@ -23,13 +23,13 @@ def test_ci_runs_exactly_the_readmes_test_command():
     runs."""
     readme = (ROOT / "README.md").read_text()
     block = readme.split("## Set up and run", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
-    system, install, test = block.strip().splitlines()
-    assert system == "sudo apt-get install -y opencl-headers ocl-icd-opencl-dev"
-    assert install == ('python3 -m venv .venv && VKFFT_BACKEND=opencl .venv/bin/pip install '
+    install, test = block.strip().splitlines()  # two commands: set up and run, then test
+    assert install == ('sudo apt-get install -y opencl-headers ocl-icd-opencl-dev && '
+                       'python3 -m venv .venv && VKFFT_BACKEND=opencl .venv/bin/pip install '
                        '".[test,vkfft]" && .venv/bin/zpnlos demo')
     ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines()
           if line and not line.startswith("#")]
     assert any("opencl-headers ocl-icd-opencl-dev" in line for line in ci)
-    assert any(line.startswith("VKFFT_BACKEND=opencl") and '".[test,vkfft]"' in line
-               for line in ci)
+    assert any(line.startswith("VKFFT_BACKEND=opencl") and '".[test,vkfft' in line
+               for line in ci)  # the README's extras (and the linters')
     assert ci[-1] == test == ".venv/bin/pytest -q"
