@@ -130,7 +130,8 @@ def run_capture(cap, lenses, ctx, state: dict, images: dict) -> dict:
                 if row["warm"]["returncode"] == 0:
                     views[lens] = ours_view(out_h5, p)
                     row.update(judge(p, views, lens, cap.groups))
-                shape_key = (lens, tuple(record["shape"]))
+                # empty caches: the default lens once per capture shape, another lens once
+                shape_key = (lens, tuple(record["shape"]) if lens == DEFAULT_LENS else None)
                 if shape_key not in state["cold"]:
                     log(f"{cap.name}: {lens} empty caches")
                     row["cold"] = command.reconstruct(cap.path, out_h5, flags, empty_caches=True,
