@@ -76,7 +76,7 @@ def target_record(column, index, capture, truth, recon, reference, raw_reference
 def raw_reference_of(capture, depths):
     """The paper's reference: RSD on the NumPy backend (complex128 fields), (volume, seconds)."""
     start = time.perf_counter()
-    recon = reconstruct(capture, "rsd", backend="numpy", depths=depths, sampling="native", storage="fly")
+    recon = reconstruct(capture, "rsd", backend="numpy", depths=depths, sampling="native", storage="fly", cycles=0)
     return recon.volume, time.perf_counter() - start
 
 

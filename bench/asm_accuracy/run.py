@@ -37,8 +37,8 @@ def measure() -> list[dict]:
     for n in WALLS:
         capture = point_capture(POINTS, wall_points=n, wall_size=2.0)
         depths = np.array(DEPTHS)
-        asm = reconstruct(capture, "rsd", storage="asm", backend="numpy", depths=depths, sampling="native")
-        fly = reconstruct(capture, "rsd", storage="fly", backend="numpy", depths=depths, sampling="native")
+        asm = reconstruct(capture, "rsd", storage="asm", backend="numpy", depths=depths, sampling="native", cycles=0)
+        fly = reconstruct(capture, "rsd", storage="fly", backend="numpy", depths=depths, sampling="native", cycles=0)
         per_plane = plane_rmse(asm.volume, fly.volume)
         own = [rmse(a[None], f[None]) for a, f in zip(asm.volume, fly.volume)]
         reach = (n - 1) * capture.delta

@@ -106,7 +106,7 @@ def one_shot(captures: list[str]) -> list[float]:
     for capture in captures:
         data = read_capture(capture)
         start = time.perf_counter()
-        reconstruct(data)
+        reconstruct(data, cycles=0)
         seconds.append(time.perf_counter() - start)
     return seconds
 
@@ -147,7 +147,7 @@ def cluster_runs(captures, work: Path, warmup: Path, workers: int, repeats: int)
         for _ in range(repeats):
             out = fresh(work / f"out-{workers}")
             start = time.perf_counter()
-            summary = run_batch(captures, out, scheduler=cluster.scheduler_address)
+            summary = run_batch(captures, out, scheduler=cluster.scheduler_address, cycles=0)
             warm_s.append(time.perf_counter() - start)
             assert summary.counts["done"] == len(captures), summary.failed
             used = {row.worker for row in summary.rows}
@@ -156,7 +156,7 @@ def cluster_runs(captures, work: Path, warmup: Path, workers: int, repeats: int)
     for _ in range(repeats):
         out = fresh(work / f"out-{workers}")
         start = time.perf_counter()
-        summary = run_batch(captures, out, workers=workers, cpu_threads=1)
+        summary = run_batch(captures, out, workers=workers, cpu_threads=1, cycles=0)
         cold_s.append(time.perf_counter() - start)
         assert summary.counts["done"] == len(captures), summary.failed
     return {"warm_s": warm_s, "cold_s": cold_s, "tasks_s": task_s, "workers_used": len(used)}

@@ -49,7 +49,7 @@ def run_case(name: str, capture, lens: str, budget: int, device, out=None, **opt
 
 
 def measure_case(name: str, capture, lens: str, budget: int, device, out, **options) -> dict:
-    options = {"sampling": "native", "storage": "fly"} | options  # the paper's model
+    options = {"sampling": "native", "storage": "fly", "cycles": 0} | options  # the paper's model
     t0 = time.perf_counter()
     free = reconstruct(capture, lens, device=device, **options)
     free_s = time.perf_counter() - t0

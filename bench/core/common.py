@@ -20,7 +20,7 @@ def run_recon(capture, lens, **options):
     """reconstruct() with its ZpnlosWarnings recorded: (Reconstruction, [messages])."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ZpnlosWarning)
-        recon = reconstruct(capture, lens, **options)
+        recon = reconstruct(capture, lens, **({"cycles": 0} | options))  # the paper's model
     return recon, [str(w.message) for w in caught if issubclass(w.category, ZpnlosWarning)]
 
 

@@ -84,7 +84,7 @@ def quiet(call, *args, **kwargs):
 def one_run(device, captures, lens: dict, storage: str, planes: int) -> dict:
     """One lens × storage on a sequence of captures (module notes)."""
     options = dict(lens, storage=storage, z_min=DEPTHS[0], z_max=DEPTHS[1], planes=planes,
-                   sampling=SAMPLING)
+                   sampling=SAMPLING, cycles=0)  # the paper's single frequency, pinned
     cache_of(device).clear()
     start = time.perf_counter()
     rec = quiet(Reconstructor, captures[0].geometry, device=device, **options)
@@ -115,7 +115,7 @@ def one_shot(device, capture, lens: dict, planes: int) -> float:
     cache_of(device).clear()
     start = time.perf_counter()
     quiet(reconstruct, capture, device=device, storage="fly", z_min=DEPTHS[0], z_max=DEPTHS[1],
-          planes=planes, sampling=SAMPLING, **lens)
+          planes=planes, sampling=SAMPLING, cycles=0, **lens)
     return time.perf_counter() - start
 
 
@@ -140,7 +140,7 @@ def run_setup_once(device, quick: bool = False, sizes=None, lenses=LENSES) -> di
         captures = captures_of(size, count)
         for lens in lenses:  # PoCL's own disk cache warmed: what a new process pays once run
             quiet(reconstruct, captures[0], device=device, storage="fly", z_min=DEPTHS[0],
-                  z_max=DEPTHS[1], planes=planes, sampling=SAMPLING, **lens)
+                  z_max=DEPTHS[1], planes=planes, sampling=SAMPLING, cycles=0, **lens)
         for lens in lenses:
             baselines.append({"size": size, "lens": label(lens),
                               "one_shot_s": one_shot(device, captures[0], lens, planes)})

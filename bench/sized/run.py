@@ -64,7 +64,7 @@ def has_sized_frequencies() -> bool:
 def quiet(capture, lens, **options):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ZpnlosWarning)
-        return reconstruct(capture, lens, **options)
+        return reconstruct(capture, lens, **({"cycles": 0} | options))  # the paper's model
 
 
 def timed(capture, lens, depths, **options):
@@ -166,7 +166,7 @@ def run_single(capture, planes: int) -> dict:
         log(f"single: {label} native {native.timings['total']:.1f} s")
         runs.append(record(f"{label} native", native, reference,
                            volume_rmse=volume_rmse(native, reference), model="native"))
-        chosen = setup(capture, **options, depths=depths, sampling="auto")
+        chosen = setup(capture, **({"cycles": 0} | options), depths=depths, sampling="auto")
         if chosen.geometry.wall_shape == capture.shape:  # auto kept the native lattice
             runs.append(dict(runs[-1], name=f"{label} auto", model="auto", sampling="auto",
                              same_as_native=True))

@@ -116,7 +116,7 @@ def run_timing(cfg, device, capture) -> dict:
     and each OpenCL volume with the NumPy volume of the same lens and storage."""
     depths = np.linspace(cfg.z_min, cfg.z_max, cfg.planes)
     reconstruct(capture, "bzp", depths=depths[:2], device=device, sampling="native",
-                storage="fly", fft="reikna")  # warm-up
+                storage="fly", fft="reikna", cycles=0)  # warm-up
     runs, agreements = [], []
     for lens in timing_lenses(cfg.wall):
         key, label = lens_key(lens, cfg.wall), lens_label(lens, cfg.wall)
@@ -161,7 +161,7 @@ def floor_repeats(cfg, device, capture, depths) -> list:
     for lens in (Lens("rsd"), Lens("bzp"), Lens("pzp", bits=2), Lens("szp")):
         for _ in range(cfg.repeats):
             recon = reconstruct(capture, lens, depths=depths, device=device, sampling="native",
-                                storage="fly", fft="reikna")
+                                storage="fly", fft="reikna", cycles=0)
             floor = floor_for(device, recon, cfg.planes)
             repeats.append({"lens": lens_key(lens, cfg.wall), "propagation_s":
                             recon.timings["propagation"], "fft_floor_s": floor,

@@ -434,7 +434,8 @@ def test_info_names_the_conventions_and_a_frame_of_a_sequence_reconstructs(tmp_p
     assert result.returncode == 0, result.stderr
     assert "MAT_LCT" in result.stdout and "the release's 4 ps" in result.stdout
     assert "axis order" in result.stdout and "pre-rectified" in result.stdout
-    assert "first 600 bins" in result.stderr  # the release's trim, named in a warning
+    assert "first 600 bins" in result.stdout  # the release's trim, named in its conventions
+    assert "Warning" not in result.stderr
     seq = tmp_path / "meas_32.mat"
     meas = np.zeros((3, 8, 8, 400))
     meas[1, :, :, 150] = 1.0
@@ -449,3 +450,23 @@ def test_info_names_the_conventions_and_a_frame_of_a_sequence_reconstructs(tmp_p
     assert result.returncode == 0, result.stderr
     assert_user_error(zpnlos("reconstruct", seq, "-o", tmp_path / "f9.h5", "--frame", "9",
                              *flags), "frame 9 does not exist", "0 to 2")
+
+
+def test_a_release_file_reconstructs_gated_by_default_with_no_reader_warning(tmp_path):
+    """An LCT release file (rectified: the wall's return at t = 0): the plain command gates it
+    and says so; trimmed with --t-range, no warning asks for a trim the options already do."""
+    import scipy.io
+
+    rect = np.ones((8, 8, 2000), np.float64)
+    rect[:, :, :20] += 1e4 * np.exp(-np.arange(20) / 4.0)  # the wall's own return at t = 0
+    rect[2:4, 3:5, 1000] += 50.0  # a faint hidden return
+    lct = tmp_path / "data_s.mat"
+    scipy.io.savemat(lct, {"rect_data": rect.astype(np.uint16), "width": 0.35})
+    flags = ["--backend", "numpy", "--z-min", "0.3", "--z-max", "0.8", "--planes", "3"]
+    plain = zpnlos("reconstruct", lct, "-o", tmp_path / "a.h5", *flags)
+    assert plain.returncode == 0, plain.stderr
+    assert "first bounce gated" in plain.stdout and "cycles 4" in plain.stdout
+    trimmed = zpnlos("reconstruct", lct, "-o", tmp_path / "b.h5", "--t-range", "0.2ns", "7ns",
+                     *flags)
+    assert trimmed.returncode == 0, trimmed.stderr
+    assert "Warning" not in trimmed.stderr and "600 bins" not in trimmed.stderr

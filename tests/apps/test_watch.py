@@ -69,7 +69,8 @@ def test_a_file_is_taken_once_it_has_settled(tmp_path):
     assert folder.settled() == [growing]
 
 
-def test_every_capture_that_appears_is_reconstructed_on_one_set_up(tmp_path, device):
+def test_every_capture_that_appears_is_reconstructed_on_a_set_up_of_its_geometry(tmp_path,
+                                                                                 device):
     inbox, out, staging = tmp_path / "in", tmp_path / "out", tmp_path / "staging"
     for path in (inbox, staging):
         path.mkdir()
@@ -98,17 +99,49 @@ def test_every_capture_that_appears_is_reconstructed_on_one_set_up(tmp_path, dev
     assert [f.capture for f in seen] == [f.capture for f in summary.frames]  # reported each
     assert by_name["notes.h5"].status == "failed" and "is not an HDF5 file" in \
         by_name["notes.h5"].error
-    assert by_name["wide.h5"].status == "failed" and "its wall is 12x12 points, not 16x16" in \
-        by_name["wide.h5"].error
+    assert by_name["wide.h5"].status == "done"  # another geometry: set up again
+    expected = reconstruct(frame(3, wall=12), "bzp", device=device, **DEPTHS).volume
+    got = read_reconstruction(by_name["wide.h5"].output).volume
+    assert np.max(np.abs(got - expected)) <= 1e-5 * np.max(expected)
     for k in range(4):
         done = by_name[f"frame{k:02d}.h5"]
         assert done.status == "done" and done.latency_s >= 0 and done.frames_per_s > 0
         expected = reconstruct(frame(k), "bzp", device=device, **DEPTHS).volume
         got = read_reconstruction(done.output).volume
         assert np.max(np.abs(got - expected)) <= 1e-5 * np.max(expected)
-    assert sorted(os.listdir(out)) == [f"frame{k:02d}.recon.h5" for k in range(4)]
+    assert sorted(os.listdir(out)) == [f"frame{k:02d}.recon.h5" for k in range(4)] + \
+        ["wide.recon.h5"]
     again = watch(inbox, out, Options.build("bzp", **DEPTHS), device=device, idle_exit_s=0.5)
     assert {f.status for f in again.frames if "frame" in f.capture} == {"skipped"}
+
+
+def test_a_watch_keeps_a_few_set_ups_one_per_geometry(tmp_path):
+    from zpnlos_cl.apps.watch import KEPT_SETUPS, Run
+
+    run = Run(Options.build("bzp", backend="numpy", **DEPTHS), None, tmp_path, None, None)
+    walls = [8, 10, 12, 14][:KEPT_SETUPS + 1]
+    first = run.reconstructor_for(frame(0, wall=walls[0]))
+    assert run.reconstructor_for(frame(1, wall=walls[0])) is first  # the same geometry
+    made = [run.reconstructor_for(frame(0, wall=w)) for w in walls[1:KEPT_SETUPS]]
+    assert run.reconstructor_for(frame(2, wall=walls[0])) is first  # kept, most recent now
+    run.reconstructor_for(frame(0, wall=walls[KEPT_SETUPS]))  # one more: the oldest goes
+    assert len(run.kept) == KEPT_SETUPS and made[0] not in run.kept and first in run.kept
+
+
+def test_a_watch_takes_the_clean_up_options(tmp_path):
+    inbox, out = tmp_path / "in", tmp_path / "out"
+    inbox.mkdir()
+    write_capture(inbox / "frame00.h5", frame(0))
+    flags = ["--backend", "numpy", "--t-range", "0.5", "3", "--keep-first-bounce",
+             "--subtract-background", "--cycles", "0", "--max-frames", "1", "--json"]
+    done = subprocess.run([sys.executable, "-m", "zpnlos_cl", "watch", str(inbox), "-o",
+                           str(out), *FLAGS, *flags], capture_output=True, text=True, env=ENV,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.splitlines()[0])["status"] == "done"
+    options = read_reconstruction(out / "frame00.recon.h5").attrs["options"]
+    assert options["t_range"] == [0.5, 3.0] and options["first_bounce"] == "keep"
+    assert options["subtract_background"] is True
 
 
 def test_the_command_reports_each_frame_and_stops_on_ctrl_c(tmp_path):

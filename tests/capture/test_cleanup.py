@@ -47,8 +47,10 @@ def first_bounce(base, brightness):
 
 
 def lateral_error(capture):
-    """|peak − object| in x and y, in voxels (single frequency: no depth gating to help)."""
-    recon = reconstruct(capture, "rsd", backend="numpy", depths=DEPTHS, sampling="native")
+    """|peak − object| in x and y, in voxels (single frequency: no depth gating to help; the
+    capture as it is: no first bounce gated unless the capture was cleaned)."""
+    recon = reconstruct(capture, "rsd", backend="numpy", depths=DEPTHS, sampling="native",
+                        cycles=0, first_bounce="keep")
     x, y, _ = peak_position(recon.volume, recon.x, recon.y, recon.z)
     return max(abs(x - OBJECT[0]), abs(y - OBJECT[1])) / DELTA
 
@@ -136,6 +138,7 @@ def test_the_command_line_takes_the_clean_up_flags(tmp_path, bounced, capsys):
     out = tmp_path / "r.h5"
     assert main(["reconstruct", str(path), "-o", str(out), "--backend", "numpy", "--lens", "rsd",
                  "--remove-first-bounce", "--subtract-background", "--t-range", "0.1", "10",
+                 "--cycles", "0",
                  "--z-min", "0.35", "--z-max", "0.65", "--sampling", "native", "--quiet"]) == 0
     recon = read_reconstruction(out)
     x, y, _ = peak_position(recon.volume, recon.x, recon.y, recon.z)
@@ -144,3 +147,22 @@ def test_the_command_line_takes_the_clean_up_flags(tmp_path, bounced, capsys):
                  "x", "--quiet"]) == 2
     assert "--t-range 'x' is not a length" in capsys.readouterr().err
     assert not (tmp_path / "s.h5").exists()
+
+
+def test_by_default_the_wall_return_is_gated_where_it_comes_before_any_hidden_light(bounced):
+    """The first bounce of ``bounced`` begins 5 cm after the wall-plane path, before any
+    hidden light can (the guard of 2Δ and two bins): found and gated, as the option would."""
+    auto = clean(bounced, remove_first_bounce=None)
+    assert auto.scene_info["cleanup"]["first_bounce"] == "removed"
+    given = clean(bounced, remove_first_bounce=True)
+    assert np.array_equal(np.asarray(auto.H[:]), np.asarray(given.H[:]))
+    assert lateral_error(auto) <= 1
+
+
+def test_by_default_a_capture_whose_first_light_is_hidden_keeps_it(scene):
+    base, signal = scene
+    kept = clean(with_H(base, signal), remove_first_bounce=None)
+    assert kept.scene_info["cleanup"]["first_bounce"] == "not found"
+    assert np.array_equal(np.asarray(kept.H[:]), signal.astype(np.float32))
+    dark = clean(with_H(base, np.zeros_like(signal)), remove_first_bounce=None)
+    assert dark.scene_info["cleanup"]["first_bounce"] == "dark"

@@ -80,8 +80,8 @@ def lct_file(tmp_path, version, width=0.5, n=N + 1):
 @pytest.mark.parametrize("version", MAT_VERSIONS)
 def test_lct_release_file_reads_as_a_confocal_wall_of_twice_width(tmp_path, version):
     path, axis, H = lct_file(tmp_path, version)
-    with pytest.warns(ZpnlosWarning, match="first 600 bins"):
-        read = open_capture(path, bin_width=DT)
+    read = open_capture(path, bin_width=DT)  # no warning: the trim is named in its conventions
+    assert "first 600 bins" in read.conventions["direct_light"]
     assert read.format == "MAT_LCT"
     assert_capture(read.capture, H, axis, axis)
     assert read.capture.sensor_x[-1] - read.capture.sensor_x[0] == pytest.approx(1.0)  # 2 width

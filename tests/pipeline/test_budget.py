@@ -110,7 +110,10 @@ def test_the_numpy_backend_keeps_its_host_work_within_the_budget(pulse_capture, 
     array is the caller's."""
     depths = np.linspace(0.35, 0.65, 14)  # given: no pass over H for the depths
 
-    options = dict(storage=storage, cycles=cycles, backend="numpy", depths=depths)
+    # the capture as it is: the scan for a wall return (one block of bins before the plan) is
+    # not part of the plan's budget
+    options = dict(storage=storage, cycles=cycles, backend="numpy", depths=depths,
+                   first_bounce="keep")
     shape = setup(pulse_capture, lens, **options).grid.shape  # auto lattices: resampled fields
 
     def run(budget=None):

@@ -19,6 +19,10 @@ def capture_of(size: dict):
 
 
 def quiet(call, *args, **kwargs):
+    """``call`` without warnings, in the paper's single frequency (pinned: these choices are
+    made for its band) unless a pulse is given."""
+    if call in (setup, reconstruct):
+        kwargs.setdefault("cycles", 0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return call(*args, **kwargs)

@@ -137,8 +137,9 @@ def test_the_key_hashes_the_options_that_differ_from_their_defaults():
         return hashlib.sha256(text.encode()).hexdigest()
 
     assert Options().key() == expected({})
-    assert Options.build(lens="bzp", storage="auto", cycles=0.0, planes=None).key() == \
-        expected({})
+    assert Options.build(lens="bzp", storage="auto", cycles=None, planes=None,
+                         first_bounce="auto").key() == expected({})
+    assert Options.build(cycles=0).key() == expected({"cycles": 0.0})  # the paper's, pinned
     assert Options.build(lens="PZP", bits=2, planes=4).key() == expected({"lens": "pzp",
                                                                           "planes": 4})
     assert Options.build(lens="pzp", bits=3, x_range=(-0.5, 0.5), memory_budget="1MB").key() == \
@@ -164,13 +165,15 @@ def command_line_for_every_option():
                   wavelength_delta=5.0, cycles=3.0, frequencies="window", z_min=0.2, z_max=0.9,
                   planes=7, z_auto=True, x_range=(-0.4, 0.3), y_range=(-0.2, 0.1),
                   sampling="native", laser=1, memory_budget=5 * 10**6, tolerance=0.02,
-                  pulse_sum="per-frequency")
+                  pulse_sum="per-frequency", t_range=(0.3, 2.7), first_bounce="keep",
+                  subtract_background=True)
     argv = ["--lens", "pzp", "--bits", "3", "--unpacked", "--storage", "spatial", "--backend",
             "numpy", "--wavelength-delta", "5", "--cycles", "3", "--frequencies", "window",
             "--z-min", "0.2", "--z-max", "0.9", "--planes", "7", "--z-auto", "--x-range", "-0.4",
             "0.3", "--y-range", "-0.2", "0.1", "--sampling", "native", "--laser", "1",
             "--memory-budget", "5MB", "--tolerance", "0.02", "--pulse-sum",
-            "per-frequency"]
+            "per-frequency", "--t-range", "0.3", "2.7", "--keep-first-bounce",
+            "--subtract-background"]
     return argv, values
 
 

@@ -10,7 +10,9 @@ reconstruction with these options (as a batch re-run skips them).
 
 The first capture sets up a :class:`~zpnlos_cl.pipeline.reconstructor.Reconstructor` from its
 geometry; every later capture of that geometry is reconstructed on it (no compiling, the bank
-kept), on the same depth planes (given, or the time window's reach). Each output,
+kept), on the same depth planes (given, or the time window's reach). A capture of another
+geometry sets up again, and the watch keeps the KEPT_SETUPS most recent set-ups (as a batch's
+workers do), so captures of a few geometries in turn are each set up once. Each output,
 ``OUTDIR/NAME.recon.h5``, is written whole under a temporary name and renamed. Each frame's
 latency — from the capture file's last modification to its reconstruction's file being in
 place — and the running frames per second are reported.
@@ -129,6 +131,7 @@ class Folder:
         self.taken[path.name] = (stat.st_size, stat.st_mtime_ns)
 
 
+KEPT_SETUPS = 3  # Reconstructors a watch keeps, one per geometry, the most recently used last
 POLL_S = 0.1  # seconds between looks at the folder
 SETTLE_S = 0.3  # seconds a file must stay the same before it is taken
 
@@ -186,7 +189,7 @@ class Run:
     def __init__(self, options, device, out_dir: Path, read, report):
         self.options, self.device, self.out_dir, self.read = options, device, out_dir, read
         self.report = report
-        self.reconstructor = None
+        self.kept: list = []  # Reconstructors, one per geometry, the most recently used last
         self.summary = WatchSummary()
         self.first_taken = None
         self.key = options.key()
@@ -230,14 +233,27 @@ class Run:
             self.report(frame)
 
     def reconstructor_for(self, capture):
-        """The watch's Reconstructor, set up from the first capture's geometry (it refuses a
-        capture of another geometry, naming the difference)."""
+        """The watch's Reconstructor for ``capture``'s geometry: a kept one, else one set up
+        from it (the oldest of more than KEPT_SETUPS closed)."""
+        from ..capture.cleanup import window_geometry
+        from ..capture.model import geometry_difference
         from ..pipeline.reconstructor import Reconstructor
 
-        if self.reconstructor is None:
-            self.reconstructor = Reconstructor(capture, options=self.options,
-                                               device=self.device)
-        return self.reconstructor
+        geometry = window_geometry(capture, self.options.t_range)
+        for kept in self.kept:
+            if geometry_difference(kept.setup.origin, geometry) is None:
+                self.kept.remove(kept)
+                self.kept.append(kept)
+                return kept
+        self.kept.append(Reconstructor(capture, options=self.options, device=self.device))
+        while len(self.kept) > KEPT_SETUPS:
+            self.kept.pop(0).close()
+        return self.kept[-1]
+
+    @property
+    def reconstructor(self):
+        """The most recently used Reconstructor (None before the first capture)."""
+        return self.kept[-1] if self.kept else None
 
 
 def close_file(capture) -> None:

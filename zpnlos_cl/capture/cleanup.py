@@ -1,6 +1,7 @@
 """Raw-data clean-up: a time window, the first return gated out, the background subtracted.
 
-Each option is off by default and returns a new capture whose H is a lazy view of the old one
+Each option is off by default here (the reconstruction's options choose them:
+:mod:`zpnlos_cl.pipeline.choices`) and returns a new capture whose H is a lazy view of the old one
 (``clean``): nothing is loaded whole; the analysis reads H a block of bins at a time (three passes
 when the first return is needed) and the view applies the result to each block it is asked for.
 
@@ -12,7 +13,14 @@ when the first return is needed) and the view applies the result to each block i
   background + ``FALL`` (10⁻³) of the peak above the background, so a bright return's tail goes
   with it; a hidden return that follows it without a gap goes too.
 * ``remove_first_bounce``: every bin up to the end of that first return is set to 0, per wall
-  point.
+  point. ``None`` (auto): only where the capture holds a wall return (:func:`wall_return`): the
+  first returns of most lit wall points begin before the earliest bin that hidden light can
+  reach (:func:`~zpnlos_cl.capture.signal.first_hidden_bins`: the wall-plane path plus a guard
+  of 2Δ and two bins), which no hidden reflector can do (the triangle inequality) — the wall's
+  own light, e.g. at t = 0 in a rectified confocal capture. A capture whose returns begin later
+  (its first light is the hidden scene's, as in a rendered capture) or that has no lit point
+  keeps its bins; the record says which (``first_bounce``: ``removed``, ``not found``,
+  ``dark``).
 * ``subtract_background``: each wall point's mean over the bins before its first return (less a
   guard of ``GUARD_BINS`` bins on the rising edge) is subtracted from all its bins: the ambient
   level of that point. A point with fewer than ``MIN_BINS`` such bins (its "first return" can
@@ -31,32 +39,44 @@ import numpy as np
 
 from ..errors import CaptureError, OptionError
 from .lazy import LazyH, bin_blocks
-from .model import Capture, MultiLaserCapture
+from .model import Capture, CaptureGeometry, MultiLaserCapture, geometry_of
+from .signal import first_hidden_bins
 
 LEVEL = 0.5  # of the way from the mean to the peak: where the first return starts
 FALL = 1e-3  # of the peak above the background: where it has ended
 GUARD_BINS = 2  # bins before the first return's start left out of the background
 MIN_BINS = 8  # fewer bins than this before the first return: the background is the mean
+WALL_SHARE = 0.5  # of the lit wall points whose first return begins before any hidden light
 
 
-def clean(capture, *, t_range=None, remove_first_bounce: bool = False,
+def clean(capture, *, t_range=None, remove_first_bounce: bool | None = False,
           subtract_background: bool = False):
     """``capture`` (a Capture or a MultiLaserCapture, each laser cleaned on its own) with the
-    chosen clean-up applied lazily; the same object when no option is given."""
+    chosen clean-up applied lazily; the same object when no option is given.
+    ``remove_first_bounce=None``: gate the first returns only where they are the wall's own
+    (module notes); the capture's ``scene_info["cleanup"]["first_bounce"]`` says what was
+    done."""
     if isinstance(capture, MultiLaserCapture):
         return MultiLaserCapture([clean(c, t_range=t_range,
                                         remove_first_bounce=remove_first_bounce,
                                         subtract_background=subtract_background)
                                   for c in capture])
-    if t_range is None and not remove_first_bounce and not subtract_background:
+    if t_range is None and remove_first_bounce is False and not subtract_background:
         return capture
     k0, k1 = window(capture, t_range)
     source, shape = capture.H, (k1 - k0,) + capture.shape
     record = {"t_range_m": [capture.t_start + k0 * capture.delta_t,
                             capture.t_start + k1 * capture.delta_t]}
     background = gate = None
-    if remove_first_bounce or subtract_background:
+    if remove_first_bounce is not False or subtract_background:
         returns = first_returns(source, k0, k1, capture.shape)
+        if remove_first_bounce is None:
+            found = wall_return(capture, returns, k0)
+            record["first_bounce"] = found
+            remove_first_bounce = found == "removed"
+            if not remove_first_bounce and t_range is None and not subtract_background:
+                info = dict(capture.scene_info, cleanup={"first_bounce": found})
+                return dataclasses.replace(capture, scene_info=info)  # H itself: nothing to do
         if subtract_background:
             background = returns["background"]
             if background is None:
@@ -65,6 +85,7 @@ def clean(capture, *, t_range=None, remove_first_bounce: bool = False,
                                    "--subtract-background")
             record["background_median"] = float(np.median(background))
         if remove_first_bounce:
+            record.setdefault("first_bounce", "removed")
             gate = returns["end"]
             record["first_return_end_median_m"] = float(
                 capture.t_start + (k0 + np.median(gate)) * capture.delta_t)
@@ -81,6 +102,33 @@ def clean(capture, *, t_range=None, remove_first_bounce: bool = False,
     return dataclasses.replace(capture, H=LazyH(shape, read, getattr(source, "source", ""),
                                                 getattr(source, "file", None)),
                                t_start=capture.t_start + k0 * capture.delta_t, scene_info=info)
+
+
+def window_geometry(geometry, t_range):
+    """The geometry (:func:`~zpnlos_cl.capture.model.geometry_of` of a capture or a geometry)
+    that :func:`clean` with ``t_range`` leaves: the bins with A <= t < B (None: as it is)."""
+    geometry = geometry_of(geometry)
+    if t_range is None:
+        return geometry
+    if isinstance(geometry, MultiLaserCapture):
+        return MultiLaserCapture(tuple(window_geometry(one, t_range) for one in geometry))
+    k0, k1 = window(geometry, t_range)
+    assert isinstance(geometry, CaptureGeometry)
+    return dataclasses.replace(geometry, t_start=geometry.t_start + k0 * geometry.delta_t,
+                               n_bins=k1 - k0)
+
+
+def wall_return(capture: Capture, returns: dict, k0: int = 0) -> str:
+    """Whether the first returns (:func:`first_returns` of the bins from ``k0`` on) are the
+    wall's own light: ``removed`` when at least WALL_SHARE of the lit wall points have theirs
+    begin before the earliest bin hidden light can reach, ``not found`` when they begin later,
+    ``dark`` when no wall point is lit (module notes)."""
+    lit = returns["end"] > 0
+    if not lit.any():
+        return "dark"
+    earliest = first_hidden_bins(capture).reshape(capture.shape) - k0
+    early = (returns["start"] < earliest) & lit
+    return "removed" if early.sum() >= WALL_SHARE * lit.sum() else "not found"
 
 
 def window(capture: Capture, t_range) -> tuple[int, int]:

@@ -10,6 +10,18 @@
 * ``sampling="auto"`` (the default): the coarsest propagation lattice the band and the lens
   allow, the capture's own where the lens rules say so (:mod:`zpnlos_cl.physics.sampling`).
 
+* ``first_bounce="auto"`` (the default): the wall's own return gated out where the capture
+  holds one (its first returns begin before any hidden light can: a measured capture, e.g. at
+  t = 0 in a rectified confocal file, as every release removes it), else kept (a rendered
+  capture's first light is the hidden scene's); "first return not found: kept" or "no lit wall
+  point: kept" say why nothing was gated (:func:`clean_capture`,
+  :func:`zpnlos_cl.capture.cleanup.wall_return`).
+* ``cycles=None`` (the default): a virtual pulse of PULSE_CYCLES periods whenever the volume
+  has more than one plane (a single frequency has no time gating: it cannot say where along z
+  the light came from), at the default wavelength raised where the capture's time resolution
+  (its bins, a jitter it states) asks for a longer one (:func:`choose_pulse`); one plane: the
+  paper's single frequency.
+
 A choice is a :class:`Choice` (what was taken and why, in words); a given option is taken as
 given. The reconstruction's modelled line and its file's attributes carry them.
 
@@ -99,6 +111,75 @@ def choose_storage(options, lens, asm_geometry, kernel_frequencies, depths) -> C
                              f"farthest planes (tolerance {tolerance:g})")
     return Choice("fly", f"asm differs by {error:.1e} from the sampled kernel here, over the "
                          f"tolerance {tolerance:g}")
+
+
+PULSE_CYCLES = 4.0  # the default pulse's length in periods (Liu et al.'s phasor fields use 4-5)
+BIN_WAVELENGTHS = 2.0  # the band's shortest wavelength spans at least 2 bins (their Nyquist)
+
+
+def band_edge_factor(cycles: float) -> float:
+    """λ_c over the shortest wavelength of a ``cycles``-period pulse's band (its ±3 standard
+    deviations): 1 + 9 / (π · cycles)."""
+    return 1.0 + 9.0 / (np.pi * cycles)
+
+
+def capture_jitter(capture) -> float | None:
+    """The system jitter a capture states (``scene_info["jitter_m"]``, metres of path; a
+    multi-laser capture's largest), or None."""
+    from ..capture.model import laser_captures
+
+    values = [float(v) for one in laser_captures(capture)
+              if (v := (getattr(one, "scene_info", None) or {}).get("jitter_m")) is not None]
+    return max(values) if values else None
+
+
+def choose_pulse(options, capture, planes: int, wavelength: float) -> tuple[Choice, float]:
+    """The pulse length (periods, 0: a single frequency) for ``options.cycles`` and the
+    wavelength (metres) it is taken at: given as given; unset, PULSE_CYCLES for more than one
+    plane, the default ``wavelength`` lengthened (when none was given) until the band's
+    shortest wavelength spans BIN_WAVELENGTHS bins and the jitter the capture states."""
+    if options.cycles is not None:
+        return Choice(float(options.cycles), "given"), wavelength
+    if planes <= 1:
+        return Choice(0.0, "one plane: the paper's single frequency"), wavelength
+    factor = band_edge_factor(PULSE_CYCLES)
+    jitter = capture_jitter(capture)
+    floor = factor * max(BIN_WAVELENGTHS * capture.delta_t, jitter or 0.0)
+    why = f"{planes} planes and no frequency given: a single frequency cannot tell depth"
+    given = options.wavelength_m is not None or options.wavelength_delta is not None
+    if floor > wavelength and not given:
+        source = "the stated jitter" if jitter and jitter * factor >= floor else "the bins"
+        return Choice(PULSE_CYCLES, why + f"; λ {floor:.4g} m, the shortest {source} "
+                                          "support"), floor
+    return Choice(PULSE_CYCLES, why + f"; λ {wavelength:.4g} m"), wavelength
+
+
+BOUNCE_WORDS = {"removed": "the wall's own return, before any hidden light: gated out",
+                "not found": "first return not found",
+                "dark": "no lit wall point, too dark to find a first return"}
+
+
+def clean_capture(capture, options) -> tuple[object, Choice | None]:
+    """``capture`` after the options' clean-up (``t_range``, ``first_bounce``,
+    ``subtract_background``; a lazy view) and the choice made for its first bounce (None for
+    a geometry, which holds no H)."""
+    from ..capture.cleanup import clean
+    from ..capture.model import holds_histograms, laser_captures
+
+    if not holds_histograms(capture):
+        return capture, None
+    remove = {"auto": None, "remove": True, "keep": False}[options.first_bounce]
+    cleaned = clean(capture, t_range=options.t_range, remove_first_bounce=remove,
+                    subtract_background=options.subtract_background)
+    if options.first_bounce != "auto":
+        return cleaned, Choice(options.first_bounce, "given")
+    found = [(one.scene_info.get("cleanup") or {}).get("first_bounce", "not found")
+             for one in laser_captures(cleaned)]
+    kind = "removed" if "removed" in found else ("dark" if all(f == "dark" for f in found)
+                                                 else "not found")
+    if kind == "removed":
+        return cleaned, Choice("gated", BOUNCE_WORDS[kind] + "; --keep-first-bounce keeps it")
+    return cleaned, Choice("kept", BOUNCE_WORDS[kind])
 
 
 def sampling_choice(options, lattice, capture_shape: tuple[int, int]) -> Choice:

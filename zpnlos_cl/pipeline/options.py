@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..budget import parse_size
+from ..units import path_length
 from ..errors import OptionError
 from ..physics.lenses import LENS_NAMES, Lens
 from ..physics.phasor_field import FREQUENCY_MODES
@@ -89,6 +90,22 @@ def number(kind=float, low=None, strict=False, says: str | None = None):
                               f"{bound}, got {value!r}")
         return converted
     return check
+
+
+def path_range(value, name):
+    """``(A, B)`` metres of path, A < B, from numbers or texts with units (``3ns``, ``0.6m``)."""
+    try:
+        a, b = (path_length(v, f"--{name.replace('_', '-')}") for v in value)
+    except TypeError:
+        raise OptionError(f"{name} must be two lengths A B (metres of path or times), got "
+                          f"{value!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b) and a < b):
+        raise OptionError(f"--{name.replace('_', '-')} {a:g} {b:g} is not an interval; give "
+                          "A < B in metres of path")
+    return a, b
+
+
+FIRST_BOUNCE = ("auto", "remove", "keep")
 
 
 def flag_value(value, name):
@@ -162,10 +179,13 @@ class Options:
                                             help="wavelength in units of the wall spacing Δ "
                                                  "(default 4; 8 for a confocal capture, whose "
                                                  "lenses work at λ/2)")
-    cycles: float = option(0.0, check=number(float, 0, says=(
+    cycles: float | None = option(check=number(float, 0, says=(
         "cycles must be a positive number of periods (0: a single frequency), got {value}")),
         type=float,
-                           help="virtual pulse length in periods (0: single frequency)")
+        help="virtual pulse length in periods (0: the paper's single frequency); default: a "
+             "pulse of 4 periods whenever the volume has more than one plane (a single "
+             "frequency cannot tell depth), its wavelength no shorter than the bins and a "
+             "jitter the capture states allow; one plane: a single frequency")
     frequencies: str = option("volume", check=choice(FREQUENCY_MODES, says=(
         "choose 'volume' (sized to the requested depths, default) or 'window' (the capture's "
         "DFT bins)")), choices=FREQUENCY_MODES,
@@ -190,6 +210,21 @@ class Options:
                           help="unset depth ends from the range of the capture's hidden-scene "
                                "light (after the first bounce, above the noise floor, 2Δ "
                                "margin) instead of the window's reach")
+    t_range: tuple[float, float] | None = option(
+        check=path_range, type=str, nargs=2, metavar=("A", "B"),
+        help="keep only the bins with A <= t < B (metres of path, or times: 3ns)")
+    first_bounce: str = option("auto", check=choice(FIRST_BOUNCE, "first bounce"),
+                               flag="--remove-first-bounce", action="store_const",
+                               const="remove", group="first_bounce",
+                               also=(("--keep-first-bounce", "keep",
+                                      "keep the wall's own return (the first bounce) in H"),),
+                               help="gate out each wall point's first return (the wall's own "
+                                    "light) whatever the capture; default: gated where the "
+                                    "capture holds one (it begins before any hidden light "
+                                    "can), else kept")
+    subtract_background: bool = option(False, check=flag_value, action="store_true",
+                                       help="subtract each wall point's level before its "
+                                            "first return")
     x_range: tuple[float, float] | None = option(
         check=value_range, type=float, nargs=2, metavar=("A", "B"),
         help="voxels from x = A to B metres (snapped to the propagation lattice; may be "
@@ -231,8 +266,8 @@ class Options:
         if self.fft is not None and self.backend != "opencl":
             raise OptionError(f"fft '{self.fft}' applies to the OpenCL backend only (the NumPy "
                               "backend uses NumPy's FFT); leave fft out")
-        if self.pulse_sum != "auto":
-            check_pulse_sum(self.pulse_sum, bool(self.cycles))
+        if self.pulse_sum != "auto" and self.cycles is not None:
+            check_pulse_sum(self.pulse_sum, bool(self.cycles))  # unset cycles: at set-up
         if self.depths is not None and self.z_auto:
             raise OptionError("give depths or z_auto, not both")
         if self.depths is not None and (self.z_min, self.z_max, self.planes) != (None,) * 3:
@@ -270,8 +305,9 @@ class Options:
         """Options from an argparse namespace made by a parser with :func:`add_arguments`."""
         values = {spec.name: getattr(args, spec.name) for spec in option_fields()
                   if getattr(args, spec.name, None) is not None}  # unset flags: the defaults
-        if "pulse_sum" in values:  # the flag given at all (auto too) needs a pulse
-            check_pulse_sum(values["pulse_sum"], bool((values | overrides).get("cycles")))
+        cycles = (values | overrides).get("cycles")
+        if "pulse_sum" in values and cycles is not None:  # the flag given needs a pulse
+            check_pulse_sum(values["pulse_sum"], bool(cycles))
         return cls.build(**(values | overrides))
 
     def replace(self, **changes) -> "Options":
@@ -332,6 +368,7 @@ def add_arguments(parser, exclude: tuple[str, ...] = ()) -> None:
             continue
         kwargs = dict(meta["argparse"])
         group = kwargs.pop("group", None)
+        also = kwargs.pop("also", ())
         target = parser
         if group is not None:
             if group not in groups:  # one group per name (an empty group breaks --help)
@@ -345,3 +382,6 @@ def add_arguments(parser, exclude: tuple[str, ...] = ()) -> None:
             "default" not in meta["help"] else ""
         target.add_argument(flag, dest=spec.name, default=None, help=meta["help"] + shown,
                             **kwargs)
+        for other, const, words in also:  # more constants of the same option, same group
+            target.add_argument(other, dest=spec.name, default=None, action="store_const",
+                                const=const, help=words)

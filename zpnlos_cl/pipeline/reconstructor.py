@@ -60,7 +60,7 @@ class Reconstructor:
                  options: Options | None = None, **kwargs):
         start = time.perf_counter()
         options = build_options(lens, options, kwargs)
-        self._begin(prepare(geometry_of(source), options, device=device), start)
+        self._begin(prepare(geometry_of(source), options, device=device), start)  # t_range too
 
     @classmethod
     def from_setup(cls, setup: Setup, started: float | None = None) -> "Reconstructor":
@@ -100,8 +100,9 @@ class Reconstructor:
         the propagation. ``out``: where the planes go as their batches finish (an array or HDF5
         dataset of :attr:`shape`; default a new array); ``progress``: a callable receiving the
         planes finished at each step."""
-        self.check(capture, out)
         start = time.perf_counter()
+        capture, bounce = self.clean(capture)
+        self.check(capture, out)
         engine, plan = self.setup.engine, self.plan
         try:
             fields = engine.phasor_field(choose_laser(capture, self.options.laser),
@@ -122,7 +123,7 @@ class Reconstructor:
             total += sum(self.setup_timings.values())
             self._reported = True
         timings["total"] = total
-        return self._result(volume, timings, capture)
+        return self._result(volume, timings, capture, bounce)
 
     def stream(self, captures, outs=None, progress=None):
         """Reconstructions of ``captures`` (any iterable of captures of this geometry, e.g. a
@@ -165,6 +166,17 @@ class Reconstructor:
         finally:
             stop.set()
 
+    def clean(self, capture):
+        """``capture`` after the options' clean-up (the wall's return gated where it holds one,
+        ``t_range``, background) and its first-bounce choice; the capture this set-up was made
+        from is taken as :func:`~zpnlos_cl.pipeline.setup.setup` cleaned it."""
+        from .choices import clean_capture
+
+        made = self.setup.cleaned
+        if made is not None and capture is made[0]:
+            return made[1], made[2]
+        return clean_capture(capture, self.options)
+
     def check(self, capture, out=None) -> None:
         """Refuse, in one line, a capture of another geometry than this set-up's, an ``out`` of
         another shape, or use after :meth:`close`."""
@@ -191,14 +203,14 @@ class Reconstructor:
         self.close()
 
     # -- the result --------------------------------------------------------------------------------
-    def _result(self, volume, timings: dict, capture) -> Reconstruction:
+    def _result(self, volume, timings: dict, capture, bounce=None) -> Reconstruction:
         setup, report = self.setup, self._propagator.report
         freqs, grid, chosen = setup.frequencies, setup.grid, setup.capture
         points = laser_points(chosen)
         return Reconstruction(
             volume=volume, x=grid.x, y=grid.y, z=grid.z, lens=setup.lens, storage=setup.storage,
             backend=self.options.backend, device=setup.engine.device_name,
-            wavelength_m=freqs.wavelength_m, cycles=float(self.options.cycles),
+            wavelength_m=freqs.wavelength_m, cycles=float(freqs.cycles),
             frequencies=freqs.values, frequency_mode=freqs.mode, frequency_step=freqs.step,
             summed_bins=freqs.bins if freqs.bins is not None else (0, chosen.n_bins),
             depth_source=setup.depth_source, timings=timings, bank_bytes=report.bank_bytes,
@@ -208,8 +220,14 @@ class Reconstructor:
             field_shape=setup.geometry.wall_shape, confocal=bool(chosen.confocal),
             lasers=np.zeros((0, 3)) if points is None else points, laser=self.options.laser,
             options=self.options,
-            choices={name: c.as_dict() for name, c in (setup.choices or {}).items()},
+            choices={name: c.as_dict() for name, c in choices_of(setup, bounce).items()},
             pulse_sum=self.plan.model.pulse_sum, inverse_ffts=report.inverse_ffts)
+
+
+def choices_of(setup: Setup, bounce) -> dict:
+    """The set-up's choices with this capture's first-bounce choice (``bounce``) first."""
+    choices = {k: v for k, v in (setup.choices or {}).items() if k != "first_bounce"}
+    return choices if bounce is None else {"first_bounce": bounce} | choices
 
 
 def is_device_error(error: Exception) -> bool:

@@ -58,8 +58,8 @@ class Reconstruction:
         laser: the laser chosen from a multi-laser capture (``laser=K``), else None.
         options: the :class:`~zpnlos_cl.pipeline.options.Options` it was made with.
         choices: what the planner took where an option was left to it, and why:
-            ``{"storage" | "fft" | "sampling": {"value", "why"}}`` (``why`` is ``given`` for
-            an option given).
+            ``{"first_bounce" | "cycles" | "storage" | "fft" | "sampling": {"value", "why"}}``
+            (``why`` is ``given`` for an option given).
         pulse_sum: where the frequencies were summed: ``per-frequency`` (after one inverse FFT
             each) or ``spectral`` (a confocal pulse: before one inverse FFT per plane).
         inverse_ffts: inverse FFT frames the propagation transformed (its planes', not a
@@ -139,7 +139,7 @@ class Reconstruction:
                 + (f"; {self.pulse_sum} pulse sum, {m['inverse_ffts_per_plane']:.3g} inverse "
                    f"FFT{'' if m['inverse_ffts_per_plane'] == 1 else 's'} per plane"
                    if self.cycles else "")
-                + "".join(f"; {name} {c['value']} ({c['why']})" for name, c in
+                + "".join(f"; {name.replace('_', ' ')} {c['value']} ({c['why']})" for name, c in
                           self.choices.items() if c["why"] != "given"))
 
     def summary(self) -> dict:

@@ -31,7 +31,7 @@ from ..physics.lenses import Lens
 from ..physics.sampling import Sampling, choose_sampling, lateral_extent
 from ..volume.depths import depth_planes
 from ..volume.grid import VolumeGrid, check_depths, volume_grid, voxel_lattice
-from .choices import Choice, choose_storage, sampling_choice
+from .choices import Choice, choose_pulse, choose_storage, clean_capture, sampling_choice
 from .options import Options
 
 DEPTH_SOURCES = ("given", "window", "signal", "z_auto")
@@ -55,8 +55,13 @@ class Setup:
             ``signal`` (the near end from the capture's first signal) or ``z_auto``.
         origin: the whole capture or geometry it was set up from (every laser): the captures
             it serves have this geometry.
-        choices: ``{"storage", "fft", "sampling"}`` -> :class:`~.choices.Choice`: what was
-            taken and why (``given`` where the option was given).
+        choices: ``{"first_bounce", "cycles", "storage", "fft", "sampling"}`` ->
+            :class:`~.choices.Choice`: what was taken and why (``given`` where the option was
+            given; ``first_bounce`` only where a capture was set up from, as each capture's
+            own choice is made when it is reconstructed).
+        cleaned: ``(capture given, capture cleaned, its first-bounce choice)`` of the capture
+            :func:`setup` cleaned (a Reconstructor on this set-up takes it without cleaning it
+            again), else None.
     """
 
     capture: object
@@ -71,6 +76,7 @@ class Setup:
     depth_source: str = "given"
     origin: object = None
     choices: dict = None
+    cleaned: tuple | None = None
 
     @property
     def laser(self) -> int | None:
@@ -95,10 +101,16 @@ def setup(capture, lens: str | Lens = "bzp", *, device=None, options: Options | 
     models for ``capture``: unset depth ends from the capture's signal (one pass over H), or
     with ``z_auto`` from the range of its hidden-scene light."""
     options = build_options(lens, options, kwargs)
+    given = capture
+    capture, bounce = clean_capture(capture, options)  # the wall's return gated, t_range...
     chosen = choose_laser(capture, options.laser)
     wavelength(chosen, options)  # a wavelength the capture cannot hold is refused first
     depths, where = signal_depths(chosen, options)
-    return prepare(capture, options, device=device, depths=depths, depth_source=where)
+    made = prepare(capture, options, device=device, depths=depths, depth_source=where)
+    if bounce is not None:
+        made.cleaned = (given, capture, bounce)
+        made.choices = {"first_bounce": bounce} | made.choices
+    return made
 
 
 def prepare(origin, options: Options, device=None, depths=None,
@@ -107,18 +119,28 @@ def prepare(origin, options: Options, device=None, depths=None,
     read) models with ``options``: the depths given here (metres, with where they came from),
     else the options' (``depths``, or ``z_min``/``z_max``/``planes`` with unset ends from the
     time window's reach)."""
+    if not holds_histograms(origin):
+        from ..capture.cleanup import window_geometry
+
+        origin = window_geometry(origin, options.t_range)
     capture = choose_laser(origin, options.laser)
     lens = options.resolved_lens
     lam = wavelength(capture, options)
     if depths is None:
         depths, depth_source = window_depths(capture, options)
     depths = check_depths(depths)
-    lattice = choose_sampling(capture, lens, pf.highest_frequency(capture, lam, options.cycles),
+    pulse, lam = choose_pulse(options, capture, len(depths), lam)
+    cycles = float(pulse.value)
+    if options.pulse_sum != "auto":
+        from ..physics.pulse_sum import check_pulse_sum
+
+        check_pulse_sum(options.pulse_sum, bool(cycles))
+    lattice = choose_sampling(capture, lens, pf.highest_frequency(capture, lam, cycles),
                               depths, options.sampling,
                               lateral_extent(capture, options.x_range, options.y_range))
     start, shape = voxel_lattice(lattice, options.x_range, options.y_range)
     grid = volume_grid(capture, depths, lattice, start, shape)
-    freqs = pf.pulse_frequencies(capture, lam, options.cycles, grid, options.frequencies)
+    freqs = pf.pulse_frequencies(capture, lam, cycles, grid, options.frequencies)
     for message in limits.reconstruction_warnings(capture, lens, freqs, grid.z, lattice.spacing):
         warnings.warn(message, ZpnlosWarning, stacklevel=4)  # each distinct sentence once
     engine = open_backend(options.backend, device, options.fft)
@@ -128,7 +150,7 @@ def prepare(origin, options: Options, device=None, depths=None,
                               start, capture.shape)
 
     storage = choose_storage(options, lens, geometry_for("asm"), freqs.kernel_values, grid.z)
-    choices = {"storage": storage,
+    choices = {"cycles": pulse, "storage": storage,
                "fft": Choice(engine.fft, engine.fft_reason),  # "given" where options.fft is
                "sampling": sampling_choice(options, lattice, capture.shape)}
     return Setup(capture, options, lens, storage.value, freqs, grid, engine,

@@ -1,5 +1,5 @@
 """What every command shares: the one-line argument parser, paths in and out, progress bars,
-sizes and JSON on stdout, and reading a capture file with the geometry and clean-up flags.
+sizes and JSON on stdout, and reading a capture file with the flags of what it does not hold.
 """
 
 from __future__ import annotations
@@ -88,22 +88,12 @@ def add_read_options(parser) -> None:
                        help="frame K (0-based) of a file of frames (the f-k interactive meas)")
 
 
-def add_cleanup_options(parser) -> None:
-    """Raw-data clean-up flags (zpnlos_cl.capture.cleanup), all off by default."""
-    group = parser.add_argument_group("raw-data clean-up (off by default)")
-    group.add_argument("--t-range", nargs=2, default=None, metavar=("A", "B"),
-                       help="keep the bins with A <= t < B (metres of path, or times: 3ns)")
-    group.add_argument("--remove-first-bounce", action="store_true",
-                       help="gate out each wall point's first return (the direct light)")
-    group.add_argument("--subtract-background", action="store_true",
-                       help="subtract each wall point's level before its first return")
-
-
-def load_capture(args, path, cleanup: bool = True, sequence_ok: bool = False):
-    """The capture file ``path`` read with the command line's reading flags (and clean-up
-    flags, when the command has them); returns ``(CaptureFile, capture)``. A file of frames
-    gives frame ``--frame``, else the whole CaptureSequence when ``sequence_ok`` (its frames
-    not cleaned: :func:`cleaned` each), else a one-line error asking for ``--frame``."""
+def load_capture(args, path, sequence_ok: bool = False):
+    """The capture file ``path`` read with the command line's reading flags; returns
+    ``(CaptureFile, capture)``. A file of frames gives frame ``--frame``, else the whole
+    CaptureSequence when ``sequence_ok``, else a one-line error asking for ``--frame``. The
+    clean-up (``--t-range``, the first bounce, the background) is a reconstruction option,
+    applied where the capture is reconstructed."""
     from ...capture.sequence import CaptureSequence
     from ...errors import CaptureError
     from ...io.formats import open_capture
@@ -124,17 +114,4 @@ def load_capture(args, path, cleanup: bool = True, sequence_ok: bool = False):
     elif frame is not None:
         raise CaptureError(f"{path} holds one capture, not a sequence of frames; leave --frame "
                            "out")
-    if cleanup and not isinstance(capture, CaptureSequence):
-        capture = cleaned(args, capture)
     return read, capture
-
-
-def cleaned(args, capture):
-    """``capture`` after the command line's clean-up flags (a lazy view; none set: itself)."""
-    from ...capture.cleanup import clean
-    from ...units import path_length
-
-    t_range = None if args.t_range is None else [path_length(v, "--t-range")
-                                                 for v in args.t_range]
-    return clean(capture, t_range=t_range, remove_first_bounce=args.remove_first_bounce,
-                 subtract_background=args.subtract_background)

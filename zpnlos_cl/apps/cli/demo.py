@@ -40,7 +40,7 @@ def cmd_demo(args) -> int:
         update, close = progress_bar(len(depths), f"{lens.label}", args.quiet)
         try:
             recon = reconstruct(capture, lens, storage="spatial", sampling="native",
-                                backend=args.backend,
+                                backend=args.backend, cycles=0,  # the paper's model
                                 device=args.device, depths=depths, progress=update)
         finally:
             close()

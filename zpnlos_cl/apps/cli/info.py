@@ -10,7 +10,7 @@ def cmd_info(args) -> int:
     """What a capture file holds: format, confocal or not, lasers, wall, bins, device paths."""
     from ...io.formats.info import describe, lines
 
-    read, _ = load_capture(args, input_path(args.capture), cleanup=False,
+    read, _ = load_capture(args, input_path(args.capture),
                            sequence_ok=True)
     info = describe(read) | {"file": str(args.capture)}
     if args.json:

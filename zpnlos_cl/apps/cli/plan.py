@@ -6,7 +6,6 @@ from __future__ import annotations
 from ...errors import OptionError, ZpnlosError
 from .common import (
     EXIT_USAGE,
-    add_cleanup_options,
     add_read_options,
     human_bytes,
     input_path,
@@ -114,5 +113,4 @@ def add_parser(commands, common) -> None:
     plan.add_argument("capture", help="capture file (any format zpnlos info reads)")
     add_arguments(plan)
     add_read_options(plan)
-    add_cleanup_options(plan)
     plan.set_defaults(func=cmd_plan)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import time
 
 from .common import (
-    add_cleanup_options,
     add_read_options,
     human_bytes,
     input_path,
@@ -62,7 +61,6 @@ def add_parser(commands, common) -> None:
     recon.add_argument("--png", default=None, help="also draw the result to this PNG")
     add_arguments(recon)
     add_read_options(recon)
-    add_cleanup_options(recon)
     recon.set_defaults(func=cmd_reconstruct)
 
 
@@ -76,12 +74,12 @@ def reconstruct_sequence(args, sequence, source, out, png) -> int:
     from ...analysis.figures import show_volume
     from ...io.reconstructions import reconstruction_writer
     from ...pipeline.reconstructor import Reconstructor
-    from .common import cleaned, progress_bar
+    from .common import progress_bar
 
     start = time.perf_counter()
     rec = Reconstructor(sequence.first.geometry, options=command_options(args),
                         device=args.device)
-    frames = (cleaned(args, frame) for frame in sequence)
+    frames = iter(sequence)  # each cleaned by the Reconstructor (the options' clean-up)
     update, close = progress_bar(len(sequence) * rec.shape[0], "frames", args.quiet)
     times = []
     try:

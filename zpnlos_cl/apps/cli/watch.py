@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .common import add_cleanup_options, add_read_options, load_capture
+from .common import add_read_options, load_capture
 from .reconstructing import add_arguments, command_options
 
 
@@ -73,5 +73,4 @@ def add_parser(commands, common) -> None:
                        help="stop after N files (default: never)")
     add_arguments(watch, exclude=("z_auto",))
     add_read_options(watch)
-    add_cleanup_options(watch)
     watch.set_defaults(func=cmd_watch)

@@ -78,4 +78,5 @@ def lines(info: dict) -> list[str]:
 
 
 CONVENTIONS = (("axis_order", "axis order"), ("index_base", "indices"), ("bounces", "bounces"),
-               ("rectified", "rectified"), ("bin_width_source", "bin width"), ("wall", "wall size"))
+               ("rectified", "rectified"), ("bin_width_source", "bin width"), ("wall", "wall size"),
+               ("direct_light", "direct light"))

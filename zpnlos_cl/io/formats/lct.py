@@ -7,7 +7,8 @@ A file holds ``rect_data`` (N × N × M, uint16 in the release, MATLAB v5 or v7.
 (i.e., direct component starts at the first time bin) and cropped", the scan is confocal, and
 the code's ``bin_resolution = 4e-12`` is the bin width (4 ps; ``--bin-width`` overrides it).
 The code sets the first 600 bins to zero before reconstructing (``z_trim``, the direct light of
-its gated detector); that is a processing choice, named in a warning, not applied here.
+its gated detector); that is a processing choice, named in the conventions, not applied here: a
+reconstruction gates the wall's own return by default (its ``first_bounce`` option).
 
 Wall frame: the code draws its front view with ``data = permute(rect_data, [3 2 1])``, the first
 axis reversed (``vol(:, :, end:-1:1)``) and ``imagesc`` ticks from −width to +width, so that the
@@ -20,11 +21,9 @@ x = width − (i − 1)·Δ, y = width − (j − 1)·Δ with Δ = 2·width/(N �
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
-from ...errors import CaptureError, ZpnlosWarning
+from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
 from .matlab import histograms, scalar
@@ -51,20 +50,17 @@ def read_lct(fields: dict, source: str, handle=None, *, bin_width: float | None 
     axis = np.linspace(width, -width, n1)  # along each of rect_data's first two axes
     xs, ys = np.meshgrid(axis, axis, indexing="ij")
     grid = np.stack([xs, ys, np.zeros_like(xs)], axis=-1)
-    trim_ns = RELEASE_TRIM_BINS * delta_t / SPEED_OF_LIGHT * 1e9
-    trim = (f"trim them with --t-range {trim_ns:.4g}ns {nt * delta_t / SPEED_OF_LIGHT * 1e9:.4g}ns"
-            f" or --remove-first-bounce" if nt > RELEASE_TRIM_BINS else f"this file has {nt} bins")
-    warnings.warn(
-        f"{source}: the light-cone transform release sets the first {RELEASE_TRIM_BINS} bins "
-        f"({RELEASE_TRIM_BINS * RELEASE_BIN_S * 1e9:.3g} ns at its 4 ps) to zero before "
-        f"reconstructing (the direct light); the bins are read as stored ({trim})",
-        ZpnlosWarning, stacklevel=2)
+    trim = (f"the release sets the first {RELEASE_TRIM_BINS} bins "
+            f"({RELEASE_TRIM_BINS * RELEASE_BIN_S * 1e9:.3g} ns at its 4 ps) to zero before "
+            "reconstructing (the direct light); read as stored, and a reconstruction gates each "
+            "wall point's own return by default (--keep-first-bounce keeps it, --t-range trims)")
     conventions = {
         "axis_order": "rect_data (N, N, T): first axis x from +width to -width, second y from "
                       "+width to -width (the release's front view)",
         "rectified": "yes: the release's files are pre-rectified (t = 0 at the wall)",
         "bin_width_source": source_of_bin,
-        "wall": f"2 x width = {2 * width:g} m, confocal"}
+        "wall": f"2 x width = {2 * width:g} m, confocal",
+        "direct_light": trim if nt > RELEASE_TRIM_BINS else f"{trim} (this file has {nt} bins)"}
 
     def read(k0, k1):  # (k, first axis, second axis)
         return np.moveaxis(np.asarray(data[:, :, k0:k1], dtype=np.float32), -1, 0)
