@@ -60,7 +60,9 @@ def reconstruct(capture, lens: str | Lens = "bzp", *, device=None, out=None, pro
               one line where it is missing or fails its self-check on the device);
             * ``wavelength_m`` (metres) or ``wavelength_delta`` (units of Δ; default 4Δ, 8Δ for
               a confocal capture, whose lenses work at λ/2); ``cycles``: 0 for a single
-              frequency, else the virtual pulse's length in periods; ``frequencies``: a pulse's
+              frequency (the paper's), else the virtual pulse's length in periods; unset, a
+              4-period pulse for more than one plane, a single frequency for one
+              (:func:`~zpnlos_cl.pipeline.choices.choose_pulse`); ``frequencies``: a pulse's
               ``volume`` (default: the step sized to the paths the voxels can receive, only
               those bins of H summed; :func:`~zpnlos_cl.physics.phasor_field.volume_pulse`) or
               ``window`` (the DFT bins of the capture's whole time window);
@@ -68,6 +70,10 @@ def reconstruct(capture, lens: str | Lens = "bzp", *, device=None, out=None, pro
               depths the capture holds signal for (the near end from its first return), spaced
               by Δ; ``z_auto``: both unset ends from the range of its hidden-scene light
               (:func:`~zpnlos_cl.capture.signal.signal_depth_range`);
+            * the clean-up (:mod:`zpnlos_cl.capture.cleanup`): ``t_range`` ``(A, B)`` metres
+              of path, the bins kept; ``first_bounce``: ``auto`` (default: the wall's own
+              return gated out where the capture holds one, else kept, the modelled line
+              saying which), ``remove`` or ``keep``; ``subtract_background``;
             * ``x_range``, ``y_range``: ``(A, B)`` metres, the voxels' extent, snapped to the
               propagation lattice (smaller than the wall, offset or beyond it);
             * ``sampling``: ``native`` (the capture's lattice, default), ``auto`` (the coarsest
