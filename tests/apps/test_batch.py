@@ -237,7 +237,7 @@ EVERY_OPTION = {
     # planner would not take
     "rsd, native lattice": ("one laser", dict(
         lens="rsd", tolerance=0.2, sampling="native", z_min=0.35, z_max=0.6, planes=6,
-        fft="OTHER")),
+        fft="OTHER", t_range=(0.2, 3.0), first_bounce="keep", subtract_background=True)),
     "confocal pulse, summed per frequency": ("confocal", dict(
         lens="rsd", cycles=4, pulse_sum="per-frequency", depths=[0.4, 0.45])),
 }
