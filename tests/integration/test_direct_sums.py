@@ -123,7 +123,7 @@ def test_opencl_on_a_non_square_wall_equals_numpy(non_square, device, lens, stor
 def test_non_square_wall_equals_the_direct_sum(non_square, device, backend):
     depths = np.array([0.35, 0.4])
     recon = reconstruct(non_square, "rsd", backend=backend, device=device, wavelength_delta=4,
-                        depths=depths, sampling="native")
+                        depths=depths, sampling="native", cycles=0)  # the single frequency
     wavelength = 4 * non_square.delta
     direct = direct_volume(non_square, depths, [1 / wavelength], [1.0])
     assert recon.volume.shape == direct.shape == (2, 12, 20)
