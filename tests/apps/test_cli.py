@@ -48,7 +48,7 @@ def capture_file(tmp_path_factory):
 def recon_file(capture_file):
     path = capture_file.parent / "bzp.h5"
     result = zpnlos("reconstruct", capture_file, "-o", path, "--lens", "bzp", "--planes", "12",
-                    "--quiet")
+                    "--cycles", "0", "--quiet")  # the paper's single frequency
     assert result.returncode == 0, result.stderr
     return path
 
@@ -99,7 +99,8 @@ def test_synth_writes_a_capture_that_reconstruct_reads(capture_file):
 def test_reconstruct_writes_the_volume_a_figure_and_json(capture_file, tmp_path):
     out, png = tmp_path / "r.h5", tmp_path / "r.png"
     result = zpnlos("reconstruct", capture_file, "-o", out, "--lens", "pzp", "--bits", "3",
-                    "--storage", "spatial", "--planes", "10", "--png", png, "--json")
+                    "--storage", "spatial", "--planes", "10", "--cycles", "0", "--png", png,
+                    "--json")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["lens"] == "pzp" and summary["bits"] == 3 and summary["storage"] == "spatial"
@@ -214,9 +215,10 @@ def test_demo_writes_every_file_and_a_table_with_rsd_at_zero(tmp_path):
      ["memory size 'lots' is not a size"]),
     (["reconstruct", "{capture}", "-o", "out.h5", "--memory-budget", "0"],
      ["more than 0 bytes"]),
-    (["reconstruct", "{capture}", "-o", "out.h5", "--memory-budget", "2kB"],
+    (["reconstruct", "{capture}", "-o", "out.h5", "--memory-budget", "2kB", "--cycles", "0"],
      ["cannot fit a memory budget", "--memory-budget"]),
-    (["plan", "{capture}", "--memory-budget", "2kB"], ["no storage of bZP fits"]),
+    (["plan", "{capture}", "--memory-budget", "2kB", "--cycles", "0"],
+     ["no storage of bZP fits"]),
     (["reconstruct", "{capture}", "-o", "out.h5", "--planes", "0"], ["planes must be"]),
     (["reconstruct", "{capture}", "-o", "no/such/folder/out.h5"], ["does not exist"]),
     (["reconstruct", "{capture}", "-o", "out.h5", "--png", "no/such/folder/f.png"],
@@ -289,7 +291,8 @@ def test_plan_lists_what_fits_a_budget_and_what_it_would_pick(capture_file):
     assert report["choices"]["storage"]["value"] == "fly"  # bZP: nothing to store, no bank
     text = zpnlos("plan", capture_file, "--memory-budget", "4MB", "--quiet")
     assert text.returncode == 0 and "fastest that fits: bZP" in text.stdout
-    assert "the reconstruction takes: storage fly (bZP has no angular spectrum" in text.stdout
+    assert "the reconstruction takes: first_bounce kept (first return not found)" in \
+        text.stdout and "storage fly (bZP has no angular spectrum" in text.stdout
     given = zpnlos("plan", capture_file, "--lens", "rsd", "--storage", "spectral", "--quiet")
     assert "storage spectral (given)" in given.stdout
 
