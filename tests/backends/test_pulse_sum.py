@@ -132,10 +132,10 @@ def test_pulse_sum_is_refused_for_a_single_frequency_and_unknown_values(confocal
     from zpnlos_cl import Options
 
     with pytest.raises(OptionError, match="virtual pulse only"):  # with the options, no work
-        Options.build("rsd", pulse_sum="per-frequency")
+        Options.build("rsd", pulse_sum="per-frequency", cycles=0)  # the single frequency given
     Options.build("rsd", pulse_sum="per-frequency", cycles=4)
     with pytest.raises(OptionError, match="virtual pulse only"):
-        reconstruct(confocal_16, "rsd", pulse_sum="per-frequency")
+        reconstruct(confocal_16, "rsd", pulse_sum="per-frequency", depths=[0.5])  # one plane
     with pytest.raises(OptionError, match="unknown pulse sum"):
         reconstruct(confocal_16, "rsd", cycles=4, pulse_sum="spectral-ish")
 
@@ -156,10 +156,12 @@ def test_cli_refuses_pulse_sum_for_a_single_frequency_in_one_line(tmp_path):
     assert zpnlos("synth", "point", "-o", capture, "--wall-points", "8", "--quiet").returncode == 0
     out = tmp_path / "out.h5"
     for value in ("per-frequency", "auto"):  # the flag given at all, auto too
-        result = zpnlos("reconstruct", capture, "-o", out, "--lens", "rsd", "--pulse-sum", value)
+        result = zpnlos("reconstruct", capture, "-o", out, "--lens", "rsd", "--pulse-sum", value,
+                        "--cycles", "0")
         assert_user_error(result, "virtual pulse only")
         assert not out.exists()
-    assert_user_error(zpnlos("plan", capture, "--pulse-sum", "auto"), "virtual pulse only")
+    assert_user_error(zpnlos("plan", capture, "--pulse-sum", "auto", "--cycles", "0"),
+                      "virtual pulse only")
     result = zpnlos("reconstruct", capture, "-o", out, "--lens", "rsd", "--cycles", "4",
                     "--pulse-sum", "per-frequency", "--planes", "2", "--quiet")
     assert result.returncode == 0, result.stderr
