@@ -47,7 +47,7 @@ def capture_file(tmp_path_factory):
 def recon_file(capture_file):
     path = capture_file.parent / "bzp.h5"
     result = zpnlos("reconstruct", capture_file, "-o", path, "--lens", "bzp", "--planes", "12",
-                    "--quiet")
+                    "--cycles", "0", "--quiet")  # the paper's single frequency
     assert result.returncode == 0, result.stderr
     return path
 
@@ -98,7 +98,8 @@ def test_synth_writes_a_capture_that_reconstruct_reads(capture_file):
 def test_reconstruct_writes_the_volume_a_figure_and_json(capture_file, tmp_path):
     out, png = tmp_path / "r.h5", tmp_path / "r.png"
     result = zpnlos("reconstruct", capture_file, "-o", out, "--lens", "pzp", "--bits", "3",
-                    "--storage", "spatial", "--planes", "10", "--png", png, "--json")
+                    "--storage", "spatial", "--planes", "10", "--cycles", "0", "--png", png,
+                    "--json")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["lens"] == "pzp" and summary["bits"] == 3 and summary["storage"] == "spatial"
@@ -213,9 +214,10 @@ def test_demo_writes_every_file_and_a_table_with_rsd_at_zero(tmp_path):
      ["memory size 'lots' is not a size"]),
     (["reconstruct", "{capture}", "-o", "out.h5", "--memory-budget", "0"],
      ["more than 0 bytes"]),
-    (["reconstruct", "{capture}", "-o", "out.h5", "--memory-budget", "2kB"],
+    (["reconstruct", "{capture}", "-o", "out.h5", "--memory-budget", "2kB", "--cycles", "0"],
      ["cannot fit a memory budget", "--memory-budget"]),
-    (["plan", "{capture}", "--memory-budget", "2kB"], ["no storage of bZP fits"]),
+    (["plan", "{capture}", "--memory-budget", "2kB", "--cycles", "0"],
+     ["no storage of bZP fits"]),
     (["reconstruct", "{capture}", "-o", "out.h5", "--planes", "0"], ["planes must be"]),
     (["reconstruct", "{capture}", "-o", "no/such/folder/out.h5"], ["does not exist"]),
     (["reconstruct", "{capture}", "-o", "out.h5", "--png", "no/such/folder/f.png"],
@@ -306,7 +308,8 @@ def test_plan_lists_what_fits_a_budget_and_what_it_would_pick(capture_file):
     assert report["choices"]["storage"]["value"] == "fly"  # bZP: nothing to store, no bank
     text = zpnlos("plan", capture_file, "--memory-budget", "4MB", "--quiet")
     assert text.returncode == 0 and "fastest that fits: bZP" in text.stdout
-    assert "the reconstruction takes: storage fly (bZP has no angular spectrum" in text.stdout
+    assert "the reconstruction takes: first_bounce kept (first return not found)" in \
+        text.stdout and "storage fly (bZP has no angular spectrum" in text.stdout
     given = zpnlos("plan", capture_file, "--lens", "rsd", "--storage", "spectral", "--quiet")
     assert "storage spectral (given)" in given.stdout
 
@@ -451,7 +454,8 @@ def test_info_names_the_conventions_and_a_frame_of_a_sequence_reconstructs(tmp_p
     assert result.returncode == 0, result.stderr
     assert "MAT_LCT" in result.stdout and "the release's 4 ps" in result.stdout
     assert "axis order" in result.stdout and "pre-rectified" in result.stdout
-    assert "first 600 bins" in result.stderr  # the release's trim, named in a warning
+    assert "first 600 bins" in result.stdout  # the release's trim, named in its conventions
+    assert "Warning" not in result.stderr
     seq = tmp_path / "meas_32.mat"
     meas = np.zeros((3, 8, 8, 400))
     meas[1, :, :, 150] = 1.0
@@ -466,3 +470,23 @@ def test_info_names_the_conventions_and_a_frame_of_a_sequence_reconstructs(tmp_p
     assert result.returncode == 0, result.stderr
     assert_user_error(zpnlos("reconstruct", seq, "-o", tmp_path / "f9.h5", "--frame", "9",
                              *flags), "frame 9 does not exist", "0 to 2")
+
+
+def test_a_release_file_reconstructs_gated_by_default_with_no_reader_warning(tmp_path):
+    """An LCT release file (rectified: the wall's return at t = 0): the plain command gates it
+    and says so; trimmed with --t-range, no warning asks for a trim the options already do."""
+    import scipy.io
+
+    rect = np.ones((8, 8, 2000), np.float64)
+    rect[:, :, :20] += 1e4 * np.exp(-np.arange(20) / 4.0)  # the wall's own return at t = 0
+    rect[2:4, 3:5, 1000] += 50.0  # a faint hidden return
+    lct = tmp_path / "data_s.mat"
+    scipy.io.savemat(lct, {"rect_data": rect.astype(np.uint16), "width": 0.35})
+    flags = ["--backend", "numpy", "--z-min", "0.3", "--z-max", "0.8", "--planes", "3"]
+    plain = zpnlos("reconstruct", lct, "-o", tmp_path / "a.h5", *flags)
+    assert plain.returncode == 0, plain.stderr
+    assert "first bounce gated" in plain.stdout and "cycles 4" in plain.stdout
+    trimmed = zpnlos("reconstruct", lct, "-o", tmp_path / "b.h5", "--t-range", "0.2ns", "7ns",
+                     *flags)
+    assert trimmed.returncode == 0, trimmed.stderr
+    assert "Warning" not in trimmed.stderr and "600 bins" not in trimmed.stderr

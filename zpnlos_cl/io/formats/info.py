@@ -79,4 +79,4 @@ def lines(info: dict) -> list[str]:
 
 CONVENTIONS = (("axis_order", "axis order"), ("index_base", "indices"), ("bounces", "bounces"),
                ("rectified", "rectified"), ("bin_width_source", "bin width"), ("wall", "wall size"),
-               ("jitter", "jitter"), ("preprocessing", "applied"))
+               ("jitter", "jitter"), ("preprocessing", "applied"), ("direct_light", "direct light"))
