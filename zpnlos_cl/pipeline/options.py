@@ -213,7 +213,8 @@ class Options:
                                "margin) instead of the window's reach")
     t_range: tuple[float, float] | None = option(
         check=path_range, type=str, nargs=2, metavar=("A", "B"),
-        help="keep only the bins with A <= t < B (metres of path; a time with its unit, ns or ps, is converted)")
+        help="keep only the bins with A <= t < B (metres of path; a time with its unit, ns or "
+             "ps, is converted)")
     first_bounce: str = option("auto", check=choice(FIRST_BOUNCE, "first bounce"),
                                flag="--remove-first-bounce", action="store_const",
                                const="remove", group="first_bounce",
