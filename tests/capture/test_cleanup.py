@@ -166,3 +166,21 @@ def test_by_default_a_capture_whose_first_light_is_hidden_keeps_it(scene):
     assert np.array_equal(np.asarray(kept.H[:]), signal.astype(np.float32))
     dark = clean(with_H(base, np.zeros_like(signal)), remove_first_bounce=None)
     assert dark.scene_info["cleanup"]["first_bounce"] == "dark"
+
+
+def test_by_default_a_file_that_states_it_holds_no_wall_return_keeps_its_bins(bounced):
+    """A reader that states the file holds no wall return (the releases that gate it before
+    saving: Wu, Xiao, Ahn) is believed: the early light is the hidden scene's, kept whole, and
+    the choice says why."""
+    import dataclasses
+
+    from zpnlos_cl.pipeline.choices import clean_capture
+    from zpnlos_cl.pipeline.options import Options
+
+    stated = dataclasses.replace(bounced, scene_info=dict(bounced.scene_info,
+                                                          wall_return_in_file=False))
+    kept = clean(stated, remove_first_bounce=None)
+    assert kept.scene_info["cleanup"]["first_bounce"] == "not in file"
+    assert np.array_equal(np.asarray(kept.H[:]), np.asarray(bounced.H[:]))
+    _, choice = clean_capture(stated, Options())
+    assert choice.value == "kept" and "holds no wall return" in choice.why

@@ -19,8 +19,9 @@ when the first return is needed) and the view applies the result to each block i
   of 2Δ and two bins), which no hidden reflector can do (the triangle inequality) — the wall's
   own light, e.g. at t = 0 in a rectified confocal capture. A capture whose returns begin later
   (its first light is the hidden scene's, as in a rendered capture) or that has no lit point
-  keeps its bins; the record says which (``first_bounce``: ``removed``, ``not found``,
-  ``dark``).
+  keeps its bins, as does one whose reader states that the file holds none
+  (``scene_info["wall_return_in_file"]`` False: the releases that gate it before saving); the
+  record says which (``first_bounce``: ``removed``, ``not found``, ``dark``, ``not in file``).
 * ``subtract_background``: each wall point's mean over the bins before its first return (less a
   guard of ``GUARD_BINS`` bins on the rising edge) is subtracted from all its bins: the ambient
   level of that point. A point with fewer than ``MIN_BINS`` such bins (its "first return" can
@@ -71,7 +72,8 @@ def clean(capture, *, t_range=None, remove_first_bounce: bool | None = False,
     if remove_first_bounce is not False or subtract_background:
         returns = first_returns(source, k0, k1, capture.shape)
         if remove_first_bounce is None:
-            found = wall_return(capture, returns, k0)
+            found = ("not in file" if capture.scene_info.get("wall_return_in_file") is False
+                     else wall_return(capture, returns, k0))
             record["first_bounce"] = found
             remove_first_bounce = found == "removed"
             if not remove_first_bounce and t_range is None and not subtract_background:

@@ -188,12 +188,16 @@ def band_edge_factor(cycles: float) -> float:
 
 
 def capture_jitter(capture) -> float | None:
-    """The system jitter a capture states (``scene_info["jitter_m"]``, metres of path; a
-    multi-laser capture's largest), or None."""
+    """The system jitter a capture states (``scene_info["jitter_m"]``, or the FWHM a reader
+    records as ``system_jitter_fwhm_m``; metres of path; a multi-laser capture's largest), or
+    None."""
     from ..capture.model import laser_captures
 
+    def stated(info: dict):
+        return info.get("jitter_m", info.get("system_jitter_fwhm_m"))
+
     values = [float(v) for one in laser_captures(capture)
-              if (v := (getattr(one, "scene_info", None) or {}).get("jitter_m")) is not None]
+              if (v := stated(getattr(one, "scene_info", None) or {})) is not None]
     return max(values) if values else None
 
 
@@ -220,6 +224,7 @@ def choose_pulse(options, capture, planes: int, wavelength: float) -> tuple[Choi
 
 BOUNCE_WORDS = {"removed": "the wall's own return, before any hidden light: gated out",
                 "not found": "first return not found",
+                "not in file": "the file holds no wall return (its release gates it out)",
                 "dark": "no lit wall point, too dark to find a first return"}
 
 
@@ -239,7 +244,9 @@ def clean_capture(capture, options) -> tuple[object, Choice | None]:
         return cleaned, Choice(options.first_bounce, "given")
     found = [(one.scene_info.get("cleanup") or {}).get("first_bounce", "not found")
              for one in laser_captures(cleaned)]
-    kind = "removed" if "removed" in found else ("dark" if all(f == "dark" for f in found)
+    kind = "removed" if "removed" in found else ("dark" if all(f == "dark" for f in found) else
+                                                 "not in file" if all(f == "not in file"
+                                                                      for f in found)
                                                  else "not found")
     if kind == "removed":
         return cleaned, Choice("gated", BOUNCE_WORDS[kind] + "; --keep-first-bounce keeps it")
