@@ -36,14 +36,15 @@ SPLIT_LIMIT = 1024  # bytes: the largest buffer of the split case's device
 # the devices' positions, so that the device-path phase (apply_sensor_phase) runs
 DEVICES = ((0.0, 0.3, -0.6), (0.0, -0.3, -0.6))
 
-# case: (capture options, reconstruction options; None: a render instead)
+# case: (capture options, reconstruction options; None: a render instead); cycles=0 pins the
+# paper's single frequency where a case is about one frequency's kernels
 CASES = {
-    "bzp-fly": ({}, dict(lens="bzp", storage="fly")),
-    "rsd-spectral": ({}, dict(lens="rsd", storage="spectral")),
+    "bzp-fly": ({}, dict(lens="bzp", storage="fly", cycles=0)),
+    "rsd-spectral": ({}, dict(lens="rsd", storage="spectral", cycles=0)),
     # the same on a device of 1 KiB buffers: its bank (2 KiB) split with the planes
-    "rsd-spectral-split": ({}, dict(lens="rsd", storage="spectral")),
-    "rsd-asm": ({}, dict(lens="rsd", storage="asm")),
-    "pzp2-spatial": ({}, dict(lens="pzp", bits=2, storage="spatial")),
+    "rsd-spectral-split": ({}, dict(lens="rsd", storage="spectral", cycles=0)),
+    "rsd-asm": ({}, dict(lens="rsd", storage="asm", cycles=0)),
+    "pzp2-spatial": ({}, dict(lens="pzp", bits=2, storage="spatial", cycles=0)),
     "pulse-device-dft": ({"devices": DEVICES}, dict(lens="rsd", storage="fly", cycles=2)),
     "confocal-pulse": ({"confocal": True}, dict(lens="rsd", storage="fly", cycles=2)),
     "confocal-pulse-spectral": ({"confocal": True},

@@ -155,16 +155,16 @@ def run(ctx) -> dict:
     began = provenance.begin(device=ctx.device)
     names = list(ctx.only) or (list(QUICK) if ctx.quick else None)
     chosen = select(names)
-    absent = [cap.name for cap in chosen if not cap.path.exists()]
-    chosen = [cap for cap in chosen if cap.path.exists()]
-    if not chosen:
-        raise ValueError(f"no measured capture file under {DATA} (ZPNLOS_MEASURED_DIR); put the "
-                         "releases' files there as docs/real-captures.md says")
     wanted = ctx.lenses or ((DEFAULT_LENS,) if ctx.quick else tuple(lz[0] for lz in LENSES))
     lenses = [lz for lz in LENSES if lz[0] in wanted]
     if len(lenses) != len(wanted):
         raise ValueError(f"unknown lens in {', '.join(wanted)}; known: "
                          f"{', '.join(lz[0] for lz in LENSES)}")
+    absent = [cap.name for cap in chosen if not cap.path.exists()]
+    chosen = [cap for cap in chosen if cap.path.exists()]
+    if not chosen:
+        raise ValueError(f"no measured capture file under {DATA} (ZPNLOS_MEASURED_DIR); put the "
+                         "releases' files there as docs/real-captures.md says")
     warm_up_peers()
     state, images = {"warmed": set(), "cold": set()}, {}
     started = time.perf_counter()

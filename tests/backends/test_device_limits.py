@@ -70,8 +70,8 @@ def test_a_bank_no_plane_split_fits_is_refused_in_one_line(monkeypatch, device):
 
 
 @pytest.mark.parametrize("lens, storage, options", [
-    ("rsd", "spectral", {}),
-    ("rsd", "spatial", {}),
+    ("rsd", "spectral", {"cycles": 0}),  # the paper's single frequency
+    ("rsd", "spatial", {"cycles": 0}),
     ("rsd", "spatial", {"cycles": 2}),
 ])
 def test_a_bank_split_under_a_small_buffer_limit_gives_the_same_volume(

@@ -131,7 +131,7 @@ def test_vkfft_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage
     propagator.generate()
     volume = propagator.propagate(backend.phasor_field(point_32, freqs, plan))
     reference = reconstruct(point_32, "bzp", storage=storage, backend="numpy",
-                            depths=grid.z, sampling="native").volume
+                            depths=grid.z, sampling="native", cycles=0).volume
     assert np.abs(volume - reference).max() <= TOLERANCE * reference.max()
 
 
