@@ -132,7 +132,7 @@ def test_asm_differs_most_at_near_planes(point_64):
 def test_asm_on_a_non_square_wall_is_close_to_the_direct_sum(non_square, device, backend):  # noqa: F811
     depths = np.array([0.35, 0.4])
     recon = reconstruct(non_square, "rsd", storage="asm", backend=backend, device=device,
-                        wavelength_delta=4, depths=depths, sampling="native")
+                        wavelength_delta=4, depths=depths, sampling="native", cycles=0)
     direct = direct_volume(non_square, depths, [1 / (4 * non_square.delta)], [1.0])
     assert recon.volume.shape == direct.shape == (2, 12, 20)
     assert rmse(recon.volume, direct) < 0.03
@@ -166,7 +166,7 @@ def test_opencl_asm_equals_numpy_on_a_non_square_wall_over_batches(non_square, d
     propagator.generate()
     volume = propagator.propagate(backend.phasor_field(non_square, freqs, plan))
     reference = reconstruct(non_square, "rsd", storage="asm", backend="numpy", depths=depths,
-                            wavelength_delta=4, sampling="native").volume
+                            wavelength_delta=4, sampling="native", cycles=0).volume
     assert np.abs(volume - reference).max() <= TOLERANCE * reference.max()
 
 

@@ -70,8 +70,10 @@ if reconstruct.__doc__:  # made from the fields (absent under python -OO)
 
 
 def hold_once(capture, options):
-    """``capture`` with H read into memory first when the depths come from its signal (one
-    pass over H) and then its phasor field (another), H lives in a file and fits HOLD_BYTES:
-    the file is then read once. Otherwise ``capture`` as it is."""
+    """``capture`` with H read into memory first when something passes over H before its
+    phasor field does (the depths from its signal; the first-bounce scan, ``auto`` by default,
+    or the background's), H lives in a file and fits HOLD_BYTES: the file is then read once.
+    Otherwise ``capture`` as it is."""
     from_signal = options.depths is None and (options.z_min is None or options.z_auto)
-    return hold_bins(capture, None, HOLD_BYTES) if from_signal else capture
+    scanned = options.first_bounce != "keep" or options.subtract_background
+    return hold_bins(capture, None, HOLD_BYTES) if from_signal or scanned else capture
