@@ -176,7 +176,7 @@ def test_reconstruct_is_silent_outside_the_regions(device, point_wall):
     paper_like = np.linspace(0.25, 0.75, 16)  # the paper's 0.5-1.5 m, on a 1 m wall
     for lens in ("rsd", "bzp", "szp", "pzp"):
         recon, caught = recorded(point_wall, lens, depths=paper_like, device=device,
-                                 sampling="native")
+                                 sampling="native", cycles=0)
         assert caught == [], (lens, [str(w.message) for w in caught])
         assert recon.volume.shape == (16, 32, 32)
 

@@ -61,7 +61,7 @@ def test_fft_convolution_equals_the_direct_sum_of_eq6():
 def test_opencl_fft_convolution_equals_the_direct_sum_of_eq6(device):
     capture = point_capture([(0.05, 0.1, 0.4)], wall_points=16)
     depths = np.array([0.4])
-    recon = reconstruct(capture, "rsd", depths=depths, device=device, sampling="native")
+    recon = reconstruct(capture, "rsd", depths=depths, device=device, sampling="native", cycles=0)
     fields = NUMPY.phasor_field(capture, single_frequency(capture, recon.wavelength_m))[0]
     xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y)
     direct = np.empty(capture.shape)
@@ -76,8 +76,8 @@ def test_opencl_fft_convolution_equals_the_direct_sum_of_eq6(device):
 @pytest.mark.parametrize("storage", KERNEL_STORAGES)
 @pytest.mark.parametrize("lens", LENSES, ids=lens_id)
 def test_opencl_volume_equals_numpy_volume(point_32, device, lens, storage):
-    reference = reconstruct(point_32, lens, storage=storage, backend="numpy", sampling="native")
-    result = reconstruct(point_32, lens, storage=storage, backend="opencl", device=device, sampling="native")
+    reference = reconstruct(point_32, lens, storage=storage, backend="numpy", sampling="native", cycles=0)
+    result = reconstruct(point_32, lens, storage=storage, backend="opencl", device=device, sampling="native", cycles=0)
     assert result.volume.dtype == np.float32 and result.volume.shape == reference.volume.shape
     assert np.abs(result.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
     assert result.bank_bytes == reference.bank_bytes
@@ -101,21 +101,21 @@ def test_pulse_volume_equals_numpy_pulse_volume(point_32, device):
 
 def test_trimmed_rsd_with_the_full_window_equals_rsd(point_32, device):
     full = 2 * point_32.shape[0] - 1
-    rsd = reconstruct(point_32, "rsd", device=device, sampling="native").volume
-    trimmed = reconstruct(point_32, "trimmed", window=full, device=device, sampling="native").volume
+    rsd = reconstruct(point_32, "rsd", device=device, sampling="native", cycles=0).volume
+    trimmed = reconstruct(point_32, "trimmed", window=full, device=device, sampling="native", cycles=0).volume
     np.testing.assert_array_equal(trimmed, rsd)
 
 
 def test_one_bit_phase_zone_plate_volume_equals_bzp_volume(point_32, device):
-    bzp = reconstruct(point_32, "bzp", device=device, sampling="native").volume
-    pzp = reconstruct(point_32, "pzp", bits=1, device=device, sampling="native").volume
+    bzp = reconstruct(point_32, "bzp", device=device, sampling="native", cycles=0).volume
+    pzp = reconstruct(point_32, "pzp", bits=1, device=device, sampling="native", cycles=0).volume
     assert np.abs(pzp - bzp).max() <= 1e-6 * bzp.max()
 
 
 def test_packed_banks_are_one_eighth_and_b_eighths_of_int8(point_32, device):
     def spatial(**kwargs):  # every lens on the capture's own lattice: the same kernel lattice
         return reconstruct(point_32, storage="spatial", device=device, sampling="native",
-                           **kwargs)
+                           **kwargs, cycles=0)
 
     int8 = spatial(lens="bzp", packed=False)
     planes, values = len(int8.z), (2 * 32 - 1) ** 2
@@ -146,7 +146,7 @@ def test_device_bank_bytes_equal_the_numpy_bank_bytes(point_32, device):
 
 
 def test_reconstruction_reports_memory_time_and_device(point_32, device):
-    recon = reconstruct(point_32, "bzp", storage="spectral", device=device, sampling="native")
+    recon = reconstruct(point_32, "bzp", storage="spectral", device=device, sampling="native", cycles=0)
     planes = len(recon.z)
     assert recon.fft_shape == (64, 64)
     assert recon.bank_bytes == planes * 64 * 64 * 8
@@ -159,10 +159,10 @@ def test_reconstruction_reports_memory_time_and_device(point_32, device):
     assert recon.timings["generation"] > 0 and recon.timings["propagation"] > 0
     assert recon.timings["phasor_field"] > 0
     assert recon.timings["total"] >= sum(parts.values())
-    fly = reconstruct(point_32, "bzp", storage="fly", device=device, sampling="native")
+    fly = reconstruct(point_32, "bzp", storage="fly", device=device, sampling="native", cycles=0)
     assert fly.bank_bytes == 0 and 0 < fly.allocated_bytes < recon.allocated_bytes
     assert fly.timings["total"] >= sum(v for k, v in fly.timings.items() if k != "total")
-    spatial = reconstruct(point_32, "bzp", storage="spatial", backend="numpy", sampling="native")
+    spatial = reconstruct(point_32, "bzp", storage="spatial", backend="numpy", sampling="native", cycles=0)
     assert spatial.timings["generation"] > 0  # the bank is built before propagating
     assert spatial.timings["total"] >= sum(v for k, v in spatial.timings.items() if k != "total")
 
@@ -184,7 +184,7 @@ def test_odd_plane_counts_over_several_batches_match_numpy(point_32, device, len
     assert len(propagator.batches) >= 2
     propagator.generate()
     volume = propagator.propagate(backend.phasor_field(point_32, freqs, propagator.plan))
-    reference = reconstruct(point_32, lens, storage=storage, backend="numpy", depths=grid.z, sampling="native").volume
+    reference = reconstruct(point_32, lens, storage=storage, backend="numpy", depths=grid.z, sampling="native", cycles=0).volume
     assert np.abs(volume - reference).max() <= TOLERANCE * reference.max()
 
 

@@ -40,6 +40,7 @@ def ranges(capture):
 def quiet_reconstruct(*args, **kwargs):
     """reconstruct() without warnings, on the capture's own lattice (regions are specified on
     it; the coarser lattices of sampling="auto" are test_sampling's)."""
+    kwargs.setdefault("cycles", 0)  # the single frequency these tests specify
     kwargs.setdefault("sampling", "native")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -94,7 +95,7 @@ def test_a_region_beyond_the_wall_is_the_direct_sum_of_eq6(backend):
     assert recon.x[0] > capture.sensor_x[-1]  # wholly beyond the wall, M ≠ N
     assert len(recon.x) != capture.shape[1] and len(recon.y) != capture.shape[0]
     lam = recon.wavelength_m
-    chosen = setup(capture, "rsd", backend="numpy", depths=depths, sampling="native")
+    chosen = setup(capture, "rsd", backend="numpy", depths=depths, sampling="native", cycles=0)
     fields = chosen.engine.phasor_field(capture, chosen.frequencies, chosen.plan())
     xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y)
     for p, z in enumerate(depths):
@@ -181,7 +182,7 @@ def test_a_region_file_is_smaller_and_says_what_was_modelled(tmp_path, capture):
     path = tmp_path / "capture.h5"
     write_capture(path, capture)
     whole, region = tmp_path / "whole.h5", tmp_path / "region.h5"
-    native = ["--quiet", "--planes", "8", "--sampling", "native"]
+    native = ["--quiet", "--planes", "8", "--sampling", "native", "--cycles", "0"]
     assert main(["reconstruct", str(path), "-o", str(whole), *native]) == 0
     assert main(["reconstruct", str(path), "-o", str(region), *native,
                  "--x-range", "-0.2", "0.2", "--y-range", "0", "0.3"]) == 0

@@ -17,6 +17,7 @@ AUTO_RMSE = 0.02  # of max-normalised volumes at shared voxels (measured 0.005 o
 
 
 def quiet_reconstruct(*args, **kwargs):
+    kwargs.setdefault("cycles", 0)  # the single frequency these tests specify
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return reconstruct(*args, **kwargs)
@@ -127,7 +128,7 @@ def test_auto_never_picks_a_lattice_on_which_a_quantised_lens_aliases(lens, z_mi
     field's own limit λ/2; where no coarser lattice is safe it stays native."""
     capture = point_capture([(0.0, 0.0, 0.5)], wall_points=32)
     chosen = setup(capture, lens, backend="numpy", wavelength_delta=wavelength_delta,
-                   depths=[z_min, z_min + 0.5], sampling="auto")
+                   depths=[z_min, z_min + 0.5], sampling="auto", cycles=0)
     wavelength = wavelength_delta * capture.delta
     order = FIRST_HARMONIC[lens.label]
     sine = largest_sine_of_the_geometry(capture, z_min)

@@ -52,7 +52,7 @@ def test_asm_is_taken_only_where_a_scene_agrees_with_the_kernel_within_the_toler
 # a 2 m wall of 128² points on its 64² auto lattice, planes from 0.1 m: asm departs from the
 # kernel at the nearest planes (widest angles) and agrees from about 0.5 m on
 SPLIT_CAPTURE = dict(wall_points=128, wall_size=2.0)
-SPLIT_PLANES = dict(z_min=0.1, z_max=1.6, planes=16)
+SPLIT_PLANES = dict(z_min=0.1, z_max=1.6, planes=16, cycles=0)  # the paper's single frequency
 
 
 def split_capture():

@@ -35,12 +35,12 @@ def test_the_docs_are_what_the_generator_writes_from_the_fields():
 
 def test_a_new_field_appears_in_the_table_without_an_edit(monkeypatch):
     extra = dataclasses.make_dataclass("Wider", [(
-        "t_range", object, dataclasses.field(default=None, metadata=dict(
+        "time_gate", object, dataclasses.field(default=None, metadata=dict(
             help="the time window to keep, metres", flag="", check=None, argparse={})))],
         bases=(Options,), frozen=True)
     monkeypatch.setattr(docs, "option_fields", lambda: [
         f for f in dataclasses.fields(extra) if f.init])
-    assert table_names(docs.regenerate(PAGE.read_text()))[-1] == "t_range"
+    assert table_names(docs.regenerate(PAGE.read_text()))[-1] == "time_gate"
 
 
 def test_a_stale_page_is_refused_by_the_generators_check(tmp_path):

@@ -213,13 +213,14 @@ def test_confocal_and_multi_laser_set_ups_serve_their_captures(device, kind):
 
 def test_a_budget_plans_for_the_bank_that_stays(device):
     capture = scene(0)
-    whole = Reconstructor(capture, "rsd", storage="spectral", device=device, **DEPTHS)
+    single = dict(DEPTHS, cycles=0)  # the paper's single frequency: one bank of every plane
+    whole = Reconstructor(capture, "rsd", storage="spectral", device=device, **single)
     bank = whole.plan.buffers["spectral bank"]
     with pytest.raises(OptionError, match="cannot fit a memory budget"):
         Reconstructor(capture, "rsd", storage="spectral", memory_budget=bank // 2,
-                      device=device, **DEPTHS)
+                      device=device, **single)
     fits = Reconstructor(capture, "rsd", storage="spectral", memory_budget=whole.plan.total,
-                         device=device, **DEPTHS)
+                         device=device, **single)
     recon = fits(capture)
     assert recon.allocated_bytes <= whole.plan.total and recon.bank_bytes == bank
 
