@@ -145,36 +145,38 @@ def test_auto_coarsens_a_quantised_lens_only_where_its_harmonic_allows():
     """The bounds written out here (see the test above): bZP's 3rd harmonic aliases on spacing s
     where 3·sinθ > λ/(2s), RSD only past the field's own λ/2."""
     capture = point_capture([(0.0, 0.0, 0.5)], wall_points=32)
-    near = setup(capture, "bzp", backend="numpy", depths=[0.5], sampling="auto")
+    near = setup(capture, "bzp", backend="numpy", depths=[0.5], sampling="auto", cycles=0)
     assert near.geometry.wall_shape == capture.shape  # the paper's geometry: native
     far = setup(capture, "bzp", backend="numpy", wavelength_delta=16, depths=[1.5],
-                sampling="auto")
+                sampling="auto", cycles=0)
     lam = 16 * capture.delta
     safe = lam / (2 * FIRST_HARMONIC["bZP"] * largest_sine_of_the_geometry(capture, 1.5))
     assert capture.delta < max(far.geometry.spacing) <= min(safe, lam / 2) * (1 + 1e-9)
     rsd = setup(capture, "rsd", backend="numpy", wavelength_delta=16, depths=[1.5],
-                sampling="auto")
+                sampling="auto", cycles=0)
     assert max(far.geometry.spacing) < max(rsd.geometry.spacing) <= lam / 2 * (1 + 1e-9)
 
 
 def test_a_given_spacing_is_used_and_checked(capture):
-    chosen = setup(capture, "rsd", backend="numpy", planes=2, sampling=1.5 * capture.delta)
+    chosen = setup(capture, "rsd", backend="numpy", planes=2,
+                   sampling=1.5 * capture.delta, cycles=0)
     assert chosen.geometry.wall_shape == (43, 43)  # ceil(64 / 1.5)
     assert chosen.sampling.mode == "spacing"
     with pytest.raises(OptionError, match="finer than the capture"):
-        setup(capture, "rsd", planes=2, sampling=0.5 * capture.delta)
+        setup(capture, "rsd", planes=2, sampling=0.5 * capture.delta, cycles=0)
     with pytest.raises(OptionError, match="alias"):
-        setup(capture, "rsd", planes=2, sampling=2.5 * capture.delta)
+        setup(capture, "rsd", planes=2, sampling=2.5 * capture.delta, cycles=0)
     with pytest.raises(OptionError, match="sampling must be"):
-        setup(capture, "rsd", planes=2, sampling="coarse")
+        setup(capture, "rsd", planes=2, sampling="coarse", cycles=0)
 
 
 def test_a_coarser_given_spacing_warns_a_quantised_lens_about_its_harmonics(capture):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        setup(capture, "bzp", planes=2, z_min=0.3, z_max=0.6)  # native: clean at 0.3 m
+        setup(capture, "bzp", planes=2, z_min=0.3, z_max=0.6, cycles=0)  # native: clean at 0.3 m
     with pytest.warns(Warning, match="harmonic"):
-        setup(capture, "bzp", planes=2, z_min=0.3, z_max=0.6, sampling=2 * capture.delta)
+        setup(capture, "bzp", planes=2, z_min=0.3, z_max=0.6, sampling=2 * capture.delta,
+              cycles=0)
 
 
 def test_every_reconstruction_reports_what_it_modelled(capture):
@@ -202,7 +204,7 @@ def test_the_command_prints_what_it_modelled_on_one_line_unless_quiet(tmp_path, 
     path = tmp_path / "capture.h5"
     write_capture(path, capture)
     assert main(["reconstruct", str(path), "-o", str(tmp_path / "a.h5"), "--planes", "2",
-                 "--lens", "rsd", "--sampling", "auto"]) == 0
+                 "--lens", "rsd", "--sampling", "auto", "--cycles", "0"]) == 0
     lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("modelled")]
     assert len(lines) == 1 and "auto" in lines[0] and "32x32" in lines[0]
     assert main(["reconstruct", str(path), "-o", str(tmp_path / "b.h5"), "--planes", "2",
