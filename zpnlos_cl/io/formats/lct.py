@@ -26,7 +26,7 @@ import numpy as np
 from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
-from .matlab import histograms, scalar
+from .matlab import scalar, square_scan
 
 RELEASE_BIN_S = 4e-12  # the release's bin_resolution
 RELEASE_TRIM_BINS = 600  # the release's z_trim
@@ -35,11 +35,9 @@ RELEASE_TRIM_BINS = 600  # the release's z_trim
 def read_lct(fields: dict, source: str, handle=None, *, bin_width: float | None = None):
     """The confocal capture of an LCT release file's variables and the conventions applied (a
     Reading); ``bin_width`` (metres of path) replaces the release's 4 ps."""
-    data = histograms(fields, "rect_data", source, 3)
+    data = square_scan(fields, "rect_data", source, "the light-cone transform release scans "
+                       "square N x N walls (its code assumes it)")
     n1, n2, nt = data.shape
-    if n1 != n2:
-        raise CaptureError(f"{source}: rect_data is {n1}x{n2} wall points; the light-cone "
-                           "transform release scans square N x N walls (its code assumes it)")
     width = scalar(fields, "width", source)
     if not width > 0:
         raise CaptureError(f"{source}: width is {width:g}; it must be half the scanned wall's "

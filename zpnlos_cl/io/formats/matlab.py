@@ -124,6 +124,17 @@ def scalar(fields: dict, name: str, source: str, where: str = "", required: bool
     return float(value.reshape(-1)[0])
 
 
+def square_scan(fields: dict, name: str, source: str, why: str):
+    """The confocal scan ``name`` (N x N x T histograms, :func:`histograms`) of a release whose
+    code scans square walls; ``why`` (e.g. "the release's code assumes it") ends the one-line
+    error for another shape."""
+    data = histograms(fields, name, source, 3)
+    n1, n2, _ = data.shape
+    if n1 != n2:
+        raise CaptureError(f"{source}: {name} is {n1}x{n2} wall points; {why}")
+    return data
+
+
 def histograms(fields: dict, name: str, source: str, ndim: int, where: str = ""):
     """A large real array (kept lazy in a v7.3 file), with ``ndim`` axes after dropping
     trailing singleton axes past ``ndim`` (MATLAB drops them itself)."""

@@ -35,7 +35,7 @@ import numpy as np
 from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
-from .matlab import histograms, scalar
+from .matlab import scalar, square_scan
 
 JITTER_PS = (1.0, 1e5)  # a plausible system jitter, picoseconds (the files: 702 and 794)
 TIME_RES_S = (1e-14, 1e-8)  # a plausible TDC bin, seconds (the files: 3.2e-11)
@@ -47,11 +47,9 @@ NO_WALL_RETURN = ("no wall return in the file: the release's files are gated (th
 def read_wu(fields: dict, source: str, handle=None):
     """The confocal capture of a Wu et al. 2021 file's variables and the conventions applied
     (a Reading)."""
-    data = histograms(fields, "sig_in", source, 3)
+    data = square_scan(fields, "sig_in", source, "Wu et al.'s code scans square N x N walls "
+                       "(one width for both axes)")
     n1, n2, nt = data.shape
-    if n1 != n2:
-        raise CaptureError(f"{source}: sig_in is {n1}x{n2} wall points; Wu et al.'s code scans "
-                           "square N x N walls (one width for both axes)")
     time_res = scalar(fields, "timeRes", source)
     if not TIME_RES_S[0] <= time_res <= TIME_RES_S[1]:
         raise CaptureError(f"{source}: timeRes is {time_res:g}; Wu et al.'s files give the TDC "

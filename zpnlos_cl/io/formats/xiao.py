@@ -29,7 +29,7 @@ import numpy as np
 from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
-from .matlab import histograms
+from .matlab import square_scan
 
 RELEASE_BIN_S = 32e-12  # parameters.bin_len / c
 RELEASE_WALL_M = 0.82  # parameters.wall_size
@@ -43,11 +43,9 @@ def read_xiao(fields: dict, source: str, handle=None, *, wall_size: float | None
     """The confocal capture of a Xiao et al. 18 m file's ``sig`` and the conventions applied (a
     Reading); ``wall_size`` (metres) and ``bin_width`` (metres of path) replace the release's
     0.82 m and 32 ps."""
-    data = histograms(fields, "sig", source, 3)
+    data = square_scan(fields, "sig", source, "Xiao et al.'s code scans square N x N walls "
+                       "(it asserts it)")
     n1, n2, nt = data.shape
-    if n1 != n2:
-        raise CaptureError(f"{source}: sig is {n1}x{n2} wall points; Xiao et al.'s code scans "
-                           "square N x N walls (it asserts it)")
     for name, value in (("wall size", wall_size), ("bin width", bin_width)):
         if value is not None and not (np.isfinite(value) and value > 0):
             raise CaptureError(f"{source}: the {name} is {value}; give a positive number of "
