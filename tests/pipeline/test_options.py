@@ -132,8 +132,9 @@ def test_the_key_hashes_the_options_that_differ_from_their_defaults():
 
     from zpnlos_cl import Options
 
-    def expected(changed):  # the documented rule, written out here
-        text = json.dumps(changed, sort_keys=True, separators=(",", ":"))
+    def expected(changed, defaults=2):  # the documented rule, written out here
+        record = {"changed": changed, "defaults": defaults}
+        text = json.dumps(record, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 
     assert Options().key() == expected({})
@@ -146,6 +147,24 @@ def test_the_key_hashes_the_options_that_differ_from_their_defaults():
         expected({"bits": 3, "lens": "pzp", "memory_budget": 1_000_000, "x_range": [-0.5, 0.5]})
     assert Options.build(sampling="NATIVE").key() == expected({"sampling": "native"})
     assert Options.build(sampling="auto", storage="auto").key() == expected({})  # defaults
+
+
+def test_a_key_made_under_the_old_defaults_is_not_taken_as_done():
+    """Revision 1 keyed the bare changed options; the same options now mean a pulse and a
+    gated first bounce, so no output keyed the old way matches a key of today."""
+    import hashlib
+    import json
+
+    from zpnlos_cl import Options
+    from zpnlos_cl.pipeline.options import DEFAULTS_REVISION
+
+    def old_key(changed):  # how revision 1 keyed an output
+        return hashlib.sha256(json.dumps(changed, sort_keys=True,
+                                         separators=(",", ":")).encode()).hexdigest()
+
+    assert DEFAULTS_REVISION == 2
+    for options in (Options(), Options.build(lens="rsd"), Options.build(cycles=0, planes=8)):
+        assert options.key() != old_key(options.changed())
 
 
 def test_options_round_trip_through_plain_values():

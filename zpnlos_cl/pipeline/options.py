@@ -10,8 +10,10 @@ lengths float metres, ranges ``(A, B)`` tuples, ``sampling`` ``native``/``auto``
 
 :meth:`Options.key` is the key a batch stores with each output to know it need not be redone: the
 SHA-256 of the options that differ from their defaults (a lens's own defaults included: ``pzp``
-with ``bits=2`` is ``pzp``), so an option added later, with its default, leaves every earlier key
-as it was.
+with ``bits=2`` is ``pzp``) and of :data:`DEFAULTS_REVISION`, so an option added later, with its
+default, leaves every earlier key as it was, and a default that comes to mean another
+reconstruction (revision 2: ``cycles`` unset became a 4-period pulse wherever the volume has
+more than one plane, ``first_bounce`` a gate) makes every output of the old defaults be redone.
 
 Adding an option: a field here (default, check, flag and help in its metadata), the code that
 uses it, and its line in the docs. What is not an option of the result — the device, where the
@@ -39,6 +41,10 @@ from ..physics.storage import STORAGES, check_storage
 from ..volume.grid import check_range
 
 BACKEND_NAMES = BACKENDS  # the backends' one list
+# Bumped whenever what an unset option does changes (a new default value, or a default whose
+# meaning changes): the batch outputs made under other defaults are then not taken as done.
+# 1: the paper's single frequency, every bin kept; 2: the pulse and first-bounce defaults.
+DEFAULTS_REVISION = 2
 FFT_NAMES = ("reikna", "vkfft")  # zpnlos_cl.backends.opencl.fft.FFT_LIBRARIES (tested equal)
 
 
@@ -338,9 +344,12 @@ class Options:
         return out
 
     def key(self) -> str:
-        """Hex SHA-256 of :meth:`changed`: the same for the same reconstruction, whatever
-        defaults are spelled out and whatever options later versions add."""
-        text = json.dumps(self.changed(), sort_keys=True, separators=(",", ":"))
+        """Hex SHA-256 of :meth:`changed` with :data:`DEFAULTS_REVISION` (JSON
+        ``{"changed": …, "defaults": revision}``): the same for the same reconstruction,
+        whatever defaults are spelled out and whatever options later versions add; another
+        when the defaults come to mean another reconstruction."""
+        record = {"changed": self.changed(), "defaults": DEFAULTS_REVISION}
+        text = json.dumps(record, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 
 
