@@ -110,3 +110,24 @@ def test_a_reconstructor_gates_each_capture_and_takes_a_time_window(measured):
     with Reconstructor(capture.geometry, "rsd", backend="numpy", **DEPTHS) as rec:
         assert rec(capture).choices["first_bounce"]["value"] == "gated"
         assert rec(clean).choices["first_bounce"]["value"] == "kept"
+
+
+def test_a_stated_jitter_lengthens_the_pulse_to_what_it_supports(measured):
+    """A capture that states its jitter (the FWHM, metres of path, as the Wu et al. reader
+    records it) gets a pulse whose shortest wavelength is no shorter than that; a given
+    wavelength wins, and a capture stating none keeps the bins' floor."""
+    from zpnlos_cl.capture.model import JITTER_KEY
+    from zpnlos_cl.pipeline.choices import band_edge_factor, choose_pulse, PULSE_CYCLES
+
+    clean, _ = measured
+    jitter = 0.3  # metres of path, far longer than two of the capture's bins
+    jittery = dataclasses.replace(clean, scene_info={**clean.scene_info, JITTER_KEY: jitter})
+    default = 0.05
+    chosen, wavelength = choose_pulse(Options(), jittery, planes=7, wavelength=default)
+    assert chosen.value == PULSE_CYCLES and "the shortest the stated jitter support" in chosen.why
+    assert wavelength == pytest.approx(band_edge_factor(PULSE_CYCLES) * jitter)
+    _, plain = choose_pulse(Options(), clean, planes=7, wavelength=default)
+    assert plain < wavelength  # without the statement, the bins' floor or the default
+    _, given = choose_pulse(Options.build(wavelength_m=default), jittery, planes=7,
+                            wavelength=default)
+    assert given == default

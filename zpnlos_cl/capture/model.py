@@ -88,6 +88,9 @@ class WallGeometry:
                                self.laser_device, self.sensor_device, self.confocal)
 
 
+# scene_info key of the system jitter a capture states: its FWHM, metres of optical path
+JITTER_KEY = "system_jitter_fwhm_m"
+
 @dataclass(frozen=True)
 class Capture(WallGeometry):
     """A single-laser (or confocal) transient capture of a planar relay wall.
@@ -105,7 +108,9 @@ class Capture(WallGeometry):
             are inside ``t`` and are removed per sensor point during the phasor-field transform.
         laser_device: position of the laser device, metres (needed when the flag above is set).
         sensor_device: position of the sensor device (SPAD), metres (likewise).
-        scene_info: free-form description of the scene (ground truth for synthetic captures).
+        scene_info: free-form description of the scene (ground truth for synthetic captures);
+            a reader that knows the system's timing jitter records its full width at half
+            maximum there, metres of path, under :data:`JITTER_KEY`.
         confocal: laser and sensor share each wall point (hidden path 2 |x_v − x_s|).
     """
 

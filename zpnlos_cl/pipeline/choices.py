@@ -188,16 +188,13 @@ def band_edge_factor(cycles: float) -> float:
 
 
 def capture_jitter(capture) -> float | None:
-    """The system jitter a capture states (``scene_info["jitter_m"]``, or the FWHM a reader
-    records as ``system_jitter_fwhm_m``; metres of path; a multi-laser capture's largest), or
+    """The system jitter a capture states (its FWHM in ``scene_info[JITTER_KEY]``, metres of
+    path, :data:`zpnlos_cl.capture.model.JITTER_KEY`; a multi-laser capture's largest), or
     None."""
-    from ..capture.model import laser_captures
-
-    def stated(info: dict):
-        return info.get("jitter_m", info.get("system_jitter_fwhm_m"))
+    from ..capture.model import JITTER_KEY, laser_captures
 
     values = [float(v) for one in laser_captures(capture)
-              if (v := stated(getattr(one, "scene_info", None) or {})) is not None]
+              if (v := (getattr(one, "scene_info", None) or {}).get(JITTER_KEY)) is not None]
     return max(values) if values else None
 
 

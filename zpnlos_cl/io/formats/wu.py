@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...capture.model import JITTER_KEY
 from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
@@ -67,7 +68,7 @@ def read_wu(fields: dict, source: str, handle=None):
                                "as picoseconds (pulseWidth*1e-12, sp1400.m), the files hold 702 "
                                "and 794: give the jitter in picoseconds")
         info["system_jitter_fwhm_ps"] = jitter
-        info["system_jitter_fwhm_m"] = jitter * 1e-12 * SPEED_OF_LIGHT
+        info[JITTER_KEY] = jitter * 1e-12 * SPEED_OF_LIGHT
     radius = scalar(fields, "radius", source, required=False)
     if radius is not None:
         if not 0 < radius <= 10 * width:
@@ -90,7 +91,7 @@ def read_wu(fields: dict, source: str, handle=None):
     }
     if jitter is not None:
         conventions["jitter"] = (f"{jitter:.4g} ps FWHM (pulsewidth), "
-                                 f"{info['system_jitter_fwhm_m'] * 1000:.4g} mm of path")
+                                 f"{info[JITTER_KEY] * 1000:.4g} mm of path")
 
     def read(k0, k1):  # (k, first axis, second axis)
         block = np.moveaxis(np.asarray(data[:, :, k0:k1], dtype=np.float32), -1, 0)
