@@ -171,3 +171,49 @@ def test_vkfft_runs_its_own_smooth_frames_with_the_same_volumes(device):
         assert error <= 5e-2
     assert np.unravel_index(vkfft_asm.volume.argmax(), fly.volume.shape) == np.unravel_index(
         fly.volume.argmax(), fly.volume.shape)
+
+
+@needs_vkfft
+def test_every_plan_a_run_builds_is_checked_on_its_own_frames_once(device, monkeypatch):
+    """The run's own plans are checked against NumPy the first time their shape is seen (a
+    batch of 3 odd-sized frames: its middle frame must stay zero); a plan that transforms
+    wrong is refused in one line naming the shape, and a shape checked is not checked again."""
+    monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
+    monkeypatch.setattr(vkfft, "_checked_plans", set())
+    shape = (3, 40, 24)
+    for inplace in (True, False):
+        app = vkfft.vkfft_app(device.queue, shape, inplace=inplace, tuned=False, check=False)
+        assert vkfft.plan_error(app, device.queue, shape, inplace) <= vkfft.CHECK_TOLERANCE
+    vkfft.vkfft_app(device.queue, shape, tuned=False)  # checked and kept
+    calls = []
+    monkeypatch.setattr(vkfft, "plan_error", lambda *args: calls.append(1) or 0.3)
+    vkfft.vkfft_app(device.queue, shape, tuned=False)
+    assert calls == []  # checked once
+    with pytest.raises(DeviceError, match=r"wrong transforms of 3x40x48 frames.*use fft 'reikna'"):
+        vkfft.vkfft_app(device.queue, (3, 40, 48), tuned=False)
+    assert calls == [1]
+
+
+@needs_vkfft
+def test_a_plan_that_scrambles_the_batch_fails_its_check(device):
+    """A plan of one frame given a batch's first frame still transforms it right, but the check
+    of a 2-frame plan sees a wrong second frame: the batch's strides are checked too."""
+    class FirstFrameOnly:  # a plan that forgets every frame but the first
+        def __init__(self, app):
+            self.app = app
+
+        def fft(self, array):
+            head = array[:1].copy()
+            self.app.fft(head)
+            array.fill(0)
+            array[:1] = head
+
+        def ifft(self, array, out=None):
+            target = array if out is None else out
+            head = array[:1].copy()
+            self.app.ifft(head)
+            target.fill(0)
+            target[:1] = head
+
+    one = vkfft.vkfft_app(device.queue, (1, 32, 32), tuned=False, check=False)
+    assert vkfft.plan_error(FirstFrameOnly(one), device.queue, (2, 32, 32), True) > 0.5

@@ -1,7 +1,8 @@
 """What the OpenCL backend keeps on disk between processes: small JSON records (the VkFFT
-self-check's verdict per device), in one folder — ``$ZPNLOS_CACHE_DIR``, else
-``$XDG_CACHE_HOME/zpnlos-cl``, else ``~/.cache/zpnlos-cl`` (the tests and CI point it inside
-the checkout's ignored build area). Compiled kernels are PoCL's to keep (``POCL_CACHE_DIR``).
+self-check's verdict per device, the VkFFT plans checked per device and frame shape), in one
+folder — ``$ZPNLOS_CACHE_DIR``, else ``$XDG_CACHE_HOME/zpnlos-cl``, else
+``~/.cache/zpnlos-cl`` (the tests and CI point it inside the checkout's ignored build area).
+Compiled kernels are PoCL's to keep (``POCL_CACHE_DIR``).
 
 A record is keyed by what decides it (device name, driver and platform versions, library
 version); a record that cannot be read or written is simply not there: nothing fails for want
@@ -25,7 +26,11 @@ def cache_dir() -> Path:
 
 def device_key(device) -> str:
     """What identifies a device's behaviour: its name, driver and platform versions."""
-    cl_device = device.device
+    return cl_device_key(device.device)
+
+
+def cl_device_key(cl_device) -> str:
+    """:func:`device_key` of a pyopencl device."""
     return " | ".join(str(v).strip() for v in (cl_device.name, cl_device.driver_version,
                                                cl_device.platform.version))
 

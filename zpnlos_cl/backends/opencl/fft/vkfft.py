@@ -10,10 +10,19 @@ inverse transform of ``spectral`` storage, one pass writing its input (``asm`` w
 ``kernels_cl/asm_sum.cl``). VkFFT then transforms in place (out of place for the inverse of
 ``fly``, ``spatial``, ``asm`` and a spectral sum).
 
-VkFFT has been miscompiled by some OpenCL compilers (PoCL versions among them), so before its
-first use on a device it is checked against NumPy's FFT on a few frame sizes, forward and
-inverse, in and out of place (:func:`require_vkfft`), once per process and device; where it
-fails, ``fft="vkfft"`` is refused in one line.
+VkFFT has been miscompiled by some OpenCL compilers (PoCL versions among them), so it is
+checked against NumPy's FFT twice over, each check kept on disk so a device and a frame shape
+are checked once, not once per process:
+
+* the device, before the planner chooses VkFFT there (:func:`verdict`): one small batched,
+  non-square frame of radix 2, 3 and 5 (CHECK_SHAPES), forward and inverse, in and out of
+  place; where it fails, the default falls back to reikna and ``fft="vkfft"`` is refused in
+  one line (:func:`require_vkfft`);
+* every plan a run builds, on its own frames, the first time its device, frame shape and
+  placement are seen (:func:`vkfft_app`, :func:`plan_error`): a wrong transform of the shapes
+  a run uses is refused in one line too. Checking the run's own plans (two or three) instead of
+  a list of paper-size frames is what keeps a first run short: each VkFFT plan is an OpenCL
+  build (seconds each on PoCL's CPU device), and the old list built ten.
 
 Each plan's launch parameters are measured for the device once per frame shape and kept on disk
 (:mod:`.tuning`, like FFTW_MEASURE); the self-check uses VkFFT's defaults.
@@ -40,9 +49,9 @@ from .graph import (
 )
 from .tuning import tuned_parameters
 
-# frames of the self-check: batched, square and not, radix 3 and 5 (the smooth frames it is
-# given), up to a paper-size frame
-CHECK_SHAPES = ((3, 64, 64), (2, 32, 128), (2, 48, 80), (1, 384, 384), (1, 512, 512))
+# frames of the device's self-check: batched, not square, radix 2, 3 and 5 (48 = 2⁴·3,
+# 80 = 2⁴·5); every other shape is checked by the plan a run builds for it (vkfft_app)
+CHECK_SHAPES = ((2, 48, 80),)
 CHECK_TOLERANCE = 1e-5  # largest error over the largest value of NumPy's float64 transform
 INSTALL_HINT = ("pip install '.[vkfft]' (with VKFFT_BACKEND=opencl; it builds against the OpenCL "
                 "headers: apt-get install opencl-headers ocl-icd-opencl-dev)")
@@ -50,6 +59,8 @@ INSTALL_HINT = ("pip install '.[vkfft]' (with VKFFT_BACKEND=opencl; it builds ag
 _verdicts: dict = {}  # (platform, device) -> None (passed) or the sentence of the failure
 VERDICTS_NAME = "vkfft-self-check"  # the disk cache's records of the verdicts
 STORE_VERDICTS = True  # keep verdicts on disk between processes
+PLANS_NAME = "vkfft-plan-checks"  # the disk cache's records of the plans checked
+_checked_plans: set = set()  # the plans' keys checked in this process
 
 
 def can_import_pyvkfft() -> bool:
@@ -61,41 +72,86 @@ def can_import_pyvkfft() -> bool:
     return True
 
 
-def vkfft_app(queue, shape: tuple[int, ...], inplace: bool = True, tuned: bool = True):
+def vkfft_app(queue, shape: tuple[int, ...], inplace: bool = True, tuned: bool = True,
+              check: bool = True):
     """A pyvkfft OpenCL plan of 2-D complex64 transforms over the last two axes of ``shape``
     (the inverse normalised by 1/(Fy Fx), as reikna's and NumPy's), with the launch parameters
     measured for the device and frame shape (``tuned``, :func:`.tuning.tuned_parameters`) or
-    VkFFT's defaults."""
+    VkFFT's defaults; checked against NumPy (``check``, :func:`plan_error`) the first time its
+    device, shape and placement are seen. A DeviceError (one line) where it computes wrong."""
     try:
         from pyvkfft.opencl import VkFFTApp
     except ImportError as error:
         raise OptionError(f"fft 'vkfft' needs pyvkfft ({error}); {INSTALL_HINT}; or use fft "
                           "'reikna'") from None
     parameters = tuned_parameters(queue, shape, inplace) if tuned else {}
-    return VkFFTApp(tuple(shape), np.complex64, queue=queue, ndim=2, inplace=inplace, norm=1,
-                    **parameters)
+    app = VkFFTApp(tuple(shape), np.complex64, queue=queue, ndim=2, inplace=inplace, norm=1,
+                   **parameters)
+    if check:
+        check_plan(app, queue, tuple(int(n) for n in shape), inplace, parameters)
+    return app
+
+
+def check_plan(app, queue, shape: tuple[int, ...], inplace: bool, parameters: dict) -> None:
+    """Raise DeviceError unless ``app`` transforms within CHECK_TOLERANCE of NumPy; the plans
+    that passed are kept (this process, and on disk where STORE_VERDICTS says so)."""
+    key = (f"{disk_cache.cl_device_key(queue.device)} | pyvkfft {pyvkfft_version()} | "
+           f"{'x'.join(map(str, shape))} {'in' if inplace else 'out of'} place | "
+           f"{sorted(parameters.items())}")
+    if key in _checked_plans or (STORE_VERDICTS and disk_cache.load(PLANS_NAME).get(key)):
+        _checked_plans.add(key)
+        return
+    error = plan_error(app, queue, shape, inplace)
+    if not error <= CHECK_TOLERANCE:
+        raise DeviceError(f"VkFFT computes wrong transforms of {'x'.join(map(str, shape))} "
+                          f"frames on {queue.device.name.strip()} (error {error:.1e} of the "
+                          f"largest value against NumPy, over {CHECK_TOLERANCE:.0e}); use fft "
+                          "'reikna'")
+    _checked_plans.add(key)
+    if STORE_VERDICTS:
+        disk_cache.store(PLANS_NAME, key, True)
+
+
+def plan_error(app, queue, shape: tuple[int, ...], inplace: bool) -> float:
+    """Largest relative error of ``app``'s forward and inverse transforms (in place, or the
+    inverse out of place) against NumPy (float64), on a batch whose first and last frames are
+    random and the others zero (they must stay zero: the batch's strides are checked too),
+    so the reference costs two frames whatever the batch."""
+    import pyopencl.array as cla
+
+    rng = np.random.default_rng(1)
+    ends = sorted({0, shape[0] - 1})
+    data = np.zeros(shape, np.complex64)
+    data[ends] = rng.standard_normal((len(ends),) + shape[1:]) \
+        + 1j * rng.standard_normal((len(ends),) + shape[1:])
+    spectrum = np.zeros(shape, np.complex128)
+    spectrum[ends] = np.fft.fft2(data[ends].astype(np.complex128))
+    if not inplace:  # the inverse from NumPy's spectrum into another buffer
+        array = cla.to_device(queue, spectrum.astype(np.complex64))
+        out = cla.empty_like(array)
+        app.ifft(array, out)
+        return relative_error(out.get(), data, ends)
+    array = cla.to_device(queue, data)
+    app.fft(array)
+    worst = relative_error(array.get(), spectrum, ends)
+    app.ifft(array)
+    return max(worst, relative_error(array.get(), data, ends))
+
+
+def relative_error(got: np.ndarray, expected: np.ndarray, ends: list[int]) -> float:
+    """Largest |got − expected| over the largest |expected| of the frames ``ends``."""
+    scale = float(np.abs(expected[ends]).max())
+    return float(np.abs(got - expected).max()) / scale
 
 
 def self_check_error(queue) -> float:
     """Largest relative error of VkFFT against NumPy (float64) over CHECK_SHAPES: forward and
-    inverse in place, inverse out of place."""
-    import pyopencl.array as cla
-
-    rng = np.random.default_rng(1)
+    inverse in place, inverse out of place (:func:`plan_error`)."""
     worst = 0.0
     for shape in CHECK_SHAPES:
-        data = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)).astype(np.complex64)
-        spectrum = np.fft.fft2(data.astype(np.complex128))
-        array = cla.to_device(queue, data)
-        app = vkfft_app(queue, shape, tuned=False)
-        app.fft(array)
-        got = array.get()
-        worst = max(worst, np.abs(got - spectrum).max() / np.abs(spectrum).max())
-        out = cla.empty_like(array)
-        vkfft_app(queue, shape, inplace=False, tuned=False).ifft(array, out)
-        worst = max(worst, np.abs(out.get() - data).max() / np.abs(data).max())
-        app.ifft(array)
-        worst = max(worst, np.abs(array.get() - data).max() / np.abs(data).max())
+        for inplace in (True, False):
+            app = vkfft_app(queue, shape, inplace=inplace, tuned=False, check=False)
+            worst = max(worst, plan_error(app, queue, shape, inplace))
     return float(worst)
 
 
