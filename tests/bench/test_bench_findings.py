@@ -11,6 +11,7 @@ if str(ROOT) not in sys.path:  # the bench package lives in the checkout, beside
     sys.path.insert(0, str(ROOT))
 
 from bench.paper import findings  # noqa: E402
+from bench.timing import findings as timing_findings  # noqa: E402
 
 
 def accuracy(values: dict) -> dict:
@@ -59,7 +60,7 @@ def test_bank_bytes_finding_counts_the_mismatches():
              "bank_bytes": 10, "predicted_bank_bytes": 10},
             {"lens": "rsd", "label": "RSD", "storage": "spatial", "backend": "numpy",
              "bank_bytes": 80, "predicted_bank_bytes": 64}]
-    f = findings.rule_bank_bytes({"timing": {"runs": runs}})
+    f = timing_findings.rule_bank_bytes({"timing": {"runs": runs}})
     assert f["verdict"] == findings.FAILS and f["matched"] == 1 and f["runs"] == 2
     assert f["mismatches"][0]["lens"] == "rsd"
 
@@ -68,7 +69,7 @@ def test_same_time_holds_only_inside_its_band():
     def verdict(lo, hi):
         derived = {"fly_ratio_spread": [lo, hi], "floor_spread": [1, 1], "spatial_spread": [1, 1],
                    "fly_spread": [1, 1]}
-        return findings.rule_same_time({"derived": derived})["verdict"]
+        return timing_findings.rule_same_time({"derived": derived})["verdict"]
 
     assert verdict(0.8, 1.3) == findings.HOLDS
     assert verdict(0.8, 1.6) == findings.FAILS
