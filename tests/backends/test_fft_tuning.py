@@ -22,8 +22,10 @@ from zpnlos_cl.backends.opencl.fft.vkfft import vkfft_app  # noqa: E402
 
 @pytest.fixture()
 def tuning_cache(tmp_path, monkeypatch):
-    """Tuning on, its files in a fresh folder, measured on 1 MiB batches (quick)."""
+    """Tuning on, its files in a fresh folder, measured on 1 MiB batches over two parameter
+    sets, VkFFT's default and one other (quick: each set is a plan to build)."""
     monkeypatch.setattr(tuning, "TUNE_BYTES", 2**20)
+    monkeypatch.setattr(tuning, "TUNE_GRID", {"aimThreads": [-1, 64]})
     monkeypatch.setenv("ZPNLOS_VKFFT_TUNING", "on")
     monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))
     return tmp_path / "fft-tuning"

@@ -32,4 +32,4 @@ def test_ci_runs_exactly_the_readmes_test_command():
     assert any("opencl-headers ocl-icd-opencl-dev" in line for line in ci)
     assert any(line.startswith("VKFFT_BACKEND=opencl") and '".[test,vkfft' in line
                for line in ci)  # the README's extras (and the linters')
-    assert ci[-1] == test == ".venv/bin/pytest -q"
+    assert ci[-1] == test == ".venv/bin/pytest -q -n auto --dist loadfile"
