@@ -68,7 +68,8 @@ class Plan:
         passes: FFT-frame passes (forward and inverse FFTs of one frame each), the relative time.
         budget: the memory budget it was chosen within (bytes; None: the device's limits).
         model: what the plan runs (a :class:`zpnlos_cl.backends.Model`: lens, storage,
-            geometry, frequencies, grid, lasers, FFT library, options), set by the backend.
+            geometry, frequencies, grid, lasers, FFT library, pulse sum), made by the pipeline
+            and attached by the backend's ``plan()``.
     """
 
     batch: int

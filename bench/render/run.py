@@ -36,7 +36,8 @@ from bench.core import provenance  # noqa: E402
 
 from zpnlos_cl.capture.model import wall_axis  # noqa: E402
 from zpnlos_cl.backends.opencl.device import get_device  # noqa: E402
-from zpnlos_cl.synth.rendering import laser_side, render, transient_numpy, transient_opencl  # noqa: E402
+from zpnlos_cl.backends import open_renderer  # noqa: E402
+from zpnlos_cl.synth.rendering import laser_side, render, transient  # noqa: E402
 from zpnlos_cl.synth.scenes import SurfaceSamples, sample_scene, scene  # noqa: E402
 
 NUMPY_NS_PER_EVAL = 80.0  # rough NumPy cost per sample x wall point, to choose the subset
@@ -76,17 +77,18 @@ def main() -> int:
     t_start, n_bins = capture.t_start, capture.n_bins
 
     start = time.perf_counter()
-    transient_opencl(device, lit, axis, axis, laser, capture.delta_t, n_bins, t_start)
+    on_device, reference = open_renderer("opencl", device), open_renderer("numpy")
+    transient(on_device, lit, axis, axis, laser, capture.delta_t, n_bins, t_start)
     opencl_s = time.perf_counter() - start
 
     evals = len(lit) * args.wall_points**2
     every = args.numpy_every or max(1, int(np.ceil(evals * NUMPY_NS_PER_EVAL * 1e-9 / 60.0)))
     part = subset(lit, every)
     start = time.perf_counter()
-    h_numpy = transient_numpy(part, axis, axis, laser, capture.delta_t, n_bins, t_start)
+    h_numpy = transient(reference, part, axis, axis, laser, capture.delta_t, n_bins, t_start)
     numpy_part_s = time.perf_counter() - start
     numpy_s = numpy_part_s * len(lit) / len(part)
-    h_opencl = transient_opencl(device, part, axis, axis, laser, capture.delta_t, n_bins, t_start)
+    h_opencl = transient(on_device, part, axis, axis, laser, capture.delta_t, n_bins, t_start)
     difference = float(np.abs(h_opencl - h_numpy).sum() / np.abs(h_numpy).sum())
 
     summary = {

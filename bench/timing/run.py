@@ -52,7 +52,8 @@ def fft_floor(device, fft_shape, batch: int, batches: int) -> float:
 def bank_generation(device, capture, depths, lens: Lens) -> dict:
     """*Internals* (each backend's propagator). Seconds to generate a ``spatial`` bank of
     ``depths`` at λ = 4Δ on the device and with NumPy, and its bytes."""
-    from zpnlos_cl.backends import open_backend
+    from zpnlos_cl.backends import Model, open_backend
+    from zpnlos_cl.capture.model import laser_points
     from zpnlos_cl.physics.geometry import plane_geometry
     from zpnlos_cl.physics.phasor_field import single_frequency
     from zpnlos_cl.volume.grid import volume_grid
@@ -63,8 +64,8 @@ def bank_generation(device, capture, depths, lens: Lens) -> dict:
     for name in ("opencl", "numpy"):
         backend = open_backend(name, device)
         geometry = plane_geometry(capture.shape, capture.spacing, backend.fast_fft_size)
-        propagator = backend.propagator(backend.plan(capture, lens, "spatial", geometry, freqs,
-                                                     grid))
+        model = Model(lens, "spatial", geometry, freqs, grid, laser_points(capture), backend.fft)
+        propagator = backend.propagator(backend.plan(capture, model))
         if name == "opencl":
             propagator.generate()  # warm-up: kernel build
         propagator.generate()

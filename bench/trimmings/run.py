@@ -127,7 +127,7 @@ def scene_field(capture, depths) -> tuple[np.ndarray, object, float, object]:
     n = geometry.wall_shape[0]
     if geometry.wall_shape != (n, n) or geometry.kernel_shape != (2 * n - 1, 2 * n - 1):
         raise ValueError("the trimmings experiment needs a square wall and voxels on it")
-    field = chosen.engine.phasor_field(chosen.capture, chosen.frequencies)[0]
+    field = chosen.engine.phasor_field(chosen.capture, chosen.frequencies, chosen.plan())[0]
     return field, geometry, 1.0 / float(chosen.frequencies.kernel_values[0]), chosen.grid
 
 

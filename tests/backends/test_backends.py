@@ -11,8 +11,9 @@ import pytest
 import zpnlos_cl.backends as backends
 from zpnlos_cl import (Capture, DeviceError, Lens, OptionError, ZpnlosWarning, point_capture,
                        reconstruct)
-from zpnlos_cl.backends import BACKENDS, open_backend
+from zpnlos_cl.backends import BACKENDS, Model, open_backend, open_renderer
 from zpnlos_cl.backends.opencl import memory
+from zpnlos_cl.capture.model import laser_points
 from zpnlos_cl.backends.opencl.sources import header
 from zpnlos_cl.backends.opencl.device import Device, kernel_signatures, kernel_source
 from zpnlos_cl.physics.geometry import plane_geometry
@@ -27,8 +28,31 @@ def test_every_backend_module_is_registered_and_gives_the_interface(device):
     for name in BACKENDS:
         backend = open_backend(name, device)
         assert backend.name == name and backend.device_name
-        for method in ("fast_fft_size", "propagator", "phasor_field"):
+        assert backend.fft and backend.fft_reason  # the FFT choice and why, in the protocol
+        for method in ("fast_fft_size", "fft_sizes", "plan", "propagator", "phasor_field",
+                       "device_error"):
             assert callable(getattr(backend, method))
+        renderer = open_renderer(name, device)  # rendering behind the same registry
+        assert renderer.name == name and renderer.device_name and callable(renderer.transient)
+
+
+def test_asm_takes_the_same_frame_on_numpy_and_reikna(device):
+    numpy, reikna = open_backend("numpy"), open_backend("opencl", device, fft="reikna")
+    for n in (24, 33, 100):
+        assert numpy.fft_sizes("asm")(n) == reikna.fft_sizes("asm")(n) == 2 ** (n - 1).bit_length()
+        assert numpy.fft_sizes("fly")(n) == numpy.fast_fft_size(n)
+
+
+def test_the_backend_says_what_its_runtime_errors_mean(device):
+    import pyopencl as cl
+
+    failure = cl.RuntimeError("clEnqueueNDRangeKernel failed: OUT_OF_RESOURCES\nmore")
+    translated = open_backend("opencl", device).device_error(failure)
+    assert isinstance(translated, DeviceError)
+    assert str(translated).startswith(f"the OpenCL device {device.name} failed: "
+                                      "clEnqueueNDRangeKernel failed: OUT_OF_RESOURCES; ")
+    assert open_backend("opencl", device).device_error(ValueError("not the device")) is None
+    assert open_backend("numpy").device_error(failure) is None
 
 
 def test_unknown_backend_is_refused():
@@ -66,6 +90,11 @@ def pulse_setup(device, wall=24, planes=6, cycles=4):
     return capture, backend, freqs, grid, geometry
 
 
+def model_of(backend, capture, lens, storage_mode, geometry, freqs, grid) -> Model:
+    """What a backend propagates for one lens and storage of ``capture`` (one pulse sum)."""
+    return Model(lens, storage_mode, geometry, freqs, grid, laser_points(capture), backend.fft)
+
+
 def roomiest_plan(capture, lens, storage_mode, freqs, grid, geometry):
     """The plan of the largest batch, group and block (what an unlimited budget picks)."""
     return memory.plans(lens, storage_mode, geometry, freqs, grid, capture, 6)[0]
@@ -94,7 +123,8 @@ def test_a_run_that_does_not_fit_is_refused_before_any_allocation(device, monkey
     smallest = min(plan.total for plan in candidates)
     monkeypatch.setattr(Device, "global_memory", property(lambda self: smallest // 2))
     with pytest.raises(DeviceError, match="needs at least .* of device memory"):
-        backend.plan(capture, Lens("szp"), "spatial", geometry, freqs, grid)
+        backend.plan(capture, model_of(backend, capture, Lens("szp"), "spatial", geometry,
+                                      freqs, grid))
     with pytest.raises(DeviceError):
         reconstruct(capture, "szp", storage="spatial", cycles=4, frequencies="window",
                     depths=grid.z, device=device, sampling="native")
@@ -117,7 +147,8 @@ def test_numpy_pulse_memory_is_bounded_whatever_the_frequency_count():
     backend = open_backend("numpy")
     geometry = plane_geometry(capture.shape, capture.spacing, backend.fast_fft_size)
     budget = 4 * 2**20
-    plan = backend.plan(capture, Lens("rsd"), "fly", geometry, freqs, grid, budget=budget)
+    plan = backend.plan(capture, model_of(backend, capture, Lens("rsd"), "fly", geometry, freqs,
+                                          grid), budget=budget)
     assert plan.total <= budget
     propagator = backend.propagator(plan)
     fields = backend.phasor_field(capture, freqs, plan)

@@ -113,7 +113,8 @@ def test_vkfft_pulse_equals_numpy(point_32, device, storage):
 def test_vkfft_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage):
     """Two planes per forward FFT for real lenses, the last, odd plane without a partner, over
     several batches: the forward transforms run on half the batch's frames."""
-    from zpnlos_cl.backends import open_backend
+    from zpnlos_cl.backends import Model, open_backend
+    from zpnlos_cl.capture.model import laser_points
     from zpnlos_cl.physics.geometry import plane_geometry
     from zpnlos_cl.physics.phasor_field import single_frequency
     from zpnlos_cl.volume.grid import volume_grid
@@ -123,8 +124,8 @@ def test_vkfft_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage
     freqs = single_frequency(point_32, 4 * point_32.delta)
     grid = volume_grid(point_32, depths)
     geometry = plane_geometry(point_32.shape, point_32.spacing, backend.fast_fft_size)
-    plan = backend.plan(point_32, Lens("bzp"), storage, geometry, freqs, grid,
-                        batch_bytes=4 * geometry.frame_size * 8)
+    model = Model(Lens("bzp"), storage, geometry, freqs, grid, laser_points(point_32), backend.fft)
+    plan = backend.plan(point_32, model, batch_bytes=4 * geometry.frame_size * 8)
     propagator = backend.propagator(plan)
     assert len(propagator.batches) >= 2 and propagator.layout.paired
     assert propagator.computations.kernel_frames == propagator.batch // 2

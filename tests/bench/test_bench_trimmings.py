@@ -29,7 +29,7 @@ def kept_indices(array: np.ndarray) -> set:
 
 
 def test_the_fft_ordered_kernel_is_the_librarys_lattice_with_offset_zero_first(point_32):
-    from zpnlos_cl.backends.numpy import kernel_plane
+    from zpnlos_cl.physics.lenses import kernel_plane
 
     assert list(tr.fft_offsets(3)) == [0, 1, 2, -3, -2, -1]
     _, geometry, wavelength, _ = tr.scene_field(point_32, [0.5])

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import OptionError, point_capture, reconstruct, rmse
-from zpnlos_cl.backends.numpy import kernel_plane
 from zpnlos_cl.physics.geometry import next_power_of_two, plane_geometry
-from zpnlos_cl.physics.lenses import Lens, frame_frequencies, rsd_band, rsd_spectrum, rsd_transfer
+from zpnlos_cl.physics.lenses import (Lens, frame_frequencies, kernel_plane, rsd_band,
+                                      rsd_spectrum, rsd_transfer)
 from zpnlos_cl.physics.storage import STORAGES, storages_for
 
 from test_direct_sums import direct_volume, max_error, non_square  # noqa: F401 (fixture)
@@ -150,7 +150,8 @@ def test_opencl_asm_equals_numpy_asm(point_32, device, cycles):
 
 
 def test_opencl_asm_equals_numpy_on_a_non_square_wall_over_batches(non_square, device):  # noqa: F811
-    from zpnlos_cl.backends import open_backend
+    from zpnlos_cl.backends import Model, open_backend
+    from zpnlos_cl.capture.model import laser_points
     from zpnlos_cl.physics.phasor_field import single_frequency
     from zpnlos_cl.volume.grid import volume_grid
 
@@ -159,8 +160,8 @@ def test_opencl_asm_equals_numpy_on_a_non_square_wall_over_batches(non_square, d
     freqs = single_frequency(non_square, 4 * non_square.delta)
     grid = volume_grid(non_square, depths)
     geometry = plane_geometry(non_square.shape, non_square.spacing, next_power_of_two)
-    plan = backend.plan(non_square, Lens("rsd"), "asm", geometry, freqs, grid,
-                        batch_bytes=2 * geometry.frame_size * 8)
+    model = Model(Lens("rsd"), "asm", geometry, freqs, grid, laser_points(non_square), backend.fft)
+    plan = backend.plan(non_square, model, batch_bytes=2 * geometry.frame_size * 8)
     propagator = backend.propagator(plan)
     assert len(propagator.batches) >= 2
     propagator.generate()

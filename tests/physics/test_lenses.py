@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import Lens, OptionError, matched_window
-from zpnlos_cl.backends.numpy import kernel_plane
 from zpnlos_cl.physics.geometry import PlaneGeometry
-from zpnlos_cl.physics.lenses import code_values, lens_codes, lens_values, zone_number
+from zpnlos_cl.physics.lenses import (code_values, kernel_plane, lens_codes, lens_values,
+                                      zone_number)
 
 GEOMETRY = PlaneGeometry((16, 16), (1 / 32, 1 / 32), (32, 32))
 LAM = 4 / 32

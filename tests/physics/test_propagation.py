@@ -6,7 +6,8 @@ import pytest
 
 from zpnlos_cl import LENS_NAMES, Lens, point_capture, reconstruct
 from zpnlos_cl.physics.storage import KERNEL_STORAGES
-from zpnlos_cl.backends import open_backend
+from zpnlos_cl.backends import Model, open_backend
+from zpnlos_cl.capture.model import laser_points
 from zpnlos_cl.backends.numpy import spatial_bank
 from zpnlos_cl.physics.geometry import next_power_of_two, next_smooth, plane_geometry
 from zpnlos_cl.physics.lenses import plane_carrier
@@ -29,7 +30,8 @@ def opencl_propagator(device, capture, lens, storage, depths, batch_bytes=None):
     freqs = single_frequency(capture, 4 * capture.delta)
     grid = volume_grid(capture, depths)
     geometry = plane_geometry(capture.shape, capture.spacing, backend.fast_fft_size)
-    plan = backend.plan(capture, lens, storage, geometry, freqs, grid, batch_bytes=batch_bytes)
+    model = Model(lens, storage, geometry, freqs, grid, laser_points(capture), backend.fft)
+    plan = backend.plan(capture, model, batch_bytes=batch_bytes)
     return backend, backend.propagator(plan), freqs, grid, geometry
 
 
@@ -44,7 +46,8 @@ def test_fft_convolution_equals_the_direct_sum_of_eq6():
     depths = np.array([0.3, 0.45])
     grid = volume_grid(capture, depths)
     geometry = plane_geometry(capture.shape, capture.spacing, NUMPY.fast_fft_size)
-    propagator = NUMPY.propagator(NUMPY.plan(capture, Lens("rsd"), "fly", geometry, freqs, grid))
+    model = Model(Lens("rsd"), "fly", geometry, freqs, grid, laser_points(capture), NUMPY.fft)
+    propagator = NUMPY.propagator(NUMPY.plan(capture, model))
     fft = propagator.plane_fields(np.fft.fft2(fields[0], s=geometry.fft_shape), 0, 0, 2)
     lam = freqs.wavelength_m
     xs, ys = np.meshgrid(capture.sensor_x, capture.sensor_y)

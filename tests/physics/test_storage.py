@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import LENS_NAMES, Lens
-from zpnlos_cl.backends.numpy import kernel_plane, spatial_bank
+from zpnlos_cl.backends.numpy import spatial_bank
+from zpnlos_cl.physics.lenses import kernel_plane
 from zpnlos_cl.physics.geometry import PlaneGeometry
 from zpnlos_cl.physics.storage import (FORMATS, bank_bytes, bank_format, decode, pack_codes,
                                        spatial_bank_bytes, unpack_codes)

@@ -5,6 +5,7 @@ and streams captures in order."""
 
 import contextlib
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -173,6 +174,21 @@ def test_z_auto_and_use_after_close_are_refused_in_one_line(device):
         rec(scene(0))
     with pytest.raises(OptionError, match="as an Options object or as keywords, not both"):
         Reconstructor(scene(0), options=Options(), planes=3)
+
+
+def test_the_device_failing_mid_run_is_refused_in_the_backends_words(device, monkeypatch):
+    import pyopencl as cl
+
+    rec = Reconstructor(scene(0), "bzp", device=device, **DEPTHS)
+
+    def fail(*args, **kwargs):
+        raise cl.RuntimeError("clEnqueueReadBuffer failed: OUT_OF_RESOURCES")
+
+    monkeypatch.setattr(rec.setup.engine, "phasor_field", fail)
+    words = (f"the OpenCL device {device.name} failed: clEnqueueReadBuffer failed: "
+             "OUT_OF_RESOURCES; check the device, then build a new Reconstructor")
+    with pytest.raises(DeviceError, match=re.escape(words)):
+        rec(scene(0))
 
 
 def test_an_out_array_of_another_shape_is_refused(device):

@@ -11,9 +11,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 LAYERS = (("errors", "units", "budget", "version", "interrupt"), ("capture",), ("io",), ("volume",),
           ("physics",), ("backends",), ("pipeline",), ("synth", "analysis"), ("apps",))
-# the one known upward import, left for the pass that changes pipeline/ (parts 2 and 3 of issue
-# 26): the planner's asm guard measures with the paper's metric from analysis/
-KNOWN_UPWARD = {"zpnlos_cl.pipeline.choices -> zpnlos_cl.analysis.metrics"}
 RANK = {part: rank for rank, parts in enumerate(LAYERS) for part in parts}
 
 
@@ -64,7 +61,7 @@ def test_no_module_imports_from_a_higher_layer():
         for target in imported(name, path, known):
             if layer(target) is None or layer(target) > layer(name):
                 upward.append(f"{name} -> {target}")
-    assert set(upward) == KNOWN_UPWARD
+    assert upward == []
 
 
 def cycles(package: str) -> list[list[str]]:
@@ -93,3 +90,14 @@ def cycles(package: str) -> list[list[str]]:
 def test_no_import_circle_in_the_package_nor_in_bench():
     assert cycles("zpnlos_cl") == []
     assert cycles("bench") == []
+
+
+def test_the_layers_above_reach_a_backend_through_its_registry_only():
+    """The pipeline and the renderer ask every backend through the protocol of
+    ``zpnlos_cl.backends`` (its FFT, plan, errors, renderer), never a backend's own modules."""
+    known = modules("zpnlos_cl")
+    inside = [f"{name} -> {target}" for name, path in known.items()
+              if name.split(".")[1:2] in (["pipeline"], ["synth"])
+              for target in imported(name, path, known)
+              if target.startswith("zpnlos_cl.backends.")]
+    assert inside == []

@@ -24,11 +24,10 @@ def sources(*folders: str) -> dict[Path, str]:
 
 def test_the_backends_are_named_once():
     from zpnlos_cl.pipeline import options
-    from zpnlos_cl.synth import rendering
 
     from bench.core import config
 
-    assert options.BACKEND_NAMES is BACKENDS and rendering.BACKENDS is BACKENDS
+    assert options.BACKEND_NAMES is BACKENDS  # the renderer asks the registry (check_backend)
     assert config.BACKENDS is BACKENDS
     defined = [p.relative_to(ROOT).as_posix() for p, text in sources("zpnlos_cl", "bench").items()
                if re.search(r"^BACKENDS\s*=", text, re.M)]

@@ -3,24 +3,15 @@ ground-truth silhouettes and point-reflector measures.
 
 Each volume is normalised to its own maximum first (lenses differ in overall gain: a ±1 zone
 plate has no 1/R), then compared to the reference (the full RSD reconstruction in the paper);
-``raw_rmse`` is the exception, the RMSE on the volumes' own scale.
+``raw_rmse`` is the exception, the RMSE on the volumes' own scale. :func:`rmse` and
+:func:`normalised` are :mod:`zpnlos_cl.volume.metric`'s, the layer the planner measures with.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-
-def normalised(volume: np.ndarray) -> np.ndarray:
-    """``volume / max(volume)`` in float64 (all zeros stay zeros)."""
-    volume = np.asarray(volume, dtype=np.float64)
-    peak = float(np.max(volume)) if volume.size else 0.0
-    return volume / peak if peak > 0 else np.zeros_like(volume)
-
-
-def rmse(volume: np.ndarray, reference: np.ndarray) -> float:
-    """Root-mean-square error of the max-normalised volumes (paper Table 1's metric, on [0, 1])."""
-    return float(np.sqrt(np.mean((normalised(volume) - normalised(reference)) ** 2)))
+from ..volume.metric import normalised, rmse  # the paper's metric, defined once (volume/)
 
 
 def plane_rmse(volume: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -1,17 +1,22 @@
-"""Backends: one implementation each of the two steps that touch the numbers.
+"""Backends: one implementation each of the steps that touch the numbers.
 
-A backend receives plain descriptions — the capture, the :class:`~zpnlos_cl.physics.lenses.Lens`, the
-storage mode, the :class:`~zpnlos_cl.physics.geometry.PlaneGeometry`, the
-:class:`~zpnlos_cl.physics.phasor_field.Frequencies` and the :class:`~zpnlos_cl.volume.grid.VolumeGrid` — and
-gives the same small interface (:class:`Backend`, :class:`Propagator`), so that
-:func:`zpnlos_cl.reconstruct` never asks which one it runs:
+A backend receives plain descriptions — the capture and a :class:`Model` (the
+:class:`~zpnlos_cl.physics.lenses.Lens`, the storage mode, the
+:class:`~zpnlos_cl.physics.geometry.PlaneGeometry`, the
+:class:`~zpnlos_cl.physics.phasor_field.Frequencies`, the :class:`~zpnlos_cl.volume.grid.VolumeGrid`,
+the pulse sum; all decided before) — and gives the same small interface (:class:`Backend`,
+:class:`Propagator`, :class:`Renderer`), so that :func:`zpnlos_cl.reconstruct` and
+:func:`zpnlos_cl.render` never ask which one they run. The protocol is the only door: the FFT
+library and why (``fft``, ``fft_reason``), its frame sizes (:meth:`Backend.fft_sizes`), the plan,
+and what the backend's own runtime errors mean (:meth:`Backend.device_error`) are all asked
+through it.
 
 * ``numpy``: the plain float64 reference (``backends/numpy.py``);
 * ``opencl``: lenses generated on the device, FFTs through reikna or VkFFT
   (``backends/opencl/``).
 
-A new backend is one new module here that defines ``open_backend(device)`` and its name in
-``BACKENDS``.
+A new backend is one new module here that defines ``open_backend(device, fft)`` and
+``open_renderer(device)`` and its name in ``BACKENDS``.
 """
 
 from __future__ import annotations
@@ -21,9 +26,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Protocol
 
 from ..budget import Plan
-from ..errors import OptionError
+from ..errors import DeviceError, OptionError
 
-if TYPE_CHECKING:  # the types of a Model's fields, for the type checker only
+if TYPE_CHECKING:  # the types of the records' fields, for the type checker only
     import numpy as np
 
     from ..physics.geometry import PlaneGeometry
@@ -36,21 +41,22 @@ BACKENDS = ("opencl", "numpy")
 
 @dataclass(frozen=True)
 class Model:
-    """What one propagation models, decided before it runs: the plain data a backend's plan
-    carries to its propagator and phasor field.
+    """What one propagation models, decided before it runs (by the pipeline, once): the plain
+    data a backend plans for and its plan carries to its propagator and phasor field.
 
     Attributes:
         lens: the :class:`~zpnlos_cl.physics.lenses.Lens`; storage: its kernel storage mode.
         geometry: the :class:`~zpnlos_cl.physics.geometry.PlaneGeometry` (FFT frame).
         frequencies: the :class:`~zpnlos_cl.physics.phasor_field.Frequencies`.
         grid: the :class:`~zpnlos_cl.volume.grid.VolumeGrid` of the voxels.
-        lasers: the laser points ``(L, 3)`` m whose fields are combined (None: confocal).
-        fft: the FFT library that runs it (``reikna``, ``vkfft``, ``numpy``).
-        options: the reconstruction's :class:`~zpnlos_cl.pipeline.options.Options` (None when a
-            plan is made without them, as tests of a backend alone do).
-        pulse_sum: where a pulse's frequencies are summed: ``per-frequency`` (after one inverse
-            FFT each) or ``spectral`` (a confocal pulse: on the spectra, before one inverse FFT
-            per plane; :mod:`zpnlos_cl.physics.pulse_sum`).
+        lasers: the laser points ``(L, 3)`` m whose fields are combined (None: confocal;
+            :func:`~zpnlos_cl.capture.model.laser_points` of the capture).
+        fft: the FFT library that runs it (the backend's ``fft``: ``reikna``, ``vkfft``,
+            ``numpy``).
+        pulse_sum: where a pulse's frequencies are summed, resolved once
+            (:func:`zpnlos_cl.physics.pulse_sum.resolve_pulse_sum`): ``per-frequency`` (after
+            one inverse FFT each) or ``spectral`` (a confocal pulse: on the spectra, before one
+            inverse FFT per plane).
     """
 
     lens: Lens
@@ -60,7 +66,6 @@ class Model:
     grid: VolumeGrid
     lasers: np.ndarray | None = None
     fft: str = ""
-    options: Any = None  # pipeline's Options: a layer above, so not named here
     pulse_sum: str = "per-frequency"
 
 
@@ -111,26 +116,76 @@ class Propagator(Protocol):
 
 
 class Backend(Protocol):
-    """A way to compute: plan, phasor field and propagator, on one device."""
+    """A way to compute: plan, phasor field and propagator, on one device.
+
+    Attributes:
+        name: its name in BACKENDS; device_name: the device it runs on, in words.
+        fft: the FFT library it runs (``reikna``, ``vkfft``, ``numpy``), chosen when it was
+            opened; fft_reason: why, in a few words (``given`` where it was asked for).
+    """
 
     name: str
     device_name: str
+    fft: str
+    fft_reason: str
 
     def fast_fft_size(self, n: int) -> int:
         """Smallest FFT length >= n that this backend's FFT library runs fast."""
 
-    def plan(self, capture, lens, storage: str, geometry, frequencies, grid,
-             budget: int | None = None, options=None) -> Plan:
-        """The fastest :class:`~zpnlos_cl.budget.Plan` within ``budget`` bytes (None: the
-        device's own limits), chosen before anything is allocated; raises when none fits.
-        Its model's ``pulse_sum`` follows ``options.pulse_sum``
-        (:func:`zpnlos_cl.physics.pulse_sum.resolve_pulse_sum`)."""
+    def fft_sizes(self, storage: str) -> Callable[[int], int]:
+        """The FFT frame length (>= n) this backend runs storage ``storage`` on, as a function
+        of n: its fast sizes, except where the frame changes the numbers (``asm``'s
+        band-limited transfer function is sampled on it), where every backend that can takes
+        the same frame, so that they agree."""
+
+    def plan(self, capture: Any, model: Model, budget: int | None = None,
+             batch_bytes: int | None = None) -> Plan:
+        """The fastest :class:`~zpnlos_cl.budget.Plan` of ``model`` for ``capture`` (or its
+        geometry) within ``budget`` bytes (None: the device's own limits) with batches of
+        frames of about ``batch_bytes`` at most (None: what suits the device), chosen before
+        anything is allocated; raises when none fits. Its ``model`` is ``model``."""
 
     def propagator(self, plan: Plan) -> Propagator:
         """The propagator that runs ``plan``."""
 
-    def phasor_field(self, capture, frequencies, plan: Plan) -> Any:
+    def phasor_field(self, capture: Any, frequencies: Frequencies, plan: Plan) -> Any:
         """The phasor field of every frequency, (F, Ny, Nx) complex, where ``plan`` keeps it."""
+
+    def device_error(self, error: Exception) -> DeviceError | None:
+        """``error`` as the one-line :class:`~zpnlos_cl.errors.DeviceError` it means where it
+        came from this backend's own runtime (the device failing mid-run), else None."""
+
+
+@dataclass(frozen=True)
+class LitSamples:
+    """The surface samples a laser point lights, as a renderer takes them (float64).
+
+    Attributes:
+        points: sample positions ``(S, 3)`` m; normals: their unit normals ``(S, 3)``.
+        laser_path: d_l, the path from the laser point to each sample ``(S,)`` m (0: confocal).
+        laser_factor: ρ·A·cos θ_wall,l·cos θ_surf,l / d_l² per sample ``(S,)`` (confocal: ρ·A),
+            every one > 0 (the others culled).
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    laser_path: np.ndarray
+    laser_factor: np.ndarray
+
+
+class Renderer(Protocol):
+    """The accumulation of three-bounce transport into histograms, on one device
+    (:mod:`zpnlos_cl.synth.rendering` models the scene and the laser side)."""
+
+    name: str
+    device_name: str
+
+    def transient(self, lit: LitSamples, sensor_x: np.ndarray, sensor_y: np.ndarray,
+                  confocal: bool, delta_t: float, n_bins: int, t_start: float = 0.0,
+                  progress: Callable[[int], None] | None = None) -> np.ndarray:
+        """The transient H ``[t, y, x]`` (float32) of the ``lit`` samples seen from the wall
+        points ``sensor_x`` × ``sensor_y`` (m), ``n_bins`` bins of ``delta_t`` m from
+        ``t_start`` m; ``progress`` gets the samples finished at each step."""
 
 
 def check_backend(name: str) -> None:
@@ -145,3 +200,10 @@ def open_backend(name: str, device=None, fft: str | None = None) -> Backend:
     takes none: it uses pocketfft)."""
     check_backend(name)
     return importlib.import_module(f"{__name__}.{name}").open_backend(device, fft=fft)
+
+
+def open_renderer(name: str, device=None) -> Renderer:
+    """The renderer of backend ``name`` on ``device`` (an OpenCL spec or Device; ignored by
+    ``numpy``)."""
+    check_backend(name)
+    return importlib.import_module(f"{__name__}.{name}").open_renderer(device)

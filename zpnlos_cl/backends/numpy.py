@@ -14,28 +14,33 @@ Host memory is bounded by the plan: the phasor fields, the DFT table and one blo
 frames and a pulse's accumulator per plane, whatever the number of frequencies), and the fields'
 spectra, kept for the whole reconstruction only when they fit too. The tests measure the peak with
 tracemalloc against the plan.
+
+The renderer (:class:`NumpyRenderer`) accumulates the three-bounce transport of
+:mod:`zpnlos_cl.synth.rendering` in float64, a block of samples and wall points at a time.
 """
 
 from __future__ import annotations
 
 import os
 import time
+from typing import Callable
 
 import numpy as np
 
 from .. import interrupt
 from ..budget import Plan, choose
-from ..capture.model import laser_captures, laser_points
-from ..errors import OptionError
+from ..capture.model import laser_captures
+from ..errors import DeviceError, OptionError
 from ..physics import lenses, storage
 from ..physics.geometry import (
     PlaneGeometry,
+    next_power_of_two,
     next_smooth,
     plane_batches,
     sample_offsets,
     window_offsets,
 )
-from ..physics.lenses import Lens
+from ..physics.lenses import Lens, kernel_plane
 from ..physics.phasor_field import (
     CHUNK_BYTES,
     Frequencies,
@@ -46,13 +51,12 @@ from ..physics.phasor_field import (
     time_chunks,
     voxel_phases,
 )
-from ..physics.pulse_sum import resolve_pulse_sum
 from ..physics.sampling import resample_field
-from ..volume.grid import VolumeGrid
-from . import Model, PropagationReport
+from . import LitSamples, Model, PropagationReport
 
 BATCH_BYTES = 256 * 2**20  # host work bytes of one batch of planes
 DEFAULT_BUDGET = 2**30  # host bytes a reconstruction keeps within when no budget is given
+EVALS_PER_BLOCK = 2**21  # sample × wall-point evaluations of one block of the renderer
 
 
 def open_backend(device=None, fft: str | None = None) -> "NumpyBackend":
@@ -61,6 +65,50 @@ def open_backend(device=None, fft: str | None = None) -> "NumpyBackend":
         raise OptionError(f"fft '{fft}' applies to the OpenCL backend only (the NumPy "
                           "backend uses NumPy's FFT); leave fft out")
     return NumpyBackend()
+
+
+def open_renderer(device=None) -> "NumpyRenderer":
+    """The NumPy renderer (``device`` is ignored)."""
+    return NumpyRenderer()
+
+
+class NumpyRenderer:
+    """Three-bounce transport accumulated with NumPy, float64 sums: the reference renderer."""
+
+    name = "numpy"
+    device_name = "numpy"
+
+    def transient(self, lit: LitSamples, sensor_x: np.ndarray, sensor_y: np.ndarray,
+                  confocal: bool, delta_t: float, n_bins: int, t_start: float = 0.0,
+                  progress=None) -> np.ndarray:
+        """The transient H ``[t, y, x]`` (float32) of the lit samples (axes, ``delta_t`` and
+        ``t_start`` in metres), a block of samples and wall points at a time (about
+        EVALS_PER_BLOCK evaluations); ``progress`` gets the samples finished at each step."""
+        p, n = lit.points, lit.normals
+        d_l, factor = lit.laser_path, lit.laser_factor
+        wx, wy = (a.ravel() for a in np.meshgrid(sensor_x, sensor_y))
+        hist = np.zeros((n_bins, len(wx)))
+        step = max(1, min(len(p), EVALS_PER_BLOCK // 512))
+        walls = max(1, EVALS_PER_BLOCK // step)
+        for i0 in range(0, len(p), step):
+            pi, ni = p[i0:i0 + step, :, None], n[i0:i0 + step, :, None]
+            for w0 in range(0, len(wx), walls):
+                vx, vy = wx[None, w0:w0 + walls] - pi[:, 0], wy[None, w0:w0 + walls] - pi[:, 1]
+                d2 = vx * vx + vy * vy + pi[:, 2] ** 2
+                facing = ni[:, 0] * vx + ni[:, 1] * vy - ni[:, 2] * pi[:, 2]
+                d_s = np.sqrt(d2)
+                path = 2 * d_s if confocal else d_l[i0:i0 + step, None] + d_s
+                bins = np.floor((path - t_start) / delta_t + 0.5)
+                inside = (facing > 0) & (bins >= 0) & (bins < n_bins)
+                sensor = facing * pi[:, 2] / (d2 * d2)
+                weight = factor[i0:i0 + step, None] * sensor * (sensor if confocal else 1.0)
+                width = vx.shape[1]
+                index = bins.astype(np.int64) * width + np.arange(width)
+                hist[:, w0:w0 + width] += np.bincount(
+                    index[inside], weight[inside], minlength=n_bins * width).reshape(n_bins, width)
+            if progress is not None:
+                progress(min(step, len(p) - i0))
+        return hist.reshape(n_bins, len(sensor_y), len(sensor_x)).astype(np.float32)
 
 
 class NumpyBackend:
@@ -105,17 +153,27 @@ class NumpyBackend:
             field = coarse
         return field
 
-    def plan(self, capture, lens: Lens, storage_mode: str, geometry: PlaneGeometry,
-             frequencies: Frequencies, grid: VolumeGrid, budget: int | None = None,
-             batch_bytes: int = BATCH_BYTES, options=None) -> Plan:
-        """The fastest plan whose host work memory fits ``budget`` (bytes; None: a batch of
-        about ``batch_bytes``); a pulse's frequencies are summed where ``options.pulse_sum``
-        says (:func:`zpnlos_cl.physics.pulse_sum.resolve_pulse_sum`)."""
+    def fft_sizes(self, storage_mode: str) -> Callable[[int], int]:
+        """pocketfft's fast sizes, but for ``asm`` the smallest power of two (the frame the
+        OpenCL backend's reikna runs it on: its band-limited transfer function is sampled on
+        the frame, so the two agree)."""
+        return next_power_of_two if storage_mode == "asm" else self.fast_fft_size
+
+    def device_error(self, error: Exception) -> DeviceError | None:
+        """None: the host has no device runtime whose errors mean the device failed."""
+        return None
+
+    def plan(self, capture, model: Model, budget: int | None = None,
+             batch_bytes: int | None = None) -> Plan:
+        """The fastest plan of ``model`` whose host work memory fits ``budget`` (bytes; None:
+        within DEFAULT_BUDGET where any plan fits, with batches of about ``batch_bytes``,
+        default BATCH_BYTES)."""
+        lens, storage_mode, geometry = model.lens, model.storage, model.geometry
+        frequencies, grid, sum_mode = model.frequencies, model.grid, model.pulse_sum
         storage.check_storage(storage_mode, lens)
-        sum_mode = resolve_pulse_sum(getattr(options, "pulse_sum", None), frequencies.is_pulse,
-                                     bool(getattr(capture, "confocal", False)))
+        batch_bytes = BATCH_BYTES if batch_bytes is None else batch_bytes
         nf = len(frequencies)
-        lasers = laser_points(capture)
+        lasers = model.lasers
         fields = nf * (1 if lasers is None else len(lasers))  # one field per laser and frequency
         per_plane = plane_bytes(geometry)
         largest = max(1, (batch_bytes if budget is None else budget) // per_plane)
@@ -160,8 +218,7 @@ class NumpyBackend:
                 raise
             plan = choose(candidates, None, memory, memory, "this machine", what)
         plan.budget = budget
-        plan.model = Model(lens, storage_mode, geometry, frequencies, grid, lasers, self.fft,
-                           options, sum_mode)
+        plan.model = model
         return plan
 
     def propagator(self, plan: Plan) -> "NumpyPropagator":
@@ -209,15 +266,6 @@ def host_memory() -> int:
         return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (ValueError, OSError, AttributeError):
         return 2**50
-
-
-def kernel_plane(lens: Lens, geometry: PlaneGeometry, z: float, wavelength: float) -> np.ndarray:
-    """The lens's kernel of one plane on the kernel lattice, (Ny + My − 1, Nx + Mx − 1),
-    float64/complex128."""
-    oy, ox = geometry.offsets(0), geometry.offsets(1)
-    dy, dx = sample_offsets(oy, ox, geometry.spacing)
-    return lenses.lens_values(lens, dy, dx, z, wavelength) * lenses.window_mask(
-        lens, oy, ox, geometry.full_kernel_shape)
 
 
 def spatial_bank(lens: Lens, geometry: PlaneGeometry, depths: np.ndarray,

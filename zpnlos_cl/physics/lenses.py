@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import OptionError
+from .geometry import PlaneGeometry, sample_offsets
 
 
 @dataclass(frozen=True)
@@ -254,6 +255,16 @@ def window_mask(lens: Lens, offsets_y: np.ndarray, offsets_x: np.ndarray,
         return np.ones((len(offsets_y), len(offsets_x)), bool)
     wy, wx = lens.window_for(kernel_shape)
     return (np.abs(offsets_y)[:, None] <= (wy - 1) // 2) & (np.abs(offsets_x)[None, :] <= (wx - 1) // 2)
+
+
+def kernel_plane(lens: Lens, geometry: PlaneGeometry, z: float, wavelength: float) -> np.ndarray:
+    """The lens's kernel of the plane at depth ``z`` (m) for ``wavelength`` (m) on the
+    geometry's kernel lattice, (Ny + My − 1, Nx + Mx − 1), float64/complex128: its values at
+    the lattice's offsets, formed in float32 as the device forms them, inside its window."""
+    oy, ox = geometry.offsets(0), geometry.offsets(1)
+    dy, dx = sample_offsets(oy, ox, geometry.spacing)
+    return lens_values(lens, dy, dx, z, wavelength) * window_mask(
+        lens, oy, ox, geometry.full_kernel_shape)
 
 
 def plane_carrier(z: np.ndarray, frequency: float) -> np.ndarray:

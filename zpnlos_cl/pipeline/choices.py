@@ -90,9 +90,8 @@ def plane_error(geometry, lens, kernel_frequencies, depth: float) -> float:
     """The largest max-normalised RMSE of |Φ| between ``asm`` and the sampled RSD kernel at
     plane ``depth`` (metres) on ``geometry`` (the frame ``asm`` runs on), at the band's lowest
     and highest kernel frequencies (module notes)."""
-    from ..analysis.metrics import rmse
-    from ..backends.numpy import kernel_plane
-    from ..physics.lenses import RsdTransfer
+    from ..physics.lenses import RsdTransfer, kernel_plane
+    from ..volume.metric import rmse
 
     (cy, cx), (ny, nx) = geometry.crop, geometry.voxel_shape
     worst = 0.0

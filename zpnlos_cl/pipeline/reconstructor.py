@@ -29,7 +29,7 @@ import numpy as np
 
 from ..capture.lazy import hold_bins
 from ..capture.model import geometry_difference, geometry_of, laser_points
-from ..errors import CaptureError, DeviceError, OptionError, first_line
+from ..errors import CaptureError, DeviceError, OptionError
 from ..physics.lenses import Lens
 from .options import Options
 from .result import Reconstruction
@@ -117,10 +117,9 @@ class Reconstructor:
             phasor_s = time.perf_counter() - start
             volume = self._propagate(fields, progress, out)
         except Exception as error:  # the device failing mid-run is the device's error
-            if is_device_error(error):
-                raise DeviceError(f"the OpenCL device {engine.device_name} failed: "
-                                  f"{first_line(error)}; check the device, then build a new "
-                                  "Reconstructor") from error
+            failed = engine.device_error(error)  # what it means, in the backend's words
+            if failed is not None:
+                raise failed from error
             raise
         total = time.perf_counter() - start
         timings = {"compile": 0.0, "generation": 0.0, "setup": 0.0, "phasor_field": phasor_s,
@@ -239,7 +238,7 @@ class Reconstructor:
             lasers=np.zeros((0, 3)) if points is None else points, laser=self.options.laser,
             options=self.options,
             choices={name: c.as_dict() for name, c in choices_of(setup, bounce).items()},
-            pulse_sum=self.plan.model.pulse_sum, inverse_ffts=report.inverse_ffts)
+            pulse_sum=setup.pulse_sum, inverse_ffts=report.inverse_ffts)
 
 
     def _report(self):
@@ -267,12 +266,3 @@ def choices_of(setup: Setup, bounce) -> dict:
     """The set-up's choices with this capture's first-bounce choice (``bounce``) first."""
     choices = {k: v for k, v in (setup.choices or {}).items() if k != "first_bounce"}
     return choices if bounce is None else {"first_bounce": bounce} | choices
-
-
-def is_device_error(error: Exception) -> bool:
-    """Whether ``error`` came from the OpenCL runtime (pyopencl's errors)."""
-    try:
-        import pyopencl as cl
-    except ImportError:
-        return False
-    return isinstance(error, cl.Error)

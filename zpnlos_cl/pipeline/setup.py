@@ -21,13 +21,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..backends import open_backend
-from ..capture.model import MultiLaserCapture, WallGeometry, holds_histograms
+from ..backends import Backend, Model, open_backend
+from ..capture.model import MultiLaserCapture, WallGeometry, holds_histograms, laser_points
 from ..errors import OptionError, ZpnlosWarning
 from ..physics import limits
 from ..physics import phasor_field as pf
-from ..physics.geometry import PlaneGeometry, next_power_of_two, plane_geometry
+from ..physics.geometry import PlaneGeometry, plane_geometry
 from ..physics.lenses import Lens
+from ..physics.pulse_sum import resolve_pulse_sum
 from ..physics.sampling import Sampling, choose_sampling, lateral_extent
 from ..volume.depths import depth_planes
 from ..volume.grid import VolumeGrid, check_depths, volume_grid, voxel_lattice
@@ -49,7 +50,7 @@ class Setup:
             ``fly``, the others ``asm``, :func:`~.choices.asm_split`).
         frequencies: the :class:`~zpnlos_cl.physics.phasor_field.Frequencies`.
         grid: the voxels (metres).
-        engine: the backend, open on its device.
+        engine: the backend (:class:`~zpnlos_cl.backends.Backend`), open on its device.
         geometry: the :class:`~zpnlos_cl.physics.geometry.PlaneGeometry` (FFT frame).
         sampling: the propagation lattice (:class:`~zpnlos_cl.physics.sampling.Sampling`).
         depth_source: ``given`` (depths, or both ends), ``window`` (the time window's reach),
@@ -65,6 +66,10 @@ class Setup:
             again), else None.
         split: storage ``fly+asm``: the first ``asm`` plane; asm_geometry: its plane geometry
             (``geometry`` is the ``fly`` planes').
+        pulse_sum: where a pulse's frequencies are summed (``spectral``, ``per-frequency``),
+            resolved once here from ``options.pulse_sum``
+            (:func:`~zpnlos_cl.physics.pulse_sum.resolve_pulse_sum`) and handed to the backend
+            in each :class:`~zpnlos_cl.backends.Model`.
     """
 
     capture: object
@@ -73,7 +78,7 @@ class Setup:
     storage: str
     frequencies: pf.Frequencies
     grid: VolumeGrid
-    engine: object
+    engine: Backend
     geometry: PlaneGeometry
     sampling: Sampling
     depth_source: str = "given"
@@ -82,6 +87,7 @@ class Setup:
     split: int | None = None
     asm_geometry: PlaneGeometry | None = None
     cleaned: tuple | None = None
+    pulse_sum: str = "per-frequency"
 
     @property
     def laser(self) -> int | None:
@@ -98,9 +104,13 @@ class Setup:
         storage = storage or self.storage
         if storage == "fly+asm":  # every plane on fly: what either part holds at most
             storage = "fly"
-        return self.engine.plan(self.capture, lens or self.lens, storage,
-                                self.geometry, self.frequencies, self.grid, budget,
-                                options=self.options)
+        return self.engine.plan(self.capture, self.model(lens or self.lens, storage), budget)
+
+    def model(self, lens: Lens, storage: str) -> Model:
+        """What the backend propagates for ``lens`` with ``storage`` on this set-up: its
+        geometry, frequencies, voxels, lasers, FFT library and pulse sum."""
+        return Model(lens, storage, self.geometry, self.frequencies, self.grid,
+                     laser_points(self.capture), self.engine.fft, self.pulse_sum)
 
     def parts(self) -> list[tuple[int, int, "Setup"]]:
         """The planes ``(p0, p1)`` of each storage and the set-up that propagates them: this
@@ -154,10 +164,7 @@ def prepare(origin, options: Options, device=None, depths=None,
     depths = check_depths(depths)
     pulse, lam = choose_pulse(options, capture, len(depths), lam)
     cycles = float(pulse.value)
-    if options.pulse_sum != "auto":
-        from ..physics.pulse_sum import check_pulse_sum
-
-        check_pulse_sum(options.pulse_sum, bool(cycles))
+    pulse_sum = resolve_pulse_sum(options.pulse_sum, bool(cycles), capture.confocal)  # checked
     lattice = choose_sampling(capture, lens, pf.highest_frequency(capture, lam, cycles),
                               depths, options.sampling,
                               lateral_extent(capture, options.x_range, options.y_range))
@@ -169,7 +176,7 @@ def prepare(origin, options: Options, device=None, depths=None,
     engine = open_backend(options.backend, device, options.fft)
 
     def geometry_for(storage):
-        return plane_geometry(lattice.shape, lattice.spacing, frame_size(engine, storage), shape,
+        return plane_geometry(lattice.shape, lattice.spacing, engine.fft_sizes(storage), shape,
                               start, capture.shape)
 
     asm_geometry = geometry_for("asm")
@@ -181,7 +188,7 @@ def prepare(origin, options: Options, device=None, depths=None,
     return Setup(capture, options, lens, storage.value, freqs, grid, engine,
                  geometry_for("fly" if split else storage.value), lattice, depth_source, origin,
                  choices, split=storage.split if split else None,
-                 asm_geometry=asm_geometry if split else None)
+                 asm_geometry=asm_geometry if split else None, pulse_sum=pulse_sum)
 
 
 def build_options(lens, options: Options | None, kwargs: dict) -> Options:
@@ -264,15 +271,3 @@ def choose_laser(capture, laser: int | None):
             raise OptionError(f"laser {laser} does not exist; this capture has one laser "
                               "(laser 0)")
     return capture
-
-
-def frame_size(engine, storage: str):
-    """The FFT frame sizes of a reconstruction: the backend's fast sizes, except for ``asm``,
-    whose band-limited transfer function depends on the frame it is sampled on: there the NumPy
-    and reikna paths take the same frame (the smallest power of two ≥ N + M − 1), so they agree;
-    ``fft="vkfft"`` keeps its own fast (2·3·5-smooth) frame, which is the same power of two
-    wherever that is the smallest smooth size (every 2^k-point wall with M = N) and otherwise
-    differs from the others' ``asm`` by the band limit's sampling (tested)."""
-    if storage == "asm" and getattr(engine, "fft", "reikna") != "vkfft":
-        return next_power_of_two
-    return engine.fast_fft_size

@@ -20,8 +20,9 @@ d = 2 d_s and w = ρ · A · (cos θ_surf,s · cos θ_wall,s / d_s²)². Several
 (``lasers=[(x, y), ...]``): one capture per laser point on the same bins, a
 :class:`~zpnlos_cl.capture.model.MultiLaserCapture`.
 
-The OpenCL renderer (``kernels_cl/render_transient.cl``) accumulates in float32; the NumPy one in
-float64. Photon noise (optional) is drawn on the host from a seeded NumPy generator.
+Each backend's renderer accumulates the transport (:func:`zpnlos_cl.backends.open_renderer`, the
+registry reconstructions use): the OpenCL one (``kernels_cl/render_transient.cl``) in float32, the
+NumPy one in float64. Photon noise (optional) is drawn on the host from a seeded NumPy generator.
 """
 
 from __future__ import annotations
@@ -29,16 +30,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..capture.model import Capture, MultiLaserCapture, wall_axis
-from ..backends import BACKENDS
+from ..backends import LitSamples, Renderer, check_backend, open_renderer
 from ..errors import OptionError
 from ..version import package_version
 from .scenes import MAX_INFO_TRIANGLES, Scene, SurfaceSamples, depth_map, sample_scene
 from .scenes import scene as build_scene
-
-EVALS_PER_LAUNCH = 2**27  # sample × wall-point evaluations per kernel launch (about 0.5 s on CPU)
-EVALS_PER_BLOCK = 2**21  # the same for one NumPy block
-LANES = 8  # wall points per work item (kernels_cl/render_transient.cl)
-
 
 def laser_side(samples: SurfaceSamples, laser: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """Per sample: the laser-side path d_l (m) and factor ρ·A·cos θ_wall,l·cos θ_surf,l / d_l².
@@ -84,69 +80,23 @@ def bin_layout(samples: SurfaceSamples, sensor_x: np.ndarray, sensor_y: np.ndarr
     return first * delta_t, last - first + 1
 
 
-def transient_numpy(samples: SurfaceSamples, sensor_x: np.ndarray, sensor_y: np.ndarray,
-                    laser: np.ndarray, delta_t: float, n_bins: int, t_start: float = 0.0,
-                    progress=None) -> np.ndarray:
-    """The transient H [t, y, x] (float32) of the samples, the NumPy reference (float64 sums).
-
-    Sensor axes, laser point (None: confocal), delta_t and t_start in metres; ``progress``
-    gets the number of samples finished at each step."""
-    d_l, factor = laser_side(samples, laser)
-    confocal = laser is None
-    keep = factor > 0
-    p, n, d_l, factor = samples.points[keep], samples.normals[keep], d_l[keep], factor[keep]
-    wx, wy = (a.ravel() for a in np.meshgrid(sensor_x, sensor_y))
-    hist = np.zeros((n_bins, len(wx)))
-    step = max(1, min(len(p), EVALS_PER_BLOCK // 512))
-    walls = max(1, EVALS_PER_BLOCK // step)
-    for i0 in range(0, len(p), step):
-        pi, ni = p[i0:i0 + step, :, None], n[i0:i0 + step, :, None]
-        for w0 in range(0, len(wx), walls):
-            vx, vy = wx[None, w0:w0 + walls] - pi[:, 0], wy[None, w0:w0 + walls] - pi[:, 1]
-            d2 = vx * vx + vy * vy + pi[:, 2] ** 2
-            facing = ni[:, 0] * vx + ni[:, 1] * vy - ni[:, 2] * pi[:, 2]
-            d_s = np.sqrt(d2)
-            path = 2 * d_s if confocal else d_l[i0:i0 + step, None] + d_s
-            bins = np.floor((path - t_start) / delta_t + 0.5)
-            inside = (facing > 0) & (bins >= 0) & (bins < n_bins)
-            sensor = facing * pi[:, 2] / (d2 * d2)
-            weight = factor[i0:i0 + step, None] * sensor * (sensor if confocal else 1.0)
-            width = vx.shape[1]
-            index = bins.astype(np.int64) * width + np.arange(width)
-            hist[:, w0:w0 + width] += np.bincount(
-                index[inside], weight[inside], minlength=n_bins * width).reshape(n_bins, width)
-        if progress is not None:
-            progress(min(step, len(p) - i0))
-    return hist.reshape(n_bins, len(sensor_y), len(sensor_x)).astype(np.float32)
-
-
-def transient_opencl(device, samples: SurfaceSamples, sensor_x: np.ndarray,
-                     sensor_y: np.ndarray, laser: np.ndarray, delta_t: float, n_bins: int,
-                     t_start: float = 0.0, progress=None) -> np.ndarray:
-    """The transient H [t, y, x] (float32) rendered on the OpenCL device (float32 sums); laser
-    None: confocal."""
+def lit_samples(samples: SurfaceSamples, laser: np.ndarray | None) -> LitSamples:
+    """The samples the laser point (None: confocal) lights, with their laser side
+    (:func:`laser_side`): what a backend's renderer accumulates."""
     d_l, factor = laser_side(samples, laser)
     keep = factor > 0
-    sample4 = np.concatenate([samples.points[keep], d_l[keep, None]], axis=1).astype(np.float32)
-    normal4 = np.concatenate([samples.normals[keep], factor[keep, None]], 1).astype(np.float32)
-    n_wall = len(sensor_x) * len(sensor_y)
-    n_pad = -(-n_wall // LANES) * LANES
-    wall = [np.resize(a.ravel().astype(np.float32), n_pad) for a in np.meshgrid(sensor_x, sensor_y)]
-    program = device.program("render_transient")
-    hist = device.to_device(np.zeros((n_bins, n_pad), np.float32))
-    sample_dev, normal_dev = device.to_device(sample4), device.to_device(normal4)
-    x_dev, y_dev = device.to_device(wall[0]), device.to_device(wall[1])
-    step = max(1, EVALS_PER_LAUNCH // n_pad)
-    for first in range(0, len(sample4), step):
-        count = min(step, len(sample4) - first)
-        program.render_transient(n_pad // LANES, hist=hist, sample=sample_dev, normal=normal_dev,
-                                 wall_x=x_dev, wall_y=y_dev, first=first, count=count,
-                                 n_pad=n_pad, t_start=t_start, inv_dt=1.0 / delta_t,
-                                 n_bins=n_bins, confocal=int(laser is None))
-        device.queue.finish()
-        if progress is not None:
-            progress(count)
-    return hist.get()[:, :n_wall].reshape(n_bins, len(sensor_y), len(sensor_x))
+    return LitSamples(samples.points[keep], samples.normals[keep], d_l[keep], factor[keep])
+
+
+def transient(renderer: Renderer, samples: SurfaceSamples, sensor_x: np.ndarray,
+              sensor_y: np.ndarray, laser: np.ndarray | None, delta_t: float, n_bins: int,
+              t_start: float = 0.0, progress=None) -> np.ndarray:
+    """The transient H [t, y, x] (float32) of the samples, accumulated by ``renderer`` (a
+    backend's, :func:`zpnlos_cl.backends.open_renderer`: NumPy's float64 sums, the OpenCL
+    device's float32 ones). Sensor axes, laser point (None: confocal), delta_t and t_start in
+    metres; ``progress`` gets the number of lit samples finished at each step."""
+    return renderer.transient(lit_samples(samples, laser), sensor_x, sensor_y, laser is None,
+                              delta_t, n_bins, t_start, progress)
 
 
 def add_noise(H: np.ndarray, photons: float, ambient: float,
@@ -183,8 +133,7 @@ def check_options(wall_points: int, wall_size: float, bins_per_wavelength: float
         raise OptionError(f"ambient must be >= 0 photons per bin, got {ambient}")
     if ambient > 0 and photons is None:
         raise OptionError("an ambient level needs a photon budget; give photons as well")
-    if backend not in BACKENDS:
-        raise OptionError(f"unknown backend '{backend}'; choose one of {', '.join(BACKENDS)}")
+    check_backend(backend)
 
 
 def render(scene: str | Scene = "R", *, wall_points: int = 256, wall_size: float = 2.0,
@@ -247,26 +196,18 @@ def render(scene: str | Scene = "R", *, wall_points: int = 256, wall_size: float
     bins = int(round((last - first) / dt)) + 1 if n_bins is None else int(n_bins)
     if bins < 2:
         raise OptionError(f"n_bins must be at least 2, got {n_bins}")
-    dev = None
-    if backend == "opencl":
-        from ..backends.opencl.device import Device, get_device
-
-        dev = device if isinstance(device, Device) else get_device(device)
+    renderer = open_renderer(backend, device)
     captures = []
     for index, (point, layout) in enumerate(zip(points, layouts)):
-        if dev is None:
-            device_name = "numpy"
-            H = transient_numpy(samples, axis, axis, point, dt, bins, t0, progress)
-        else:
-            device_name = dev.name
-            H = transient_opencl(dev, samples, axis, axis, point, dt, bins, t0, progress)
+        H = transient(renderer, samples, axis, axis, point, dt, bins, t0, progress)
         noise = None
         if photons is not None:
             rng = np.random.default_rng([int(seed), 1] + ([index] if index else []))
             H, scale = add_noise(H, float(photons), float(ambient), rng)
             noise = {"photons": float(photons), "ambient": float(ambient), "photon_scale": scale}
         info = scene_info(chosen, axis, wall_size, int(wall_points), point, spacing, samples,
-                          layout[0], dt, t0, bins, noise, int(seed), backend, device_name)
+                          layout[0], dt, t0, bins, noise, int(seed), backend,
+                          renderer.device_name)
         captures.append(Capture(H, axis, axis, point, dt, t0, scene_info=info,
                                 confocal=confocal))
     return captures[0] if lasers is None else MultiLaserCapture(captures)

@@ -40,7 +40,7 @@ def cmd_plan(args) -> int:
               "lasers": len(getattr(chosen.capture, "captures", [None])),
               "fft_shape": list(chosen.geometry.fft_shape), "rows": rows, "pick": pick,
               "choices": {name: c.as_dict() for name, c in chosen.choices.items()},
-              "pulse_sum": pulse_sum(chosen)}
+              "pulse_sum": chosen.pulse_sum}
     if args.json:
         print_json(report)
         return 0 if pick else EXIT_USAGE
@@ -74,15 +74,6 @@ def cmd_plan(args) -> int:
     print("the reconstruction takes: " + "; ".join(
         f"{name} {c.value} ({c.why})" for name, c in chosen.choices.items()))
     return 0
-
-
-def pulse_sum(chosen) -> str:
-    """Where the set-up's pulse frequencies would be summed (``spectral`` or ``per-frequency``;
-    :func:`zpnlos_cl.physics.pulse_sum.resolve_pulse_sum`)."""
-    from ...physics.pulse_sum import resolve_pulse_sum
-
-    return resolve_pulse_sum(chosen.options.pulse_sum, chosen.frequencies.is_pulse,
-                             bool(getattr(chosen.capture, "confocal", False)))
 
 
 def inverse_ffts(report: dict) -> int:

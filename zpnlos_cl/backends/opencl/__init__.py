@@ -8,15 +8,16 @@ Modules: ``device`` (device choice, context, building ``kernels_cl`` sources), `
 allocator), ``fft/`` (the FFT library: reikna with the lens fused in, or VkFFT with our snippets
 around it), ``banks`` (``spatial`` and ``spectral`` bank writers), ``propagator`` (the loops
 over batches and frequencies), ``sources`` (the generated defines and the ``kernels_cl``
-snippets).
+snippets), ``render`` (the renderer's accumulation of three-bounce transport).
 """
 
 from __future__ import annotations
 
+from typing import Callable
+
 from ...budget import Plan, choose
-from ...capture.model import laser_points
+from ...errors import DeviceError, first_line
 from ...physics.geometry import next_power_of_two, next_smooth
-from ...physics.pulse_sum import resolve_pulse_sum
 from .. import Model
 from .fft import check_fft
 from .fft.vkfft import can_import_pyvkfft, require_vkfft, verdict
@@ -24,6 +25,7 @@ from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
 from .pieces import PiecewisePropagator
 from .propagator import OpenCLPropagator
+from .render import OpenCLRenderer
 
 
 def open_backend(device=None, fft: str | None = None) -> "OpenCLBackend":
@@ -40,9 +42,14 @@ def open_backend(device=None, fft: str | None = None) -> "OpenCLBackend":
         check_fft(fft)
         if fft == "vkfft":
             require_vkfft(chosen)
-    backend = OpenCLBackend(chosen, fft)
-    backend.fft_reason = reason
-    return backend
+    return OpenCLBackend(chosen, fft, reason)
+
+
+def open_renderer(device=None) -> OpenCLRenderer:
+    """The OpenCL renderer on ``device`` (a Device, a spec such as ``"0:1"``, or None: default)."""
+    from .device import Device, get_device
+
+    return OpenCLRenderer(device if isinstance(device, Device) else get_device(device))
 
 
 def choose_fft(device) -> tuple[str, str]:
@@ -61,13 +68,13 @@ class OpenCLBackend:
 
     name = "opencl"
 
-    def __init__(self, device, fft: str = "reikna"):
+    def __init__(self, device, fft: str = "reikna", fft_reason: str = "given"):
         from reikna.cluda import ocl_api
 
         self.device = device
         self.device_name = device.name
         self.fft = fft
-        self.fft_reason = "given"
+        self.fft_reason = fft_reason
         # a thread of its own, so that its FFT temporaries are this reconstruction's alone
         self.allocator = Allocator(ocl_api().Thread(device.queue))
 
@@ -76,25 +83,39 @@ class OpenCLBackend:
         slower on PoCL); for VkFFT 2·3·5-smooth sizes (its radix-3 and -5 kernels: a 384² frame
         ran about 1.7× faster than 512² here). The linear convolution does not depend on the
         frame, so ``fly``, ``spatial`` and ``spectral`` volumes are the same with either library;
-        ``asm`` follows its frame (see :func:`zpnlos_cl.pipeline.setup.frame_size`)."""
+        ``asm`` follows its frame (:meth:`fft_sizes`)."""
         return next_smooth(n) if self.fft == "vkfft" else next_power_of_two(n)
 
-    def plan(self, capture, lens, storage_mode, geometry, frequencies, grid,
-             budget: int | None = None, batch_bytes: int | None = None, options=None) -> Plan:
-        """The fastest plan within ``budget`` (bytes; None: the device's memory) and the
-        device's limits, before anything is allocated; ``batch_bytes`` caps a batch's frames
-        (default: what suits the device, see :func:`~.memory.default_batch_bytes`); a pulse's
-        frequencies are summed where ``options.pulse_sum`` says
-        (:func:`zpnlos_cl.physics.pulse_sum.resolve_pulse_sum`)."""
-        pulse_sum = resolve_pulse_sum(getattr(options, "pulse_sum", None), frequencies.is_pulse,
-                                      bool(getattr(capture, "confocal", False)))
+    def fft_sizes(self, storage_mode: str) -> Callable[[int], int]:
+        """The FFT library's fast sizes, whatever the storage: for reikna they are the powers of
+        two that ``asm`` takes on every backend; VkFFT keeps its own 2·3·5-smooth frame, the
+        same power of two wherever that is the smallest smooth size (every 2^k-point wall with
+        M = N) and otherwise differing from the others' ``asm`` by the band limit's sampling
+        (tested)."""
+        return self.fast_fft_size
+
+    def device_error(self, error: Exception) -> DeviceError | None:
+        """pyopencl's errors (the OpenCL runtime failing mid-run) as one DeviceError line naming
+        the device, else None."""
+        import pyopencl as cl
+
+        if not isinstance(error, cl.Error):
+            return None
+        return DeviceError(f"the OpenCL device {self.device_name} failed: {first_line(error)}; "
+                           "check the device, then build a new Reconstructor")
+
+    def plan(self, capture, model: Model, budget: int | None = None,
+             batch_bytes: int | None = None) -> Plan:
+        """The fastest plan of ``model`` within ``budget`` (bytes; None: the device's memory)
+        and the device's limits, before anything is allocated; ``batch_bytes`` caps a batch's
+        frames (default: what suits the device, see :func:`~.memory.default_batch_bytes`)."""
+        lens, storage_mode, geometry = model.lens, model.storage, model.geometry
         largest = (batch_bytes or default_batch_bytes(self.device)) // (geometry.frame_size * 8)
-        candidates = plans(lens, storage_mode, geometry, frequencies, grid, capture,
-                           max(1, largest), fft=self.fft, pulse_sum=pulse_sum)
+        candidates = plans(lens, storage_mode, geometry, model.frequencies, model.grid, capture,
+                           max(1, largest), fft=self.fft, pulse_sum=model.pulse_sum)
         plan = choose(candidates, budget, self.device.global_memory, self.device.max_allocation,
                       self.device.name, f"the {lens.label} {storage_mode} reconstruction")
-        plan.model = Model(lens, storage_mode, geometry, frequencies, grid,
-                           laser_points(capture), self.fft, options, pulse_sum)
+        plan.model = model
         return plan
 
     def propagator(self, plan: Plan) -> OpenCLPropagator | PiecewisePropagator:
