@@ -258,3 +258,16 @@ def test_a_one_shot_reconstruction_reads_each_bin_of_its_file_once(tmp_path, dev
     recon = reconstruct(capture, "bzp", device=device)
     assert recon.depth_source == "signal"
     assert reads.min() == 1 and reads.max() == 1
+
+
+def test_the_set_up_is_a_frozen_record_and_compiles_its_propagator_with_its_plan(device):
+    from zpnlos_cl import setup
+
+    chosen = setup(scene(0), "bzp", device=device, **DEPTHS)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        chosen.storage = "spatial"
+    propagator = chosen.compile()
+    model = propagator.plan.model
+    assert (model.lens, model.storage, model.fft, model.pulse_sum) == (
+        chosen.lens, chosen.storage, chosen.engine.fft, chosen.pulse_sum)
+    assert model.grid is chosen.grid and model.frequencies is chosen.frequencies

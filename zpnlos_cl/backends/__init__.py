@@ -102,6 +102,7 @@ class PropagationReport:
 class Propagator(Protocol):
     """Propagation of one reconstruction's phasor fields to its depth planes, as its plan says."""
 
+    plan: Plan
     report: PropagationReport
 
     def generate(self) -> None:
@@ -147,6 +148,11 @@ class Backend(Protocol):
 
     def propagator(self, plan: Plan) -> Propagator:
         """The propagator that runs ``plan``."""
+
+    def compile(self, capture: Any, model: Model, budget: int | None = None,
+                batch_bytes: int | None = None) -> Propagator:
+        """The propagator of ``model``'s fastest plan within ``budget`` (:meth:`plan`), its
+        computations compiled (cached per device): the plan goes with it, as ``.plan``."""
 
     def phasor_field(self, capture: Any, frequencies: Frequencies, plan: Plan) -> Any:
         """The phasor field of every frequency, (F, Ny, Nx) complex, where ``plan`` keeps it."""

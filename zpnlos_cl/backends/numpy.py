@@ -221,6 +221,12 @@ class NumpyBackend:
         plan.model = model
         return plan
 
+    def compile(self, capture, model: Model, budget: int | None = None,
+                batch_bytes: int | None = None):
+        """The propagator of ``model``'s plan within ``budget`` (:meth:`plan`), ready to run:
+        its plan in ``.plan``."""
+        return self.propagator(self.plan(capture, model, budget, batch_bytes))
+
     def propagator(self, plan: Plan) -> "NumpyPropagator":
         """The propagator that runs ``plan``."""
         return NumpyPropagator(plan)

@@ -76,10 +76,9 @@ class Reconstructor:
         self.options = setup.options
         self._parts = []  # (p0, p1, plan, propagator): one per storage (fly+asm: two)
         for p0, p1, part in setup.parts():
-            plan = part.plan()
-            propagator = setup.engine.propagator(plan)  # compiles (cached per device)
+            propagator = part.compile()  # planned and compiled (cached per device)
             propagator.generate()  # the bank, kept on the device
-            self._parts.append((p0, p1, plan, propagator))
+            self._parts.append((p0, p1, propagator.plan, propagator))
         # the fields are made once for every part, as the plan holding the fewest at a time does
         self.plan = min((plan for _, _, plan, _ in self._parts), key=lambda p: p.group)
         compile_s = sum(p.report.compile_s for *_, p in self._parts)
@@ -264,5 +263,5 @@ class PlaneRange:
 
 def choices_of(setup: Setup, bounce) -> dict:
     """The set-up's choices with this capture's first-bounce choice (``bounce``) first."""
-    choices = {k: v for k, v in (setup.choices or {}).items() if k != "first_bounce"}
+    choices = {k: v for k, v in setup.choices.items() if k != "first_bounce"}
     return choices if bounce is None else {"first_bounce": bounce} | choices

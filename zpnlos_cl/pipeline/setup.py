@@ -17,11 +17,11 @@ Either warns (:class:`~zpnlos_cl.errors.ZpnlosWarning`) where the lens is known 
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..backends import Backend, Model, open_backend
+from ..backends import Backend, Model, Propagator, open_backend
 from ..capture.model import MultiLaserCapture, WallGeometry, holds_histograms, laser_points
 from ..errors import OptionError, ZpnlosWarning
 from ..physics import limits
@@ -38,9 +38,11 @@ from .options import Options
 DEPTH_SOURCES = ("given", "window", "signal", "z_auto")
 
 
-@dataclass
+@dataclass(frozen=True)
 class Setup:
-    """What a reconstruction models, decided before any work.
+    """What a reconstruction models, decided before any work: a frozen record, made once by
+    :func:`prepare` (or :func:`setup`) and passed on, never changed (a part of it is a new
+    record, :meth:`parts`).
 
     Attributes:
         capture: what it was set up from, for the laser chosen: a capture or a geometry (its H,
@@ -72,7 +74,7 @@ class Setup:
             in each :class:`~zpnlos_cl.backends.Model`.
     """
 
-    capture: object
+    capture: WallGeometry | MultiLaserCapture
     options: Options
     lens: Lens
     storage: str
@@ -82,11 +84,12 @@ class Setup:
     geometry: PlaneGeometry
     sampling: Sampling
     depth_source: str = "given"
-    origin: object = None
-    choices: dict = None
+    origin: WallGeometry | MultiLaserCapture | None = None
+    choices: dict[str, Choice] = field(default_factory=dict)
     split: int | None = None
     asm_geometry: PlaneGeometry | None = None
-    cleaned: tuple | None = None
+    cleaned: tuple[WallGeometry | MultiLaserCapture, WallGeometry | MultiLaserCapture,
+                   Choice] | None = None
     pulse_sum: str = "per-frequency"
 
     @property
@@ -98,13 +101,27 @@ class Setup:
         """The backend's plan within ``budget`` (bytes or text like ``"64MB"``; default the
         options' memory budget, else the device's limits), for this setup's or another
         ``lens`` / ``storage``."""
-        from ..budget import parse_size
-
-        budget = self.options.memory_budget if budget is None else parse_size(budget)
         storage = storage or self.storage
         if storage == "fly+asm":  # every plane on fly: what either part holds at most
             storage = "fly"
-        return self.engine.plan(self.capture, self.model(lens or self.lens, storage), budget)
+        return self.engine.plan(self.capture, self.model(lens or self.lens, storage),
+                                self.budget(budget))
+
+    def compile(self, budget=None) -> Propagator:
+        """The backend's propagator of this set-up (one storage: a part of ``fly+asm``,
+        :meth:`parts`) within ``budget`` (as :meth:`plan`), compiled; its plan in ``.plan``."""
+        if self.split is not None:
+            raise OptionError("a fly+asm set-up is compiled a part at a time: compile each of "
+                              "its parts()")
+        return self.engine.compile(self.capture, self.model(self.lens, self.storage),
+                                   self.budget(budget))
+
+    def budget(self, budget=None) -> int | None:
+        """Bytes of ``budget`` (a number or text like ``"64MB"``), default the options' memory
+        budget (None: the device's limits)."""
+        from ..budget import parse_size
+
+        return self.options.memory_budget if budget is None else parse_size(budget)
 
     def model(self, lens: Lens, storage: str) -> Model:
         """What the backend propagates for ``lens`` with ``storage`` on this set-up: its
@@ -140,10 +157,10 @@ def setup(capture, lens: str | Lens = "bzp", *, device=None, options: Options | 
     wavelength(chosen, options)  # a wavelength the capture cannot hold is refused first
     depths, where = signal_depths(chosen, options)
     made = prepare(capture, options, device=device, depths=depths, depth_source=where)
-    if bounce is not None:
-        made.cleaned = (given, capture, bounce)
-        made.choices = {"first_bounce": bounce} | made.choices
-    return made
+    if bounce is None:
+        return made
+    return replace(made, cleaned=(given, capture, bounce),
+                   choices={"first_bounce": bounce} | made.choices)
 
 
 def prepare(origin, options: Options, device=None, depths=None,

@@ -118,6 +118,12 @@ class OpenCLBackend:
         plan.model = model
         return plan
 
+    def compile(self, capture, model: Model, budget: int | None = None,
+                batch_bytes: int | None = None):
+        """The propagator of ``model``'s plan within ``budget`` (:meth:`plan`), ready to run:
+        its plan in ``.plan``."""
+        return self.propagator(self.plan(capture, model, budget, batch_bytes))
+
     def propagator(self, plan: Plan) -> OpenCLPropagator | PiecewisePropagator:
         """The propagator that runs ``plan`` (compiles its computations): one plane range
         after the other where the plan splits its bank (:mod:`.pieces`)."""
