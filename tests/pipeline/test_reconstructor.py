@@ -5,6 +5,7 @@ and streams captures in order."""
 
 import contextlib
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -175,6 +176,21 @@ def test_z_auto_and_use_after_close_are_refused_in_one_line(device):
         Reconstructor(scene(0), options=Options(), planes=3)
 
 
+def test_the_device_failing_mid_run_is_refused_in_the_backends_words(device, monkeypatch):
+    import pyopencl as cl
+
+    rec = Reconstructor(scene(0), "bzp", device=device, **DEPTHS)
+
+    def fail(*args, **kwargs):
+        raise cl.RuntimeError("clEnqueueReadBuffer failed: OUT_OF_RESOURCES")
+
+    monkeypatch.setattr(rec.setup.engine, "phasor_field", fail)
+    words = (f"the OpenCL device {device.name} failed: clEnqueueReadBuffer failed: "
+             "OUT_OF_RESOURCES; check the device, then build a new Reconstructor")
+    with pytest.raises(DeviceError, match=re.escape(words)):
+        rec(scene(0))
+
+
 def test_an_out_array_of_another_shape_is_refused(device):
     rec = Reconstructor(scene(0), "bzp", device=device, **DEPTHS)
     with pytest.raises(OptionError, match="the output array has shape"):
@@ -242,3 +258,16 @@ def test_a_one_shot_reconstruction_reads_each_bin_of_its_file_once(tmp_path, dev
     recon = reconstruct(capture, "bzp", device=device)
     assert recon.depth_source == "signal"
     assert reads.min() == 1 and reads.max() == 1
+
+
+def test_the_set_up_is_a_frozen_record_and_compiles_its_propagator_with_its_plan(device):
+    from zpnlos_cl import setup
+
+    chosen = setup(scene(0), "bzp", device=device, **DEPTHS)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        chosen.storage = "spatial"
+    propagator = chosen.compile()
+    model = propagator.plan.model
+    assert (model.lens, model.storage, model.fft, model.pulse_sum) == (
+        chosen.lens, chosen.storage, chosen.engine.fft, chosen.pulse_sum)
+    assert model.grid is chosen.grid and model.frequencies is chosen.frequencies
