@@ -30,6 +30,27 @@ def lens_values_module():
     return Module(template_def(["prefix"], "<%text>" + text + "</%text>"))
 
 
+def pair_twiddle_module(centre: tuple[int, int], fft_shape: tuple[int, int]):
+    """A reikna Module of two ``__constant float2`` tables, ``${prefix}y[my]`` =
+    e^{2πi my cy / Fy} and ``${prefix}x[mx]`` = e^{2πi mx cx / Fx}: the factors of
+    e^{iθ} = e^{2πi (my cy / Fy + mx cx / Fx)} that ``pair_split.mako`` turns a pair's spectrum
+    by, formed in double precision and rounded to float32 once (a product of two table values
+    costs a complex multiplication per sample instead of two divisions, a sine and a cosine)."""
+    import numpy as np
+    from reikna.cluda import Module
+    from reikna.helpers import template_def
+
+    def table(name: str, c: int, n: int) -> str:
+        turns = 2.0 * ((np.arange(n) * c) % n) / n  # exact integers before the one division
+        values = ", ".join(f"(float2)({c_float(np.cos(np.pi * t))}, {c_float(np.sin(np.pi * t))})"
+                           for t in turns)
+        return f"__constant float2 ${{prefix}}{name}[{n}] = {{{values}}};\n"
+
+    (cy, cx), (fy, fx) = centre, fft_shape
+    text = table("y", cy, fy) + table("x", cx, fx)
+    return Module(template_def(["prefix"], text))
+
+
 def transformation(name: str, parameters: list, **render_kwds):
     """A reikna Transformation from snippet ``kernels_cl/<name>.mako``."""
     from reikna.core import Transformation

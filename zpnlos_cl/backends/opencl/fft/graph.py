@@ -38,7 +38,7 @@ import numpy as np
 from ....physics import storage
 from ....physics.geometry import PlaneGeometry
 from ....physics.lenses import Lens, kernel_reach
-from ..sources import c_float, lens_values_module, transformation
+from ..sources import c_float, lens_values_module, pair_twiddle_module, transformation
 
 
 @dataclass(frozen=True)
@@ -114,7 +114,8 @@ def template_values(lens: Lens, geometry: PlaneGeometry, layout: Layout) -> dict
                 wy0=wy0, wx0=wx0,
                 lens_id=lens.id, bits=lens.device_bits, sy=c_float(geometry.spacing[0]),
                 sx=c_float(geometry.spacing[1]), fy=fy, fx=fx, paired=layout.paired,
-                half=layout.half, lens_values=lens_values_module())
+                half=layout.half, lens_values=lens_values_module(),
+                twiddle=pair_twiddle_module(geometry.centre, geometry.fft_shape))
 
 
 def field_fft(geometry: PlaneGeometry, layout: Layout, phat_t, core=reikna_fft):
