@@ -8,7 +8,10 @@ after it) and the spectrum products stay in our snippets, built around an identi
 writing the kernels' frames before it and one splitting and multiplying them after it; per
 inverse transform of ``spectral`` storage, one pass writing its input (``asm`` writes its own,
 ``kernels_cl/asm_sum.cl``). VkFFT then transforms in place (out of place for the inverse of
-``fly``, ``spatial``, ``asm`` and a spectral sum).
+``asm``). Where a forward plan exists, the inverse of a batch reuses it: the frames copied to
+the output, then transformed in place ``half`` frames at a time on sub-buffers (paired real
+lenses: two chunks), so each propagation builds two plans, not three (a plan's build costs
+about half a second on PoCL's CPU device even with its compiled kernels cached).
 
 VkFFT has been miscompiled by some OpenCL compilers (PoCL versions among them), so before its
 first use on a device it is checked against NumPy's FFT on a few frame sizes, forward and
@@ -167,14 +170,9 @@ class VkFFTComputations(Computations):
 
         self.pad = compile_(field_fft(geometry, layout, types["phat"], core=identity))
         self.group_fft = vkfft_app(queue, types["phat"].shape)
-        self.generate = self.split = self.inverse_input = None
+        self.generate = self.split = self.inverse_input = self.batch_ifft = None
+        self.half_fft = None
         spectral = storage_mode == "spectral"
-        if spectral and not layout.spectral_sum:
-            self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
-                                                      core=identity))
-            self.batch_ifft = vkfft_app(queue, types["frame"].shape)
-        else:
-            self.batch_ifft = vkfft_app(queue, types["frame"].shape, inplace=False)
         if storage_mode != "asm":
             source = lens_source(lens, storage_mode, geometry, layout, types["input"], common)
             self.generate = compile_(kernels_in(identity(types["input"]), source))
@@ -182,6 +180,14 @@ class VkFFTComputations(Computations):
             self.kernel_frames = types["input"].shape[0]
             self.split = compile_(spectra_out(identity(types["input"]), types, layout, common,
                                               with_field=storage_mode != "spectral"))
+        if spectral and not layout.spectral_sum:
+            self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
+                                                      core=identity))
+        self.chunked = self.half_fft is not None and self.inverse_input is None and aligned(
+            queue, layout.half * int(np.prod(types["input"].shape[1:])) * 8)
+        if not self.chunked:  # an inverse plan of its own
+            self.batch_ifft = vkfft_app(queue, types["frame"].shape,
+                                        inplace=self.inverse_input is not None)
         summed = compile_(bank_sum(types, layout)) if spectral and layout.spectral_sum else None
         super().__init__(field_fft=self._field_fft,
                          forward=None if storage_mode in ("spectral", "asm") else self._forward,
@@ -217,8 +223,41 @@ class VkFFTComputations(Computations):
         if self.inverse_input is not None:
             self.inverse_input(output=output, **sources)
             self.batch_ifft.ifft(output)
-        else:
+        elif not self.chunked:
             self.batch_ifft.ifft(input, output)
+        else:  # the forward plan's frames, in place, over the batch a chunk at a time
+            import pyopencl as cl
+
+            if input.base_data.int_ptr != output.base_data.int_ptr:
+                cl.enqueue_copy(output.queue, output.base_data, input.base_data,
+                                byte_count=output.nbytes, src_offset=input.offset,
+                                dst_offset=output.offset)
+            for chunk in frame_chunks(output, self.layout.half):
+                self.half_fft.ifft(chunk)
+
+
+def aligned(queue, nbytes: int) -> bool:
+    """Whether a buffer may start ``nbytes`` into another on ``queue``'s device (OpenCL's
+    base-address alignment of a sub-buffer)."""
+    import pyopencl as cl
+
+    bits = queue.device.get_info(cl.device_info.MEM_BASE_ADDR_ALIGN)
+    return nbytes % max(1, bits // 8) == 0
+
+
+def frame_chunks(frames, per: int) -> list:
+    """``frames`` (an offset-free device array of frames) as arrays of ``per`` frames each, on
+    sub-buffers of its buffer (a VkFFT plan takes whole buffers only)."""
+    import pyopencl as cl
+    import pyopencl.array as cla
+
+    if per == frames.shape[0]:
+        return [frames]
+    size = per * int(np.prod(frames.shape[1:])) * frames.dtype.itemsize
+    return [cla.Array(frames.queue, (per,) + frames.shape[1:], frames.dtype,
+                      data=frames.base_data.get_sub_region(start * size // per, size,
+                                                           cl.mem_flags.READ_WRITE))
+            for start in range(0, frames.shape[0], per)]
 
 
 def compile_vkfft_computations(thread, queue, lens, storage_mode: str, geometry,
