@@ -17,6 +17,7 @@ import pytest
 from zpnlos_cl import OptionError, point_capture, reconstruct
 from zpnlos_cl.backends.opencl.fft import vkfft
 from zpnlos_cl.physics.pulse_sum import (
+    ANCHOR_FREQUENCIES,
     ANCHOR_PLANES,
     check_sum_mode,
     even_step,
@@ -227,5 +228,39 @@ def test_stepped_asm_transfer_function_equals_its_direct_evaluation(device):
     numpy = reconstruct(capture, "rsd", storage="asm", depths=depths, backend="numpy",
                         **NATIVE).volume
     assert stepped.batch >= 2 * ANCHOR_PLANES
+    assert max_error(stepped.volume, direct.volume) <= SUM_TOLERANCE
+    assert max_error(stepped.volume, numpy) <= NUMPY_TOLERANCE
+
+
+@NEEDS_VKFFT
+@pytest.mark.parametrize("lens", ["rsd", "trimmed"])
+def test_stepped_fly_kernels_equal_their_direct_evaluation(confocal_16, device, lens,
+                                                           monkeypatch):
+    """With VkFFT, RSD's fly kernels over a pulse's evenly spaced band are stepped from frequency
+    to frequency (over more than one anchor span here); the volume equals the one of
+    kernels evaluated directly at every frequency, and NumPy's; the plan counts the stepper's
+    buffers."""
+    from zpnlos_cl.backends.opencl import fly_step, propagator
+
+    options = dict(storage="fly", cycles=2, device=device, fft="vkfft", **NATIVE)
+    calls = []
+    launch = fly_step.FlyStepper.__call__
+
+    def counted(self, output, p0, f_index):
+        calls.append(f_index)
+        return launch(self, output, p0, f_index)
+
+    monkeypatch.setattr(fly_step.FlyStepper, "__call__", counted)
+    stepped = reconstruct(confocal_16, lens, **options)
+    frequencies = len(stepped.frequencies)
+    assert frequencies > ANCHOR_FREQUENCIES and stepped.pulse_sum == "spectral"  # re-anchored
+    assert len(calls) == frequencies * -(-len(stepped.z) // stepped.batch)
+    assert stepped.allocated_bytes <= stepped.planned_bytes
+    monkeypatch.setattr(propagator, "stepped_fly", lambda *args: None)
+    calls[:] = []
+    direct = reconstruct(confocal_16, lens, **options)
+    assert not calls
+    numpy = reconstruct(confocal_16, lens, storage="fly", cycles=2, backend="numpy",
+                        **NATIVE).volume
     assert max_error(stepped.volume, direct.volume) <= SUM_TOLERANCE
     assert max_error(stepped.volume, numpy) <= NUMPY_TOLERANCE

@@ -24,6 +24,7 @@ from ...physics.geometry import PlaneGeometry, plane_batches
 from ...physics.lenses import Lens
 from ...physics.phasor_field import CHUNK_BYTES, Frequencies
 from ...volume.grid import VolumeGrid
+from .fly_step import stepped_fly
 
 COMPLEX64 = 8
 FLOAT32 = 4
@@ -97,7 +98,9 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
     multi-laser combination) adds one laser's fields while they are made (when every field
     stays on the device) and the complex sum of a batch of planes. A pulse or a combination
     holds that sum and each laser's illumination path beyond the planes' depths for a batch;
-    a spectral ``pulse_sum`` sums in the kernel-spectra frames and needs neither."""
+    a spectral ``pulse_sum`` sums in the kernel-spectra frames and needs neither; where its
+    ``fly`` kernels are stepped from frequency to frequency (:mod:`.fly_step`) it holds their
+    values and step factors, a forward batch of frames each."""
     nf, planes = len(frequencies), len(grid.z)
     sy, sx = geometry.capture_shape  # the capture's sensors: the field is made there
     my, mx = geometry.voxel_shape
@@ -131,6 +134,9 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
         buffers.update({f"spatial bank {i + 1} of {nf}": one for i in range(nf)})
     elif storage_mode == "spectral":
         buffers["spectral bank"] = storage.spectral_bank_bytes(planes, geometry.fft_shape, nf)
+    if stepped_fly(lens, storage_mode, fft, pulse_sum, frequencies.kernel_values) is not None:
+        buffers["stepped kernels"] = half * frame  # the values carried between frequencies
+        buffers["kernel steps"] = half * frame  # their step factors
     return buffers
 
 

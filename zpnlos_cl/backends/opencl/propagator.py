@@ -36,6 +36,7 @@ from .cache import Compiled, cache_of
 from .device import Device, first_build_error
 from .fft import compile_computations
 from .fft.graph import Layout
+from .fly_step import FlyStepper, stepped_fly
 from .memory import Allocator, pairs_planes
 from .spectral_sum import spectral_batches
 
@@ -79,6 +80,11 @@ class OpenCLPropagator:
         self.asm = AsmSum(device, allocator, self.geometry, self.grid.z, self.zs,
                           self.frequencies.kernel_values) if self.storage == "asm" else None
         self.bank = None
+        step = stepped_fly(self.lens, self.storage, model.fft, self.pulse_sum,
+                           self.frequencies.kernel_values)
+        self.stepper = None if step is None else FlyStepper(
+            device, allocator, self.lens, self.geometry, self.zs, self.layout.planes,
+            self.layout.half, self.frequencies.kernel_values, step)
 
     def _compile(self) -> Compiled:
         """Compile the computations on a reikna thread of their own; a build failure names

@@ -13,7 +13,7 @@ from ...physics.lenses import LENS_IDS
 from .device import kernel_source
 
 
-def header(**defines: int) -> str:
+def header(**defines: int | str) -> str:
     """``#define`` lines: every lens and bank format number, then ``defines``."""
     names = {f"LENS_{name.upper()}": index for name, index in LENS_IDS.items()}
     names |= {f"FORMAT_{fmt.name.upper()}": fmt.id for fmt in storage.FORMATS.values()}

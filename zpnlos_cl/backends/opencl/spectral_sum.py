@@ -8,6 +8,9 @@ spectra read once per batch; ``spectral`` — an identity pass over the stored s
 (``bank_sum.mako``); ``fly`` and ``spatial`` — each frequency's forward FFT ends by adding its
 product to the sum (``spectrum_accumulate.mako``), in the frames the per-frequency sum keeps
 its kernels' spectra in (VkFFT transforms the kernels in the inverse FFT's frames meanwhile).
+With VkFFT, RSD and trimmed RSD kernels over an evenly spaced band are stepped from frequency to
+frequency (:mod:`.fly_step`) instead of evaluated each time: the frequencies run in order within
+each batch of planes, so the state carries from one to the next.
 """
 
 from __future__ import annotations
@@ -38,9 +41,13 @@ def spectral_batches(propagator, planes, frames, spectra):
                            accumulate=np.int32(g > 0))
             else:
                 for j in range(g0, g1):
-                    c.forward(spectra=total, acc=total, scratch=frame, phat=phat,
-                              f=np.int32(j - g0), carrier=carriers, fc=np.int32(j),
-                              accumulate=np.int32(j > 0), inverse=0, **p.kernel_source(j, p0))
+                    summed = dict(spectra=total, acc=total, phat=phat, f=np.int32(j - g0),
+                                  carrier=carriers, fc=np.int32(j), accumulate=np.int32(j > 0))
+                    if p.stepper is not None:  # the kernels stepped from the frequency before
+                        p.stepper(c.kernel_frames_of(frame), p0, j)
+                        c.forward_written(scratch=frame, p0=np.int32(p0), **summed)
+                    else:
+                        c.forward(scratch=frame, inverse=0, **summed, **p.kernel_source(j, p0))
         c.inverse(output=frame, input=total, inverse=1)
         p.report.inverse_ffts += p1 - p0
         p.program.plane_magnitude((p1 - p0) * ny * nx, volume=planes, frame=frame, p0=0,

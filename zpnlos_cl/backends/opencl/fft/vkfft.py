@@ -194,7 +194,7 @@ class VkFFTComputations(Computations):
                          bank_fft=self._bank_fft if spectral else None, inverse=self._inverse,
                          bank_sum=summed)
 
-    def _kernel_frames(self, spectra):
+    def kernel_frames_of(self, spectra):
         """The first ``half`` frames of ``spectra``: where the kernels are generated and
         transformed in place before the split writes every frame of the batch."""
         return spectra if self.layout.half == self.layout.batch else spectra[:self.layout.half]
@@ -204,7 +204,7 @@ class VkFFTComputations(Computations):
         self.group_fft.fft(output)
 
     def _forward(self, spectra, phat, f, inverse=0, scratch=None, **source):
-        frames = self._kernel_frames(spectra if scratch is None else scratch)
+        frames = self.kernel_frames_of(spectra if scratch is None else scratch)
         summed = {name: source.pop(name) for name in ("carrier", "fc", "acc", "accumulate")
                   if name in source}
         if summed:  # a spectral sum: the split writes the sum's frames (acc), not the kernels'
@@ -213,8 +213,16 @@ class VkFFTComputations(Computations):
         self.half_fft.fft(frames)
         self.split(spectra=spectra, input=frames, phat=phat, f=f, **summed)
 
+    def forward_written(self, spectra, phat, f, scratch, **summed):
+        """A spectral sum's forward step (:meth:`_forward`) of kernel frames already written in
+        :meth:`kernel_frames_of` ``scratch`` (stepped ones: :mod:`..fly_step`): the transform
+        and the split, with the sum's arguments ``summed`` (carrier, fc, acc, accumulate, p0)."""
+        frames = self.kernel_frames_of(scratch)
+        self.half_fft.fft(frames)
+        self.split(spectra=spectra, input=frames, phat=phat, f=f, **summed)
+
     def _bank_fft(self, spectra, inverse=0, **source):
-        frames = self._kernel_frames(spectra)
+        frames = self.kernel_frames_of(spectra)
         self.generate(output=frames, **source)
         self.half_fft.fft(frames)
         self.split(spectra=spectra, input=frames)
