@@ -74,9 +74,11 @@ def environment(code: Path, caches: Path) -> dict:
 
 
 def timed(argv: list[str], env: dict) -> tuple[float, str]:
-    """Wall seconds of ``argv`` run to its end, and its stdout; a failure is raised."""
+    """Wall seconds of ``argv`` run to its end, and its stdout; a failure is raised. It runs in
+    the checkout on ``env``'s path: ``python -m`` puts the working folder first on the path,
+    before PYTHONPATH, so run from another folder it would time that folder's code."""
     start = time.perf_counter()
-    done = subprocess.run(argv, env=env, capture_output=True, text=True)
+    done = subprocess.run(argv, env=env, capture_output=True, text=True, cwd=env["PYTHONPATH"])
     seconds = time.perf_counter() - start
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(argv)} failed ({done.returncode}): "
