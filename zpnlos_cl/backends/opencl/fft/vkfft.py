@@ -8,7 +8,10 @@ after it) and the spectrum products stay in our snippets, built around an identi
 writing the kernels' frames before it and one splitting and multiplying them after it; per
 inverse transform of ``spectral`` storage, one pass writing its input (``asm`` writes its own,
 ``kernels_cl/asm_sum.cl``). VkFFT then transforms in place (out of place for the inverse of
-``fly``, ``spatial``, ``asm`` and a spectral sum).
+``asm``). Where a forward plan exists, the inverse of a batch reuses it: the frames copied to
+the output, then transformed in place ``half`` frames at a time on sub-buffers (paired real
+lenses: two chunks), so each propagation builds two plans, not three (a plan's build costs
+about half a second on PoCL's CPU device even with its compiled kernels cached).
 
 VkFFT has been miscompiled by some OpenCL compilers (PoCL versions among them), so it is
 checked against NumPy's FFT twice over, each check kept on disk so a device and a frame shape
@@ -223,14 +226,9 @@ class VkFFTComputations(Computations):
 
         self.pad = compile_(field_fft(geometry, layout, types["phat"], core=identity))
         self.group_fft = vkfft_app(queue, types["phat"].shape)
-        self.generate = self.split = self.inverse_input = None
+        self.generate = self.split = self.inverse_input = self.batch_ifft = None
+        self.half_fft = None
         spectral = storage_mode == "spectral"
-        if spectral and not layout.spectral_sum:
-            self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
-                                                      core=identity))
-            self.batch_ifft = vkfft_app(queue, types["frame"].shape)
-        else:
-            self.batch_ifft = vkfft_app(queue, types["frame"].shape, inplace=False)
         if storage_mode != "asm":
             source = lens_source(lens, storage_mode, geometry, layout, types["input"], common)
             self.generate = compile_(kernels_in(identity(types["input"]), source))
@@ -238,13 +236,21 @@ class VkFFTComputations(Computations):
             self.kernel_frames = types["input"].shape[0]
             self.split = compile_(spectra_out(identity(types["input"]), types, layout, common,
                                               with_field=storage_mode != "spectral"))
+        if spectral and not layout.spectral_sum:
+            self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
+                                                      core=identity))
+        self.chunked = self.half_fft is not None and self.inverse_input is None and aligned(
+            queue, layout.half * int(np.prod(types["input"].shape[1:])) * 8)
+        if not self.chunked:  # an inverse plan of its own
+            self.batch_ifft = vkfft_app(queue, types["frame"].shape,
+                                        inplace=self.inverse_input is not None)
         summed = compile_(bank_sum(types, layout)) if spectral and layout.spectral_sum else None
         super().__init__(field_fft=self._field_fft,
                          forward=None if storage_mode in ("spectral", "asm") else self._forward,
                          bank_fft=self._bank_fft if spectral else None, inverse=self._inverse,
                          bank_sum=summed)
 
-    def _kernel_frames(self, spectra):
+    def kernel_frames_of(self, spectra):
         """The first ``half`` frames of ``spectra``: where the kernels are generated and
         transformed in place before the split writes every frame of the batch."""
         return spectra if self.layout.half == self.layout.batch else spectra[:self.layout.half]
@@ -254,7 +260,7 @@ class VkFFTComputations(Computations):
         self.group_fft.fft(output)
 
     def _forward(self, spectra, phat, f, inverse=0, scratch=None, **source):
-        frames = self._kernel_frames(spectra if scratch is None else scratch)
+        frames = self.kernel_frames_of(spectra if scratch is None else scratch)
         summed = {name: source.pop(name) for name in ("carrier", "fc", "acc", "accumulate")
                   if name in source}
         if summed:  # a spectral sum: the split writes the sum's frames (acc), not the kernels'
@@ -263,8 +269,16 @@ class VkFFTComputations(Computations):
         self.half_fft.fft(frames)
         self.split(spectra=spectra, input=frames, phat=phat, f=f, **summed)
 
+    def forward_written(self, spectra, phat, f, scratch, **summed):
+        """A spectral sum's forward step (:meth:`_forward`) of kernel frames already written in
+        :meth:`kernel_frames_of` ``scratch`` (stepped ones: :mod:`..fly_step`): the transform
+        and the split, with the sum's arguments ``summed`` (carrier, fc, acc, accumulate, p0)."""
+        frames = self.kernel_frames_of(scratch)
+        self.half_fft.fft(frames)
+        self.split(spectra=spectra, input=frames, phat=phat, f=f, **summed)
+
     def _bank_fft(self, spectra, inverse=0, **source):
-        frames = self._kernel_frames(spectra)
+        frames = self.kernel_frames_of(spectra)
         self.generate(output=frames, **source)
         self.half_fft.fft(frames)
         self.split(spectra=spectra, input=frames)
@@ -273,8 +287,41 @@ class VkFFTComputations(Computations):
         if self.inverse_input is not None:
             self.inverse_input(output=output, **sources)
             self.batch_ifft.ifft(output)
-        else:
+        elif not self.chunked:
             self.batch_ifft.ifft(input, output)
+        else:  # the forward plan's frames, in place, over the batch a chunk at a time
+            import pyopencl as cl
+
+            if input.base_data.int_ptr != output.base_data.int_ptr:
+                cl.enqueue_copy(output.queue, output.base_data, input.base_data,
+                                byte_count=output.nbytes, src_offset=input.offset,
+                                dst_offset=output.offset)
+            for chunk in frame_chunks(output, self.layout.half):
+                self.half_fft.ifft(chunk)
+
+
+def aligned(queue, nbytes: int) -> bool:
+    """Whether a buffer may start ``nbytes`` into another on ``queue``'s device (OpenCL's
+    base-address alignment of a sub-buffer)."""
+    import pyopencl as cl
+
+    bits = queue.device.get_info(cl.device_info.MEM_BASE_ADDR_ALIGN)
+    return nbytes % max(1, bits // 8) == 0
+
+
+def frame_chunks(frames, per: int) -> list:
+    """``frames`` (an offset-free device array of frames) as arrays of ``per`` frames each, on
+    sub-buffers of its buffer (a VkFFT plan takes whole buffers only)."""
+    import pyopencl as cl
+    import pyopencl.array as cla
+
+    if per == frames.shape[0]:
+        return [frames]
+    size = per * int(np.prod(frames.shape[1:])) * frames.dtype.itemsize
+    return [cla.Array(frames.queue, (per,) + frames.shape[1:], frames.dtype,
+                      data=frames.base_data.get_sub_region(start * size // per, size,
+                                                           cl.mem_flags.READ_WRITE))
+            for start in range(0, frames.shape[0], per)]
 
 
 def compile_vkfft_computations(thread, queue, lens, storage_mode: str, geometry,
