@@ -19,8 +19,8 @@ def test_pyproject_lists_every_subpackage():
 def test_ci_runs_exactly_the_readmes_test_command():
     """The README's set-up block is the system packages VkFFT builds against, the install (with
     the VkFFT extra: the fast path) and demo line, and the test line; .ci/run installs those
-    packages and that extra and ends with that same test line, so CI runs what a new user
-    runs."""
+    packages and that extra and runs that same test line (last, but for the wait for the
+    quick benchmark it runs beside the tests), so CI runs what a new user runs."""
     readme = (ROOT / "README.md").read_text()
     block = readme.split("## Set up and run", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
     install, test = block.strip().splitlines()  # two commands: set up and run, then test
@@ -32,4 +32,8 @@ def test_ci_runs_exactly_the_readmes_test_command():
     assert any("opencl-headers ocl-icd-opencl-dev" in line for line in ci)
     assert any(line.startswith("VKFFT_BACKEND=opencl") and '".[test,vkfft' in line
                for line in ci)  # the README's extras (and the linters')
-    assert ci[-1] == test == ".venv/bin/pytest -q -n auto --dist loadfile"
+    assert test == ".venv/bin/pytest -q -n auto --dist loadfile"
+    assert ci.count(test) == 1  # the README's test command, exactly, once
+    after = ci[ci.index(test) + 1:]  # then only the wait for the benchmark beside it
+    assert after and after[0].startswith('wait "$bench"') and all(
+        "pytest" not in line for line in after)
