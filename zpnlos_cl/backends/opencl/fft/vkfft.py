@@ -18,8 +18,9 @@ checked against NumPy's FFT twice over, each check kept on disk so a device and 
 are checked once, not once per process:
 
 * the device, before the planner chooses VkFFT there (:func:`verdict`): one small batched,
-  non-square frame of radix 2, 3 and 5 (CHECK_SHAPES), forward and inverse, in and out of
-  place; where it fails, the default falls back to reikna and ``fft="vkfft"`` is refused in
+  non-square frame of radix 2, 3 and 5 (CHECK_SHAPES), forward and inverse in place (one
+  plan: an out-of-place plan, which only ``asm``'s inverse uses, is checked when a run builds
+  one); where it fails, the default falls back to reikna and ``fft="vkfft"`` is refused in
   one line (:func:`require_vkfft`);
 * every plan a run builds, on its own frames, the first time its device, frame shape and
   placement are seen (:func:`vkfft_app`, :func:`plan_error`): a wrong transform of the shapes
@@ -149,12 +150,11 @@ def relative_error(got: np.ndarray, expected: np.ndarray, ends: list[int]) -> fl
 
 def self_check_error(queue) -> float:
     """Largest relative error of VkFFT against NumPy (float64) over CHECK_SHAPES: forward and
-    inverse in place, inverse out of place (:func:`plan_error`)."""
+    inverse in place, one plan each (:func:`plan_error`)."""
     worst = 0.0
     for shape in CHECK_SHAPES:
-        for inplace in (True, False):
-            app = vkfft_app(queue, shape, inplace=inplace, tuned=False, check=False)
-            worst = max(worst, plan_error(app, queue, shape, inplace))
+        app = vkfft_app(queue, shape, tuned=False, check=False)
+        worst = max(worst, plan_error(app, queue, shape, True))
     return float(worst)
 
 
