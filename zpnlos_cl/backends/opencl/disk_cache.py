@@ -24,13 +24,8 @@ def cache_dir() -> Path:
     return Path(base) / "zpnlos-cl"
 
 
-def device_key(device) -> str:
-    """What identifies a device's behaviour: its name, driver and platform versions."""
-    return cl_device_key(device.device)
-
-
 def cl_device_key(cl_device) -> str:
-    """:func:`device_key` of a pyopencl device."""
+    """What identifies a pyopencl device's behaviour: its name, driver and platform versions."""
     return " | ".join(str(v).strip() for v in (cl_device.name, cl_device.driver_version,
                                                cl_device.platform.version))
 

@@ -99,9 +99,8 @@ def vkfft_app(queue, shape: tuple[int, ...], inplace: bool = True, tuned: bool =
 def check_plan(app, queue, shape: tuple[int, ...], inplace: bool, parameters: dict) -> None:
     """Raise DeviceError unless ``app`` transforms within CHECK_TOLERANCE of NumPy; the plans
     that passed are kept (this process, and on disk where STORE_VERDICTS says so)."""
-    key = (f"{disk_cache.cl_device_key(queue.device)} | pyvkfft {pyvkfft_version()} | "
-           f"{'x'.join(map(str, shape))} {'in' if inplace else 'out of'} place | "
-           f"{sorted(parameters.items())}")
+    key = (f"{library_key(queue.device)} | {'x'.join(map(str, shape))} "
+           f"{'in' if inplace else 'out of'} place | {sorted(parameters.items())}")
     if key in _checked_plans or (STORE_VERDICTS and disk_cache.load(PLANS_NAME).get(key)):
         _checked_plans.add(key)
         return
@@ -165,7 +164,7 @@ def verdict(device) -> str | None:
     OptionError when pyvkfft does not import."""
     key = (device.choice.platform_index, device.choice.device_index)
     if key not in _verdicts:
-        stored_key = f"{disk_cache.device_key(device)} | pyvkfft {pyvkfft_version()}"
+        stored_key = library_key(device.device)
         stored = disk_cache.load(VERDICTS_NAME) if STORE_VERDICTS else {}
         if stored_key in stored:
             _verdicts[key] = stored[stored_key]
@@ -187,6 +186,12 @@ def checked_verdict(device) -> str | None:
     return None if error <= CHECK_TOLERANCE else (
         f"VkFFT fails its self-check on {device.name} (error {error:.1e} of the largest "
         f"value against NumPy, over {CHECK_TOLERANCE:.0e})")
+
+
+def library_key(cl_device) -> str:
+    """What a VkFFT check's record holds for: the pyopencl device (name, driver, platform) and
+    pyvkfft's version."""
+    return f"{disk_cache.cl_device_key(cl_device)} | pyvkfft {pyvkfft_version()}"
 
 
 def pyvkfft_version() -> str:
