@@ -21,6 +21,11 @@ class DeviceError(ZpnlosError, RuntimeError):
     """No usable OpenCL device, or an OpenCL program failed to build on the chosen device."""
 
 
+class FFTLibraryError(DeviceError):
+    """An FFT library computed wrong transforms (or did not run) on the device: recorded for
+    the device, so that the default FFT choice takes another library from then on."""
+
+
 class ZpnlosWarning(UserWarning):
     """A lens and geometry in a region where that lens is known to alias or fail
     (see :mod:`zpnlos_cl.physics.limits`); the reconstruction still runs."""

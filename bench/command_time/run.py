@@ -72,10 +72,14 @@ def command(code: Path, scene: Path, out: Path) -> list[str]:
 
 
 def environment(code: Path, caches: Path) -> dict:
-    """The command's environment: ``code`` first on the path, its caches under ``caches``."""
+    """The command's environment: ``code`` first on the path, its caches under ``caches``, and
+    Python's bytecode written and read as an installed package has it (``pip install`` compiles
+    it; where the calling environment sets PYTHONDONTWRITEBYTECODE, as these VMs do, every
+    module of the checkout would be compiled again at every start, about 0.13 s)."""
     env = dict(os.environ, PYTHONPATH=str(code), POCL_CACHE_DIR=str(caches / "pocl-cache"),
                ZPNLOS_CACHE_DIR=str(caches / "zpnlos-cache"))
     env.pop("ZPNLOS_VKFFT_TUNING", None)  # the default's tuning policy
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
 
 
@@ -151,8 +155,10 @@ def fk_time(scene: Path, repeats: int) -> tuple[float, list[int]]:
 
 def fk_command_time(scene: Path, repeats: int) -> float:
     """The median wall seconds of f-k as a whole command (:mod:`bench.peers.fk_command`), after
-    one run that warms the file system's and the FFT library's caches."""
+    one run that warms the file system's and the FFT library's caches (bytecode written, as
+    our command's: :func:`environment`)."""
     env = dict(os.environ, PYTHONPATH=str(provenance.CHECKOUT))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     with tempfile.TemporaryDirectory(prefix="zpnlos-fk-") as folder:
         argv = [sys.executable, "-m", "bench.peers.fk_command", str(scene),
                 str(Path(folder) / "fk.h5")]

@@ -2,8 +2,9 @@
 
 reikna is the default and the reference. VkFFT (pyvkfft, an optional extra) gives the same
 volumes for every lens and storage, keeps the pairing of real lenses (two planes per forward
-FFT), and is checked against NumPy once per process and device: where the check fails, or
-pyvkfft is missing, it is refused in one line.
+FFT), and each of its plans is checked against NumPy on its own frames before use: where a
+check fails, the default is set up again with reikna and a given ``vkfft`` is refused in one
+line, as it is where pyvkfft is missing.
 """
 
 import sys
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import DeviceError, Lens, OptionError, point_capture, reconstruct
+from zpnlos_cl.backends.opencl.cache import cache_of
 from zpnlos_cl.backends.opencl.fft import vkfft
 from zpnlos_cl.physics.storage import storages_for
 
@@ -49,14 +51,75 @@ def test_the_default_is_vkfft_where_it_is_installed_and_passes_else_reikna(point
     assert reconstruct(point_32, "bzp", backend="numpy", sampling="native").fft == "numpy"
 
 
-@needs_vkfft
-def test_the_default_falls_back_to_reikna_where_vkfft_fails_its_self_check(point_32, device,
-                                                                          monkeypatch):
+@pytest.fixture
+def fresh_checks(device, monkeypatch):
+    """No VkFFT check on record (this process, nothing on disk) and no computations cached for
+    ``device``: the next run builds and checks its plans."""
     monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
     monkeypatch.setattr(vkfft, "_verdicts", {})
-    monkeypatch.setattr(vkfft, "self_check_error", lambda queue: 0.3)  # VkFFT miscompiled here
+    monkeypatch.setattr(vkfft, "_checked_plans", set())
+    cache_of(device).clear()
+    yield
+    cache_of(device).clear()
+
+
+@needs_vkfft
+def test_the_default_is_set_up_again_with_reikna_where_a_vkfft_plan_fails_its_check(
+        point_32, device, fresh_checks, monkeypatch):
+    """No self-check of frames the run does not use: the run's own first plan is checked, and
+    where it transforms wrong the default's set-up is made again with reikna (its frame, its
+    plan), the reason in the choices; the failure is recorded, so the next run starts on
+    reikna, and ``fft="vkfft"`` is refused in one line."""
+    right = reconstruct(point_32, "bzp", device=device, backend="numpy", sampling="native")
+    checked = []
+    monkeypatch.setattr(vkfft, "plan_error", lambda *args: checked.append(1) or 0.3)
     failed = reconstruct(point_32, "bzp", device=device, sampling="native")
-    assert failed.fft == "reikna" and "fails its self-check" in failed.choices["fft"]["why"]
+    assert checked == [1]  # the first plan built, checked, failed: no other VkFFT plan checked
+    assert failed.fft == "reikna" and "wrong transforms" in failed.choices["fft"]["why"]
+    assert failed.fft_shape == (64, 64)  # reikna's power of two
+    assert np.abs(failed.volume - right.volume).max() <= TOLERANCE * right.volume.max()
+    assert "fft reikna (VkFFT computes wrong transforms" in failed.modelled_line()
+    again = reconstruct(point_32, "bzp", device=device, sampling="native")
+    assert again.fft == "reikna" and checked == [1]  # recorded: not tried again
+    with pytest.raises(DeviceError, match=r"wrong transforms of \d+x\d+x\d+ frames.*use fft "
+                                          "'reikna'"):
+        reconstruct(point_32, "bzp", device=device, fft="vkfft", sampling="native")
+
+
+@needs_vkfft
+def test_a_given_vkfft_whose_plan_fails_its_check_is_refused_in_one_line(point_32, device,
+                                                                        fresh_checks,
+                                                                        monkeypatch):
+    monkeypatch.setattr(vkfft, "plan_error", lambda *args: 0.3)
+    with pytest.raises(DeviceError, match=r"VkFFT computes wrong transforms of .* frames on .*"
+                                          r"\(error 3\.0e-01 .*\); use fft 'reikna'$"):
+        reconstruct(point_32, "rsd", device=device, fft="vkfft", sampling="native")
+    assert vkfft.verdict(device) is not None  # recorded for the device
+
+
+@needs_vkfft
+def test_a_vkfft_plan_that_does_not_build_is_a_recorded_failure(device, fresh_checks,
+                                                              monkeypatch):
+    """pyvkfft's error of a plan whose code does not build on the device is VkFFT failing
+    there (recorded); running out of memory is not the library's fault (raised as it is)."""
+    import pyvkfft.opencl
+
+    def no_build(*args, **kwargs):
+        raise RuntimeError("VkFFT error 4039: VKFFT_ERROR_FAILED_TO_BUILD_PROGRAM")
+
+    monkeypatch.setattr(pyvkfft.opencl, "VkFFTApp", no_build)
+    with pytest.raises(DeviceError, match=r"VkFFT does not run on .*FAILED_TO_BUILD_PROGRAM"):
+        vkfft.vkfft_app(device.queue, (2, 16, 16), tuned=False)
+    assert "does not run" in vkfft.verdict(device)
+    monkeypatch.setattr(vkfft, "_verdicts", {})
+
+    def no_memory(*args, **kwargs):
+        raise RuntimeError("VkFFT error 3001: VKFFT_ERROR_FAILED_TO_ALLOCATE")
+
+    monkeypatch.setattr(pyvkfft.opencl, "VkFFTApp", no_memory)
+    with pytest.raises(RuntimeError, match="ALLOCATE"):
+        vkfft.vkfft_app(device.queue, (2, 16, 16), tuned=False)
+    assert vkfft.verdict(device) is None
 
 
 def test_missing_pyvkfft_is_one_line_naming_the_install(point_32, device, monkeypatch):
@@ -67,25 +130,30 @@ def test_missing_pyvkfft_is_one_line_naming_the_install(point_32, device, monkey
         reconstruct(point_32, "rsd", device=device, fft="vkfft", sampling="native")
 
 
-def test_failed_self_check_refuses_vkfft_and_is_kept(point_32, device, monkeypatch):
-    calls = []
+def test_a_recorded_failure_refuses_vkfft_without_checking_again(point_32, device,
+                                                               monkeypatch):
     monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
-    monkeypatch.setattr(vkfft, "_verdicts", {})
-    monkeypatch.setattr(vkfft, "self_check_error", lambda queue: calls.append(1) or 0.3)
+    monkeypatch.setattr(vkfft, "_verdicts", {vkfft.library_key(device.device): "VkFFT computes "
+                                             "wrong transforms of 2x8x8 frames on this device"})
+    if not vkfft.can_import_pyvkfft():
+        pytest.skip("pyvkfft is not installed")
+    monkeypatch.setattr(vkfft, "plan_error", lambda *args: pytest.fail("checked again"))
     for _ in range(2):
-        with pytest.raises(DeviceError, match="fails its self-check.*use fft 'reikna'"):
+        with pytest.raises(DeviceError, match="wrong transforms of 2x8x8.*use fft 'reikna'"):
             reconstruct(point_32, "rsd", device=device, fft="vkfft", sampling="native")
-    assert calls == [1]  # once per process and device
+    chosen = reconstruct(point_32, "rsd", device=device, sampling="native")
+    assert chosen.fft == "reikna" and "2x8x8" in chosen.choices["fft"]["why"]
 
 
 @needs_vkfft
-def test_vkfft_passes_its_self_check_here_once(device, monkeypatch):
-    monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
+def test_a_failure_kept_on_disk_is_read_by_a_later_process(device, monkeypatch, tmp_path):
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(vkfft, "_verdicts", {})
-    assert vkfft.self_check_error(device.queue) <= vkfft.CHECK_TOLERANCE
-    vkfft.require_vkfft(device)
-    monkeypatch.setattr(vkfft, "self_check_error", lambda queue: pytest.fail("checked twice"))
-    vkfft.require_vkfft(device)
+    monkeypatch.setattr(vkfft, "STORE_VERDICTS", True)
+    assert vkfft.verdict(device) is None
+    vkfft.failed(device.device, "VkFFT does not run here")
+    monkeypatch.setattr(vkfft, "_verdicts", {})  # a new process: only the disk remembers
+    assert vkfft.verdict(device) == "VkFFT does not run here"
 
 
 @needs_vkfft
@@ -186,6 +254,7 @@ def test_every_plan_a_run_builds_is_checked_on_its_own_frames_once(device, monke
     wrong is refused in one line naming the shape, and a shape checked is not checked again."""
     monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
     monkeypatch.setattr(vkfft, "_checked_plans", set())
+    monkeypatch.setattr(vkfft, "_verdicts", {})  # the failure below is recorded here only
     shape = (3, 40, 24)
     for inplace in (True, False):
         app = vkfft.vkfft_app(device.queue, shape, inplace=inplace, tuned=False, check=False)
@@ -223,3 +292,21 @@ def test_a_plan_that_scrambles_the_batch_fails_its_check(device):
 
     one = vkfft.vkfft_app(device.queue, (1, 32, 32), tuned=False, check=False)
     assert vkfft.plan_error(FirstFrameOnly(one), device.queue, (2, 32, 32), True) > 0.5
+
+
+@needs_vkfft
+@pytest.mark.parametrize("planes", [4, 30], ids=["more-fields-than-frames", "fewer"])
+def test_the_field_spectra_go_through_the_kernels_plan_with_the_same_volumes(point_32, device,
+                                                                            planes):
+    """VkFFT builds one plan for a ``fly`` propagation's forward transforms: the field spectra
+    (a group of frequencies) go through the kernels' plan (half a batch of frames) a chunk at a
+    time — more chunks than one where the group holds more fields than the plan has frames, the
+    last chunk's spare frames unused — and the volume is reikna's."""
+    for lens in (Lens("bzp"), Lens("rsd")):
+        options = dict(device=device, sampling="native", storage="fly", cycles=4,
+                       z_min=0.4, z_max=0.6, planes=planes)
+        ours = reconstruct(point_32, lens, fft="reikna", **options)
+        theirs = reconstruct(point_32, lens, fft="vkfft", **options)
+        half = theirs.plan.batch // (2 if lens.name == "bzp" else 1)
+        assert (len(theirs.frequencies) > half) == (planes == 4)
+        assert np.abs(theirs.volume - ours.volume).max() <= TOLERANCE * ours.volume.max()

@@ -5,9 +5,11 @@
   (``fly``) within ``tolerance`` on this geometry, ``fly`` for the others (:func:`asm_split`):
   ``asm`` for all of them, ``fly`` for all, or ``fly+asm`` — the nearer planes ``fly``, the
   farther ``asm``; every other lens ``fly`` (nothing to store, no bank to make).
-* ``fft=None`` (the default): the fastest FFT library installed that passes its self-check on
-  the device — VkFFT where the extra is installed, else reikna (the OpenCL backend decides it:
-  :func:`zpnlos_cl.backends.opencl.choose_fft`).
+* ``fft=None`` (the default): the fastest FFT library installed that has not failed its checks
+  on the device — VkFFT where the extra is installed, else reikna (the OpenCL backend decides
+  it: :func:`zpnlos_cl.backends.opencl.choose_fft`); each VkFFT plan is checked against NumPy
+  on its own frames before use, and where one fails the set-up is made again with reikna
+  (:meth:`~zpnlos_cl.pipeline.preparation.Setup.again`).
 * ``sampling="auto"`` (the default): the coarsest propagation lattice the band and the lens
   allow, the capture's own where the lens rules say so (:mod:`zpnlos_cl.physics.sampling`).
 

@@ -176,7 +176,8 @@ class Options:
                              type=str.lower,
                              help="FFT library of the OpenCL backend: reikna or vkfft (pyvkfft, "
                                   "an optional extra); default: vkfft where it is installed and "
-                                  "passes its self-check on the device, else reikna")
+                                  "none of its plans failed its check against NumPy on the "
+                                  "device, else reikna")
     wavelength_m: float | None = option(check=number(float, 0, strict=True, says=(
         "wavelength must be a positive number of metres, got {value}")), type=float,
                                         help="wavelength in metres", group="wavelength")

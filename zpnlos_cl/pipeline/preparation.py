@@ -132,6 +132,18 @@ class Setup:
         return Model(lens, storage, self.geometry, self.frequencies, self.grid,
                      laser_points(self.capture), self.engine.fft, self.pulse_sum)
 
+    def again(self) -> "Setup":
+        """This set-up made again from what it was made from (its origin, options, depths and
+        cleaned capture) on the same device: what the backend decides from the device's state
+        is decided anew — after a VkFFT plan failed its check there, the default FFT library is
+        reikna, with its frame sizes and plan."""
+        device = getattr(self.engine, "device", None)
+        made = prepare(self.origin if self.origin is not None else self.capture, self.options,
+                       device=device, depths=self.grid.z, depth_source=self.depth_source)
+        kept = {"first_bounce": self.choices["first_bounce"]} \
+            if "first_bounce" in self.choices else {}
+        return replace(made, cleaned=self.cleaned, choices=kept | made.choices)
+
     def without_histograms(self) -> "Setup":
         """This set-up with its capture and origin as their geometries and no cleaned capture:
         what a :class:`~zpnlos_cl.pipeline.result.Reconstruction` keeps of it (no H held);

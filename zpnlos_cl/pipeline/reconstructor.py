@@ -30,7 +30,7 @@ import numpy as np
 
 from ..capture.lazy import hold_bins
 from ..capture.model import geometry_difference, geometry_of
-from ..errors import CaptureError, DeviceError, OptionError
+from ..errors import CaptureError, DeviceError, FFTLibraryError, OptionError
 from ..physics.lenses import Lens
 from .choices import Choice
 from .options import Options
@@ -38,6 +38,17 @@ from .result import Reconstruction
 from .preparation import Setup, build_options, choose_laser, prepare
 
 PREFETCH_BYTES = 1 << 30  # the next capture's bins are read ahead while they fit in this
+
+
+def compiled_parts(prepared: Setup) -> list:
+    """``(p0, p1, plan, propagator)`` of each storage part of ``prepared`` (one, or ``fly+asm``'s
+    two): planned, compiled (cached per device) and its bank generated on the device."""
+    parts = []
+    for p0, p1, part in prepared.parts():
+        propagator = part.compile()
+        propagator.generate()  # the bank, kept on the device
+        parts.append((p0, p1, propagator.plan, propagator))
+    return parts
 
 
 class Reconstructor:
@@ -77,14 +88,16 @@ class Reconstructor:
         return reconstructor
 
     def _begin(self, prepared: Setup, started: float) -> None:
+        try:
+            self._parts = compiled_parts(prepared)
+        except FFTLibraryError:  # a VkFFT plan failed its check on this device (recorded)
+            if prepared.options.fft is not None:  # given: refused in its own line
+                raise
+            prepared = prepared.again()  # the default's choice made again: reikna
+            self._parts = compiled_parts(prepared)
         self.prepared = prepared
         self.options = prepared.options
         self._kept = prepared.without_histograms()  # what each result holds of the set-up
-        self._parts = []  # (p0, p1, plan, propagator): one per storage (fly+asm: two)
-        for p0, p1, part in prepared.parts():
-            propagator = part.compile()  # planned and compiled (cached per device)
-            propagator.generate()  # the bank, kept on the device
-            self._parts.append((p0, p1, propagator.plan, propagator))
         # the fields are made once for every part, as the plan holding the fewest at a time does
         self.plan = min((plan for _, _, plan, _ in self._parts), key=lambda p: p.group)
         compile_s = sum(p.report.compile_s for *_, p in self._parts)

@@ -32,7 +32,7 @@ from .render import OpenCLRenderer
 def open_backend(device=None, fft: str | None = None) -> "OpenCLBackend":
     """The OpenCL backend on ``device`` (a Device, a spec such as ``"0:1"``, or None: default)
     with the FFT library ``fft`` (``reikna``, the default, or ``vkfft``: refused in one line
-    unless pyvkfft is installed and passes its self-check on the device)."""
+    unless pyvkfft is installed and has not failed its checks on the device)."""
     from .device import Device, get_device
 
     chosen = device if isinstance(device, Device) else get_device(device)
@@ -54,13 +54,15 @@ def open_renderer(device=None) -> OpenCLRenderer:
 
 
 def choose_fft(device) -> tuple[str, str]:
-    """The fastest FFT library installed that passes its self-check on ``device``, and why:
-    VkFFT where pyvkfft is installed and passes (:func:`~.fft.vkfft.verdict`), else reikna."""
+    """The fastest FFT library installed that has not failed its checks on ``device``, and
+    why: VkFFT where pyvkfft is installed and no check of its plans failed there
+    (:func:`~.fft.vkfft.verdict`; each plan is checked on its own frames before use), else
+    reikna."""
     if not can_import_pyvkfft():
         return "reikna", "VkFFT is not installed (the vkfft extra)"
     failure = verdict(device)
     if failure is None:
-        return "vkfft", "installed and passes its self-check on this device"
+        return "vkfft", "installed; each plan checked against NumPy before use"
     return "reikna", failure
 
 

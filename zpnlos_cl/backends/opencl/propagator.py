@@ -140,9 +140,9 @@ class OpenCLPropagator:
         ny, nx = self.geometry.voxel_shape
         out = np.empty(self.grid.shape, np.float32) if out is None else out
         phat = self.allocator.empty((self.plan.group, fy, fx), np.complex64)
-        spectra = FieldSpectra(self, fields, phat)
         frames = (self.allocator.empty((self.batch, fy, fx), np.complex64),
                   self.allocator.empty((self.batch, fy, fx), np.complex64))
+        spectra = FieldSpectra(self, fields, phat, scratch=frames[1])
         planes = self.allocator.empty((self.batch, ny, nx), np.float32)
         host = np.empty((self.batch, ny, nx), np.float32)
         if self.pulse_sum == "spectral":
@@ -248,8 +248,10 @@ class FieldSpectra:
     holds every frequency, else made again from the host fields whenever another group is
     asked for."""
 
-    def __init__(self, propagator: OpenCLPropagator, fields, phat):
+    def __init__(self, propagator: OpenCLPropagator, fields, phat, scratch=None):
         self.propagator, self.fields, self.phat = propagator, fields, phat
+        # a batch of frames the field FFT may use (VkFFT: the kernels' plan, through it)
+        self.scratch = {"scratch": scratch} if propagator.computations.field_scratch else {}
         self.held: int | None = None  # the group whose spectra phat holds
         if isinstance(fields, np.ndarray):
             shape = (propagator.plan.group,) + tuple(propagator.geometry.wall_shape)
@@ -267,6 +269,7 @@ class FieldSpectra:
             cl.enqueue_copy(self.propagator.device.queue, self.upload.data,
                             np.ascontiguousarray(self.fields[g0:g1]))
             source = self.upload
-        self.propagator.computations.field_fft(output=self.phat, field=source, inverse=0)
+        self.propagator.computations.field_fft(output=self.phat, field=source, inverse=0,
+                                               **self.scratch)
         self.held = g
         return self.phat

@@ -3,7 +3,8 @@
 * ``reikna`` (:mod:`.reikna`, the default and the reference): our lens, pairing and product
   snippets fused into its FFT kernels as transformations.
 * ``vkfft`` (:mod:`.vkfft`, pyvkfft's OpenCL backend, an optional extra): the same snippets run
-  as passes of their own around VkFFT's in-place transforms, after a self-check on the device.
+  as passes of their own around VkFFT's in-place transforms, each plan checked against NumPy
+  on its own frames before use.
 
 Both build from the graph pieces of :mod:`.graph`; neither imports the other.
 """

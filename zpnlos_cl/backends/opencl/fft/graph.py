@@ -73,6 +73,7 @@ class Computations:
     bank_fft: Callable[..., Any] | None
     inverse: Callable[..., Any]
     bank_sum: Callable[..., Any] | None = None
+    field_scratch: bool = False  # field_fft takes ``scratch``, a batch of frames it may use
 
 
 def types_of(geometry: PlaneGeometry, layout: Layout) -> dict:

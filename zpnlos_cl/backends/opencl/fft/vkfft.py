@@ -13,20 +13,18 @@ the output, then transformed in place ``half`` frames at a time on sub-buffers (
 lenses: two chunks), so each propagation builds two plans, not three (a plan's build costs
 about half a second on PoCL's CPU device even with its compiled kernels cached).
 
-VkFFT has been miscompiled by some OpenCL compilers (PoCL versions among them), so it is
-checked against NumPy's FFT twice over, each check kept on disk so a device and a frame shape
-are checked once, not once per process:
-
-* the device, before the planner chooses VkFFT there (:func:`verdict`): one small batched,
-  non-square frame of radix 2, 3 and 5 (CHECK_SHAPES), forward and inverse in place (one
-  plan: an out-of-place plan, which only ``asm``'s inverse uses, is checked when a run builds
-  one); where it fails, the default falls back to reikna and ``fft="vkfft"`` is refused in
-  one line (:func:`require_vkfft`);
-* every plan a run builds, on its own frames, the first time its device, frame shape and
-  placement are seen (:func:`vkfft_app`, :func:`plan_error`): a wrong transform of the shapes
-  a run uses is refused in one line too. Checking the run's own plans (two or three) instead of
-  a list of paper-size frames is what keeps a first run short: each VkFFT plan is an OpenCL
-  build (seconds each on PoCL's CPU device), and the old list built ten.
+VkFFT has been miscompiled by some OpenCL compilers (PoCL versions among them), so every plan a
+run builds is checked against NumPy's FFT on its own frames, the first time its device, frame
+shape and placement are seen (:func:`vkfft_app`, :func:`check_plan`), before it transforms
+anything; a plan checked is kept on disk, so a device and a frame shape are checked once, not
+once per process. A plan that transforms wrong (or does not build or run) is refused in one
+line (:class:`~zpnlos_cl.errors.FFTLibraryError`) and the failure is recorded for the device
+(:func:`verdict`, on disk too): from then on the default takes reikna there, and
+``fft="vkfft"`` is refused (:func:`require_vkfft`); a reconstruction whose FFT library was the
+default's choice is set up again with reikna at once
+(:meth:`~zpnlos_cl.pipeline.reconstructor.Reconstructor`). No separate self-check runs before:
+each VkFFT plan is an OpenCL build (a second or more on PoCL's CPU device with empty caches),
+and a check of frames the run does not use would build one more.
 
 Each plan's launch parameters are measured for the device once per frame shape and kept on disk
 (:mod:`.tuning`, like FFTW_MEASURE); the self-check uses VkFFT's defaults.
@@ -36,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ....errors import DeviceError, OptionError
+from ....errors import DeviceError, FFTLibraryError, OptionError
 from .. import disk_cache
 from ..device import BUILD_OPTIONS
 from .graph import (
@@ -53,18 +51,21 @@ from .graph import (
 )
 from .tuning import tuned_parameters
 
-# frames of the device's self-check: batched, not square, radix 2, 3 and 5 (48 = 2⁴·3,
-# 80 = 2⁴·5); every other shape is checked by the plan a run builds for it (vkfft_app)
-CHECK_SHAPES = ((2, 48, 80),)
 CHECK_TOLERANCE = 1e-5  # largest error over the largest value of NumPy's float64 transform
 INSTALL_HINT = ("pip install '.[vkfft]' (with VKFFT_BACKEND=opencl; it builds against the OpenCL "
                 "headers: apt-get install opencl-headers ocl-icd-opencl-dev)")
 
-_verdicts: dict = {}  # (platform, device) -> None (passed) or the sentence of the failure
+_verdicts: dict = {}  # library_key(device) -> the sentence of VkFFT's failure there (or None)
 VERDICTS_NAME = "vkfft-self-check"  # the disk cache's records of the verdicts
-STORE_VERDICTS = True  # keep verdicts on disk between processes
+STORE_VERDICTS = True  # keep verdicts and checked plans on disk between processes
 PLANS_NAME = "vkfft-plan-checks"  # the disk cache's records of the plans checked
 _checked_plans: set = set()  # the plans' keys checked in this process
+
+
+def needs_pyvkfft(error: ImportError) -> OptionError:
+    """The one-line error of ``fft="vkfft"`` where pyvkfft does not import."""
+    return OptionError(f"fft 'vkfft' needs pyvkfft ({error}); {INSTALL_HINT}; or use fft "
+                       "'reikna'")
 
 
 def can_import_pyvkfft() -> bool:
@@ -82,34 +83,46 @@ def vkfft_app(queue, shape: tuple[int, ...], inplace: bool = True, tuned: bool =
     (the inverse normalised by 1/(Fy Fx), as reikna's and NumPy's), with the launch parameters
     measured for the device and frame shape (``tuned``, :func:`.tuning.tuned_parameters`) or
     VkFFT's defaults; checked against NumPy (``check``, :func:`plan_error`) the first time its
-    device, shape and placement are seen. A DeviceError (one line) where it computes wrong."""
+    device, shape and placement are seen. An FFTLibraryError (one line, recorded for the device:
+    :func:`failed`) where it does not build or computes wrong."""
     try:
         from pyvkfft.opencl import VkFFTApp
     except ImportError as error:
-        raise OptionError(f"fft 'vkfft' needs pyvkfft ({error}); {INSTALL_HINT}; or use fft "
-                          "'reikna'") from None
+        raise needs_pyvkfft(error) from None
     parameters = tuned_parameters(queue, shape, inplace) if tuned else {}
-    app = VkFFTApp(tuple(shape), np.complex64, queue=queue, ndim=2, inplace=inplace, norm=1,
-                   **parameters)
+    try:
+        app = VkFFTApp(tuple(shape), np.complex64, queue=queue, ndim=2, inplace=inplace, norm=1,
+                       **parameters)
+    except RuntimeError as error:  # pyvkfft's: VkFFT's code did not build on this device
+        if "ALLOCATE" in str(error).upper():  # out of memory: not the library's fault
+            raise
+        raise failed(queue.device, f"VkFFT does not run on {queue.device.name.strip()} "
+                                   f"({first_line(error)})") from error
     if check:
         check_plan(app, queue, tuple(int(n) for n in shape), inplace, parameters)
     return app
 
 
 def check_plan(app, queue, shape: tuple[int, ...], inplace: bool, parameters: dict) -> None:
-    """Raise DeviceError unless ``app`` transforms within CHECK_TOLERANCE of NumPy; the plans
+    """Raise FFTLibraryError (:func:`failed`) unless ``app`` runs and transforms within
+    CHECK_TOLERANCE of NumPy; the plans
     that passed are kept (this process, and on disk where STORE_VERDICTS says so)."""
     key = (f"{library_key(queue.device)} | {'x'.join(map(str, shape))} "
            f"{'in' if inplace else 'out of'} place | {sorted(parameters.items())}")
     if key in _checked_plans or (STORE_VERDICTS and disk_cache.load(PLANS_NAME).get(key)):
         _checked_plans.add(key)
         return
-    error = plan_error(app, queue, shape, inplace)
+    name = queue.device.name.strip()
+    try:
+        error = plan_error(app, queue, shape, inplace)
+    except (RuntimeError, ValueError) as launch:  # pyopencl's and pyvkfft's launch failures
+        raise failed(queue.device, f"VkFFT does not run on {name} ({first_line(launch)})") \
+            from launch
     if not error <= CHECK_TOLERANCE:
-        raise DeviceError(f"VkFFT computes wrong transforms of {'x'.join(map(str, shape))} "
-                          f"frames on {queue.device.name.strip()} (error {error:.1e} of the "
-                          f"largest value against NumPy, over {CHECK_TOLERANCE:.0e}); use fft "
-                          "'reikna'")
+        raise failed(queue.device, f"VkFFT computes wrong transforms of "
+                                   f"{'x'.join(map(str, shape))} frames on {name} (error "
+                                   f"{error:.1e} of the largest value against NumPy, over "
+                                   f"{CHECK_TOLERANCE:.0e})")
     _checked_plans.add(key)
     if STORE_VERDICTS:
         disk_cache.store(PLANS_NAME, key, True)
@@ -147,45 +160,27 @@ def relative_error(got: np.ndarray, expected: np.ndarray, ends: list[int]) -> fl
     return float(np.abs(got - expected).max()) / scale
 
 
-def self_check_error(queue) -> float:
-    """Largest relative error of VkFFT against NumPy (float64) over CHECK_SHAPES: forward and
-    inverse in place, one plan each (:func:`plan_error`)."""
-    worst = 0.0
-    for shape in CHECK_SHAPES:
-        app = vkfft_app(queue, shape, tuned=False, check=False)
-        worst = max(worst, plan_error(app, queue, shape, True))
-    return float(worst)
-
-
 def verdict(device) -> str | None:
-    """None when VkFFT passes its self-check on ``device``, else the sentence of its failure;
-    checked once per process and device, and kept on disk (:mod:`..disk_cache`, keyed by the
-    device, its driver and pyvkfft's version) so later processes need not check again. An
-    OptionError when pyvkfft does not import."""
-    key = (device.choice.platform_index, device.choice.device_index)
-    if key not in _verdicts:
-        stored_key = library_key(device.device)
-        stored = disk_cache.load(VERDICTS_NAME) if STORE_VERDICTS else {}
-        if stored_key in stored:
-            _verdicts[key] = stored[stored_key]
-        else:
-            _verdicts[key] = checked_verdict(device)
-            if STORE_VERDICTS:
-                disk_cache.store(VERDICTS_NAME, stored_key, _verdicts[key])
-    return _verdicts[key]
+    """The sentence of VkFFT's failure on ``device`` where a check of one of its plans failed
+    there (in this process, or kept on disk by an earlier one: keyed by the device, its driver
+    and pyvkfft's version), else None: VkFFT may be taken, and each plan a run builds is checked
+    on its own frames before use (:func:`check_plan`)."""
+    key = library_key(device.device)
+    if key not in _verdicts and STORE_VERDICTS:
+        stored = disk_cache.load(VERDICTS_NAME)
+        if key in stored:
+            _verdicts[key] = stored[key]
+    return _verdicts.get(key)
 
 
-def checked_verdict(device) -> str | None:
-    """Run the self-check on ``device``: None (passed) or the sentence of the failure."""
-    try:  # pyvkfft's import error, if any, is raised (OptionError) by the first plan
-        error = self_check_error(device.queue)
-    except OptionError:
-        raise
-    except Exception as failure:  # a build or launch failure is a failed check too
-        return f"VkFFT does not run on {device.name} ({first_line(failure)})"
-    return None if error <= CHECK_TOLERANCE else (
-        f"VkFFT fails its self-check on {device.name} (error {error:.1e} of the largest "
-        f"value against NumPy, over {CHECK_TOLERANCE:.0e})")
+def failed(cl_device, sentence: str) -> FFTLibraryError:
+    """The error of VkFFT failing on ``cl_device`` (``sentence``: how), recorded for the
+    device first (:func:`verdict`) so the default takes reikna there from now on."""
+    key = library_key(cl_device)
+    _verdicts[key] = sentence
+    if STORE_VERDICTS:
+        disk_cache.store(VERDICTS_NAME, key, sentence)
+    return FFTLibraryError(f"{sentence}; use fft 'reikna'")
 
 
 def library_key(cl_device) -> str:
@@ -204,8 +199,12 @@ def pyvkfft_version() -> str:
 
 
 def require_vkfft(device) -> None:
-    """Raise (one line) unless pyvkfft is installed and VkFFT passes its self-check on
+    """Raise (one line) unless pyvkfft is installed and no check of VkFFT has failed on
     ``device`` (:func:`verdict`)."""
+    try:
+        import pyvkfft.opencl  # noqa: F401
+    except ImportError as error:
+        raise needs_pyvkfft(error) from None
     failure = verdict(device)
     if failure is not None:
         raise DeviceError(f"{failure}; use fft 'reikna'")
@@ -230,9 +229,8 @@ class VkFFTComputations(Computations):
             return computation.compile(thread, compiler_options=BUILD_OPTIONS)
 
         self.pad = compile_(field_fft(geometry, layout, types["phat"], core=identity))
-        self.group_fft = vkfft_app(queue, types["phat"].shape)
         self.generate = self.split = self.inverse_input = self.batch_ifft = None
-        self.half_fft = None
+        self.half_fft = self.group_fft = None
         spectral = storage_mode == "spectral"
         if storage_mode != "asm":
             source = lens_source(lens, storage_mode, geometry, layout, types["input"], common)
@@ -241,6 +239,8 @@ class VkFFTComputations(Computations):
             self.kernel_frames = types["input"].shape[0]
             self.split = compile_(spectra_out(identity(types["input"]), types, layout, common,
                                               with_field=storage_mode != "spectral"))
+        if self.half_fft is None:  # asm: the field spectra have a plan of their own
+            self.group_fft = vkfft_app(queue, types["phat"].shape)
         if spectral and not layout.spectral_sum:
             self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
                                                       core=identity))
@@ -253,16 +253,24 @@ class VkFFTComputations(Computations):
         super().__init__(field_fft=self._field_fft,
                          forward=None if storage_mode in ("spectral", "asm") else self._forward,
                          bank_fft=self._bank_fft if spectral else None, inverse=self._inverse,
-                         bank_sum=summed)
+                         bank_sum=summed, field_scratch=self.group_fft is None)
 
     def kernel_frames_of(self, spectra):
         """The first ``half`` frames of ``spectra``: where the kernels are generated and
         transformed in place before the split writes every frame of the batch."""
         return spectra if self.layout.half == self.layout.batch else spectra[:self.layout.half]
 
-    def _field_fft(self, output, field, inverse=0):
+    def _field_fft(self, output, field, inverse=0, scratch=None):
+        """The padded fields' spectra into ``output`` (a group of frames): with a plan of their
+        own (``asm``), else with the kernels' forward plan, ``half`` frames at a time through
+        the first frames of ``scratch`` (a batch of frames free meanwhile): one plan to build
+        instead of two, for two copies of the group."""
         self.pad(output=output, field=field)
-        self.group_fft.fft(output)
+        if self.group_fft is not None:
+            self.group_fft.fft(output)
+            return
+        assert self.half_fft is not None and scratch is not None, "a forward plan and frames"
+        through_plan(self.half_fft, output, self.kernel_frames_of(scratch))
 
     def _forward(self, spectra, phat, f, inverse=0, scratch=None, **source):
         frames = self.kernel_frames_of(spectra if scratch is None else scratch)
@@ -305,6 +313,24 @@ class VkFFTComputations(Computations):
                 self.half_fft.ifft(chunk)
 
 
+def through_plan(app, frames, scratch) -> None:
+    """``frames`` transformed in place by ``app``, a plan of ``scratch``'s frame count, that
+    many frames at a time copied through ``scratch`` (offset-free device arrays of the same
+    frame shape; the last chunk's other frames of ``scratch`` are transformed unused)."""
+    import pyopencl as cl
+
+    per, frame = scratch.shape[0], int(np.prod(frames.shape[1:])) * frames.dtype.itemsize
+    total, queue = frames.shape[0], frames.queue
+    for start in range(0, total, per):
+        nbytes = min(per, total - start) * frame
+        at = frames.offset + start * frame
+        cl.enqueue_copy(queue, scratch.base_data, frames.base_data, byte_count=nbytes,
+                        src_offset=at, dst_offset=scratch.offset)
+        app.fft(scratch)
+        cl.enqueue_copy(queue, frames.base_data, scratch.base_data, byte_count=nbytes,
+                        src_offset=scratch.offset, dst_offset=at)
+
+
 def aligned(queue, nbytes: int) -> bool:
     """Whether a buffer may start ``nbytes`` into another on ``queue``'s device (OpenCL's
     base-address alignment of a sub-buffer)."""
@@ -332,6 +358,6 @@ def frame_chunks(frames, per: int) -> list:
 def compile_vkfft_computations(thread, queue, lens, storage_mode: str, geometry,
                                layout) -> Computations:
     """The computations of a propagation with VkFFT on ``queue`` (the queue of reikna's
-    ``thread``; pyvkfft must be installed and pass its self-check on the device:
+    ``thread``; pyvkfft must be installed and not have failed its checks on the device:
     :func:`require_vkfft`, called by the backend)."""
     return VkFFTComputations(thread, queue, lens, storage_mode, geometry, layout)
