@@ -39,7 +39,8 @@ from bench.core.common import log
 
 DATA = Path("/work/data/lct")
 DARK = 0.2  # of the reference projection's peak: where RSD sees nothing
-LENSES = (("rsd", {}), ("bzp", {}), ("szp", {}), ("pzp", {"bits": 2}))
+LENSES: tuple[tuple[str, dict[str, int]], ...] = (
+    ("rsd", {}), ("bzp", {}), ("szp", {}), ("pzp", {"bits": 2}))
 POINTS = [(0.1, -0.05, 0.5), (-0.15, 0.1, 0.7)]
 
 
@@ -77,16 +78,15 @@ def scene_record(path: Path) -> tuple[dict, dict]:
     from zpnlos_cl import read_capture, reconstruct
 
     capture = read_capture(str(path))
-    volumes, grid = {}, None
+    volumes: dict[str, np.ndarray] = {}
     for name, extra in LENSES:
         recon = reconstruct(capture, name, sampling="native", **extra)
         volumes[recon.lens.label] = recon.volume
-        grid = (recon.x, recon.y, recon.z)
-    x, y, z = grid
+    x, y, z = recon.x, recon.y, recon.z  # the same voxels for every lens (native lattice)
     reference = projection(volumes["RSD"])
     object_at = np.unravel_index(int(reference.argmax()), reference.shape)
     object_depth = float(z[int(volumes["RSD"][:, object_at[0], object_at[1]].argmax())])
-    lenses = {}
+    lenses: dict[str, dict] = {}
     for label, volume in volumes.items():
         front = projection(volume)
         value, (row, col) = ghost(front, reference)
@@ -102,7 +102,7 @@ def scene_record(path: Path) -> tuple[dict, dict]:
     record = {"scene": path.stem, "object_depth_m": object_depth,
               "object_at": {"x_m": float(x[object_at[1]]), "y_m": float(y[object_at[0]])},
               "lenses": lenses}
-    return record, {"volumes": volumes, "grid": grid}
+    return record, {"volumes": volumes, "grid": (x, y, z)}
 
 
 def control() -> list[dict]:
