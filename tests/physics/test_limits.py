@@ -159,17 +159,20 @@ def recorded(capture, lens, **options):
 
 def test_reconstruct_warns_once_per_distinct_message(device, point_wall):
     near = np.linspace(0.02, 0.3, 24)  # many planes and batches, one warning each
-    _, caught = recorded(point_wall, "bzp", depths=near, device=device)
+    _, caught = recorded(point_wall, "bzp", depths=near, device=device, cycles=0)
     assert len(caught) == 1 and "harmonic" in str(caught[0].message)
     assert caught[0].filename == __file__  # points at the caller, not the library
-    _, caught = recorded(point_wall, "fzp", depths=near, device=device)
+    _, caught = recorded(point_wall, "fzp", depths=near, device=device, cycles=0)
     texts = [str(w.message) for w in caught]
     assert len(texts) == 2 == len(set(texts)) and texts[0].startswith("FZP")
-    # a virtual pulse (many frequencies) still warns once; NumPy and every storage alike
-    _, caught = recorded(point_wall, "bzp", depths=near, cycles=4, device=device)
-    assert len(caught) == 1
-    _, caught = recorded(point_wall, "bzp", depths=near, backend="numpy", storage="spatial")
-    assert len(caught) == 1
+    # a virtual pulse (many frequencies, the default over several planes) warns once of each,
+    # the conjugate order too; NumPy and every storage alike
+    for options in ({"cycles": 4, "device": device}, {}, {"backend": "numpy",
+                                                           "storage": "spatial"}):
+        _, caught = recorded(point_wall, "bzp", depths=near, **options)
+        texts = sorted(str(w.message) for w in caught)
+        assert len(texts) == 2 == len(set(texts)), options
+        assert "conjugate order" in texts[0] and "harmonic" in texts[1]
 
 
 def test_reconstruct_is_silent_outside_the_regions(device, point_wall):
@@ -236,3 +239,36 @@ def test_reconstruct_reads_the_photon_budget_of_rendered_captures(device):
     clean = render("point", wall_points=16, device=device)
     _, caught = recorded(clean, "rsd", z_min=0.5, z_max=1.5, planes=4, device=device)
     assert caught == []
+
+
+def test_a_real_lens_under_a_pulse_warns_of_its_conjugate_order():
+    """The conjugate order e^{−iπM} of bZP, sZP, FZP and the 1-bit PZP is time-gated by a pulse
+    into ghosts (bench/twin_order): each warns with a pulse over several planes, and not with
+    one frequency (the paper's model) or one plane; RSD, trimmed RSD and phase zone plates of 2
+    bits or more hold no conjugate order and never warn of it."""
+    conjugate = {"bZP", "sZP", "FZP", "1-bit PZP"}
+    for lens in ALL_LENSES:
+        def twin(depths, pulse):
+            return [m for m in lens_warnings(lens, 4 * DELTA, DELTA, (N, N), depths, pulse=pulse)
+                    if "conjugate order" in m]
+
+        expected = 1 if lens.label in conjugate else 0
+        assert len(twin(PAPER_PLANES, True)) == expected, lens
+        assert twin(PAPER_PLANES, False) == [] and twin([1.0], True) == []
+        if expected:
+            message = twin(PAPER_PLANES, True)[0]
+            assert message.startswith(f"{lens.label}: a real lens") and "pzp" in message
+
+
+def test_reconstruct_warns_of_the_conjugate_order_only_with_a_pulse(point_32):
+    with pytest.warns(ZpnlosWarning, match="conjugate order"):
+        reconstruct(point_32, "bzp", backend="numpy", z_min=0.4, z_max=0.6, planes=5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ZpnlosWarning)
+        for lens, options in (("pzp", {"bits": 2}), ("rsd", {})):
+            reconstruct(point_32, lens, backend="numpy", z_min=0.4, z_max=0.6, planes=5,
+                        **options)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ZpnlosWarning)
+        reconstruct(point_32, "bzp", backend="numpy", z_min=0.4, z_max=0.6, planes=5, cycles=0)
+    assert not [w for w in caught if "conjugate order" in str(w.message)]

@@ -34,6 +34,17 @@ over its peak, and the correlation of the letter's focus plane with its ground-t
   the largest between a wall sample and a voxel); ``sampling="auto"`` never goes past it, and
   the warnings below are computed with the propagation spacing, so a coarser lattice given by
   hand is warned about where it makes the harmonics alias.
+* **Real lenses under a pulse** (bZP, sZP, FZP). A real lens is the ideal lens plus its complex
+  conjugate, e^{−iπM}, of the same amplitude (bZP: (2/π)(e^{iπM} + e^{−iπM}) + odd harmonics); a
+  phase zone plate of b ≥ 2 bits has no conjugate order (its orders are 1 + k·2^b), nor has RSD.
+  With the plane carrier e^{ikz} (πM = k(R − z)) the conjugate order propagates the path 2z − R
+  instead of R, so a pulse's time gating puts an object's light at distance d into the voxels
+  where 2z − √(ρ² + z²) = d: a bowl rising from the object. ``bench/twin_order`` measured it on the
+  eight light-cone-transform captures against RSD on the same voxels: bZP's maximum projections
+  correlated 0.73–0.92 with RSD's and sZP's 0.54–0.87, with ghosts of 0.50–0.87 (bZP) of the peak
+  where RSD's projection is under 0.2, the 2-bit PZP 0.88–0.99 and at most 0.39
+  (``bench/results/2026-12-25-twin-order``); two point reflectors leave almost none (NCC 0.98).
+  With one frequency there is no gating and the order is the paper's defocused background.
 * **FZP everywhere.** FZP = (1 + bZP)/2: its constant half adds the sum of the field over the
   whole wall, one complex number, to every voxel of every plane. Its letter images correlated
   with the ground truth between −0.58 and +0.27 in every sweep; bZP has the same memory.
@@ -152,13 +163,14 @@ def _ordinal(n: int) -> str:
 
 def lens_warnings(lens: Lens, wavelength: float, spacing, wall_shape, depths,
                   photons: float | None = None, name: str = "λ",
-                  sensors: tuple[int, int] | None = None) -> list[str]:
+                  sensors: tuple[int, int] | None = None, pulse: bool = False) -> list[str]:
     """Plain-words warnings for reconstructing with ``lens`` at ``wavelength`` (m) on a wall of
     ``wall_shape`` = (Ny, Nx) points spaced ``spacing`` = (Δy, Δx) (or one Δ) metres, on the planes
     at ``depths`` (m); ``photons``: the capture's expected signal photons, if known, spread over
     its ``sensors`` = (Ny, Nx) wall points (default ``wall_shape``: the photon budget is the
     measurement's, whatever lattice it is propagated on); ``name``: what the sentences call the
-    lens's wavelength (``λ/2`` for a confocal capture).
+    lens's wavelength (``λ/2`` for a confocal capture); ``pulse``: a virtual pulse (several
+    frequencies summed with time gating) rather than one frequency.
 
     Returns the distinct sentences (possibly none), in a fixed order. Pure: no device, no capture.
     """
@@ -178,6 +190,15 @@ def lens_warnings(lens: Lens, wavelength: float, spacing, wall_shape, depths,
             "the whole wall (one number) to every voxel of every plane; in the benchmark FZP "
             "images correlated negatively with the hidden scene. Use lens 'bzp': the same rings "
             "and the same memory, without the constant.")
+    if pulse and has_conjugate_order(lens) and len(depths) > 1:
+        out.append(
+            f"{lens.label}: a real lens holds its conjugate order (the twin image, as strong as "
+            "its focus), and a pulse's time gating puts that order's light on a bowl rising from "
+            "each bright object (the depth z where 2z − √(ρ² + z²) is the object's distance, ρ "
+            "the lateral offset from it): on the light-cone-transform release's measured "
+            "captures the benchmark found ghosts of half the peak or more where RSD sees "
+            "nothing. Lens 'pzp' (bits ≥ 2) and RSD have no conjugate order; with one "
+            "frequency (cycles 0) it is a defocused haze instead.")
     limit_z = harmonic_depth(lens, wavelength, delta, half)
     if z_near < limit_z:
         order = first_harmonic(lens)
@@ -219,6 +240,13 @@ def lens_warnings(lens: Lens, wavelength: float, spacing, wall_shape, depths,
     return out
 
 
+def has_conjugate_order(lens: Lens) -> bool:
+    """Whether ``lens`` holds the conjugate e^{−iπM} of the ideal lens at the ideal's
+    amplitude: every real lens (bZP, sZP, FZP) and the 1-bit PZP (bZP's rings), not RSD,
+    trimmed RSD or a phase zone plate of 2 bits or more."""
+    return not lens.is_complex or (lens.name == "pzp" and lens.bits == 1)
+
+
 def capture_photons(capture) -> float | None:
     """The expected signal photons of a rendered capture (``scene_info["noise"]``), else None."""
     info = getattr(capture, "scene_info", None)
@@ -243,4 +271,4 @@ def reconstruction_warnings(capture, lens: Lens, frequencies, depths,
     extent = (capture.shape[0] * capture.spacing[0], capture.shape[1] * capture.spacing[1])
     shape = tuple(max(1, int(round(e / s))) for e, s in zip(extent, spacing))
     return lens_warnings(lens, wavelength, spacing, shape, depths, capture_photons(capture),
-                         name, sensors=capture.shape)
+                         name, sensors=capture.shape, pulse=frequencies.is_pulse)
