@@ -87,6 +87,27 @@ def test_the_default_is_set_up_again_with_reikna_where_a_vkfft_plan_fails_its_ch
 
 
 @needs_vkfft
+def test_a_reconstructor_set_up_again_keeps_its_time_window(point_32, device, fresh_checks,
+                                                            monkeypatch):
+    """A Reconstructor built on a geometry with ``t_range`` and set up again with reikna after a
+    failed VkFFT plan keeps the same window (applied once, not twice): it takes the captures of
+    that geometry and gives reikna's volume."""
+    from zpnlos_cl import Reconstructor
+
+    t_range = (point_32.t_start + 0.1, point_32.t_start + point_32.n_bins * point_32.delta_t)
+    options = dict(device=device, sampling="native", t_range=t_range, z_min=0.4, z_max=0.6,
+                   planes=6)
+    reference = Reconstructor(point_32, "bzp", fft="reikna", **options)(point_32)
+    monkeypatch.setattr(vkfft, "plan_error", lambda *args: 0.3)
+    again = Reconstructor(point_32, "bzp", **options)
+    assert again.prepared.choices["fft"].value == "reikna"
+    kept = reference.prepared.capture.n_bins
+    assert kept < point_32.n_bins and again.prepared.capture.n_bins == kept  # windowed once
+    recon = again(point_32)
+    assert np.abs(recon.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
+
+
+@needs_vkfft
 def test_a_given_vkfft_whose_plan_fails_its_check_is_refused_in_one_line(point_32, device,
                                                                         fresh_checks,
                                                                         monkeypatch):
