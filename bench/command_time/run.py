@@ -49,10 +49,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.core import provenance
+from bench.core import lct_files, provenance
 from bench.core.common import log
 
-DATA = Path("/work/data/lct")
 FLAGS = ("--remove-first-bounce", "--cycles", "4", "--lens", "rsd")
 RELEASE_TRIM_BINS, RELEASE_SUM = 600, 4  # the release's z_trim and its sum of bins by 4
 BIN_S = 4e-12  # the release's bin_resolution
@@ -229,9 +228,7 @@ def run(ctx: dict) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, help="results folder")
-    parser.add_argument("--data", default=str(DATA), help="folder of the LCT data_*.mat files")
-    parser.add_argument("--scenes", nargs="+", default=None,
-                        help="scene names (data_s_u ...; default every data_*.mat)")
+    lct_files.add_arguments(parser)
     parser.add_argument("--empty", nargs="*", default=None,
                         help="scenes run once with empty caches (default the first two)")
     parser.add_argument("--repeats", type=int, default=2)
@@ -243,8 +240,7 @@ def main(argv=None) -> int:
     parser.add_argument("--extra", default="", help="flags added to the command's, one string "
                         "(e.g. '--fft reikna': the install without the VkFFT extra)")
     args = parser.parse_args(argv)
-    data = Path(args.data)
-    names = args.scenes or sorted(p.stem for p in data.glob("data_*.mat"))
+    data, names = Path(args.data), lct_files.scene_names(args)
     scenes = [data / f"{name}.mat" for name in names]
     empty = names[:2] if args.empty is None else args.empty
     from zpnlos_cl.backends.opencl.device import get_device

@@ -8,10 +8,11 @@ so a pulse's time gating puts light from an object at distance d into the voxels
 2z − √(ρ² + z²) = d (ρ the lateral offset from the object): a bowl rising from each object, away
 from it, that a single frequency (no gating) spreads as a defocused haze instead.
 
-For each LCT scene (``/work/data/lct/data_*.mat``; ``--data``) the plain reconstruction (the
-defaults: a pulse, the wall's return gated, depths from the signal) with RSD, bZP, sZP and the
-2-bit PZP, all on the capture's own lattice (``sampling="native"``, so the volumes share their
-voxels), and for each lens against RSD's volume (no conjugate order, the reference):
+For each LCT scene (``/work/data/lct/data_*.mat``; ``--data``, :mod:`bench.core.lct_files`)
+the plain reconstruction (the defaults: a pulse, the wall's return gated, depths from the
+signal) with RSD, bZP, sZP and the 2-bit PZP, all on the capture's own lattice
+(``sampling="native"``, so the volumes share their voxels), and for each lens against RSD's
+volume (no conjugate order, the reference):
 
 * ``ncc``: the correlation of the maximum projections along z;
 * ``ghost``: the brightest value of the lens's max-normalised projection where RSD's is below
@@ -34,10 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.core import provenance
+from zpnlos_cl.analysis.metrics import correlation
+
+from bench.core import lct_files, provenance
 from bench.core.common import log
 
-DATA = Path("/work/data/lct")
 DARK = 0.2  # of the reference projection's peak: where RSD sees nothing
 LENSES: tuple[tuple[str, dict[str, int]], ...] = (
     ("rsd", {}), ("bzp", {}), ("szp", {}), ("pzp", {"bits": 2}))
@@ -51,9 +53,9 @@ def projection(volume: np.ndarray) -> np.ndarray:
 
 
 def ncc(a: np.ndarray, b: np.ndarray) -> float:
-    """Normalised cross-correlation of two images."""
-    a, b = a - a.mean(), b - b.mean()
-    return float((a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum()))
+    """Normalised cross-correlation of two images (:func:`zpnlos_cl.analysis.metrics.correlation`
+    of their pixels)."""
+    return correlation(a, b)
 
 
 def ghost(front: np.ndarray, reference: np.ndarray) -> tuple[float, tuple[int, int]]:
@@ -179,12 +181,9 @@ def markdown(record: dict) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, help="results folder")
-    parser.add_argument("--data", default=str(DATA), help="folder of the LCT data_*.mat files")
-    parser.add_argument("--scenes", nargs="+", default=None,
-                        help="scene names (data_s_u ...; default every data_*.mat)")
+    lct_files.add_arguments(parser)
     args = parser.parse_args(argv)
-    data = Path(args.data)
-    names = args.scenes or sorted(p.stem for p in data.glob("data_*.mat"))
+    data, names = Path(args.data), lct_files.scene_names(args)
     from zpnlos_cl.backends.opencl.device import get_device
 
     began = provenance.begin(device=get_device().name)

@@ -318,16 +318,24 @@ def test_a_plan_that_scrambles_the_batch_fails_its_check(device):
 @needs_vkfft
 @pytest.mark.parametrize("planes", [4, 30], ids=["more-fields-than-frames", "fewer"])
 def test_the_field_spectra_go_through_the_kernels_plan_with_the_same_volumes(point_32, device,
-                                                                            planes):
+                                                                            planes,
+                                                                            monkeypatch):
     """VkFFT builds one plan for a ``fly`` propagation's forward transforms: the field spectra
     (a group of frequencies) go through the kernels' plan (half a batch of frames) a chunk at a
     time — more chunks than one where the group holds more fields than the plan has frames, the
     last chunk's spare frames unused — and the volume is reikna's."""
+    built = []
+    plan = vkfft.vkfft_app
+    monkeypatch.setattr(vkfft, "vkfft_app", lambda queue, shape, *args, **kwargs: (
+        built.append(tuple(shape)), plan(queue, shape, *args, **kwargs))[1])
     for lens in (Lens("bzp"), Lens("rsd")):
         options = dict(device=device, sampling="native", storage="fly", cycles=4,
                        z_min=0.4, z_max=0.6, planes=planes)
         ours = reconstruct(point_32, lens, fft="reikna", **options)
+        cache_of(device).clear()  # the VkFFT computations built here, not taken from the cache
+        built.clear()
         theirs = reconstruct(point_32, lens, fft="vkfft", **options)
+        assert len(built) == 1, built  # the kernels' plan alone
         half = theirs.plan.batch // (2 if lens.name == "bzp" else 1)
         assert (len(theirs.frequencies) > half) == (planes == 4)
         assert np.abs(theirs.volume - ours.volume).max() <= TOLERANCE * ours.volume.max()

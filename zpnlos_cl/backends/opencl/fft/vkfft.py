@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ....errors import DeviceError, FFTLibraryError, OptionError
+from ....errors import DeviceError, FFTLibraryError, OptionError, first_line
 from .. import disk_cache
 from ..device import BUILD_OPTIONS
 from .graph import (
@@ -166,11 +166,9 @@ def verdict(device) -> str | None:
     and pyvkfft's version), else None: VkFFT may be taken, and each plan a run builds is checked
     on its own frames before use (:func:`check_plan`)."""
     key = library_key(device.device)
-    if key not in _verdicts and STORE_VERDICTS:
-        stored = disk_cache.load(VERDICTS_NAME)
-        if key in stored:
-            _verdicts[key] = stored[key]
-    return _verdicts.get(key)
+    if key not in _verdicts:  # read from disk once per process and device
+        _verdicts[key] = disk_cache.load(VERDICTS_NAME).get(key) if STORE_VERDICTS else None
+    return _verdicts[key]
 
 
 def failed(cl_device, sentence: str) -> FFTLibraryError:
@@ -208,11 +206,6 @@ def require_vkfft(device) -> None:
     failure = verdict(device)
     if failure is not None:
         raise DeviceError(f"{failure}; use fft 'reikna'")
-
-
-def first_line(error: Exception) -> str:
-    text = str(error).strip().splitlines()
-    return text[0] if text else type(error).__name__
 
 
 class VkFFTComputations(Computations):
