@@ -1,10 +1,13 @@
-"""Specification of the FFT library choice of the OpenCL backend (``fft="reikna"|"vkfft"``).
+"""Specification of the FFT library choice of the OpenCL backend
+(``fft="reikna"|"vkfft"|"scipy"``).
 
-reikna is the default and the reference. VkFFT (pyvkfft, an optional extra) gives the same
-volumes for every lens and storage, keeps the pairing of real lenses (two planes per forward
-FFT), and each of its plans is checked against NumPy on its own frames before use: where a
-check fails, the default is set up again with reikna and a given ``vkfft`` is refused in one
-line, as it is where pyvkfft is missing.
+reikna is the reference. On a CPU device whose memory is the host's (PoCL's) the default is
+scipy's FFT on the host's cores, on the frames where they lie; elsewhere VkFFT where it is
+installed, else reikna. VkFFT (pyvkfft, an optional extra) and scipy give the same volumes for
+every lens and storage and keep the pairing of real lenses (two planes per forward FFT). Each
+VkFFT plan is checked against NumPy on its own frames before use: where a check fails, the
+default is set up again with reikna and a given ``vkfft`` is refused in one line, as it is where
+pyvkfft is missing.
 """
 
 import sys
@@ -25,11 +28,21 @@ needs_vkfft = pytest.mark.skipif(not vkfft.can_import_pyvkfft(),
                                  reason="pyvkfft is not installed (pip install '.[vkfft]')")
 
 LENSES = [Lens("rsd"), Lens("trimmed", window=11), Lens("bzp"), Lens("szp"), Lens("pzp", bits=3)]
+PASS_LIBRARIES = [pytest.param("vkfft", marks=needs_vkfft), "scipy"]  # run between our passes
+
+
+@pytest.fixture
+def not_the_host(monkeypatch):
+    """The device taken for one that is not the host's CPU: the default chooses between VkFFT
+    and reikna, as on a GPU."""
+    import zpnlos_cl.backends.opencl as backend
+
+    monkeypatch.setattr(backend, "suits_host", lambda cl_device: False)
 
 
 def test_unknown_fft_library_is_refused(point_32):
     with pytest.raises(OptionError,
-                       match="unknown FFT library 'fftw'; choose one of reikna, vkfft"):
+                       match="unknown FFT library 'fftw'; choose one of reikna, vkfft, scipy"):
         reconstruct(point_32, "rsd", fft="fftw", sampling="native")
 
 
@@ -38,8 +51,22 @@ def test_the_numpy_backend_takes_no_fft_library(point_32):
         reconstruct(point_32, "rsd", backend="numpy", fft="reikna", sampling="native")
 
 
-def test_the_default_is_vkfft_where_it_is_installed_and_passes_else_reikna(point_32, device,
-                                                                         monkeypatch):
+def test_the_default_on_the_hosts_cpu_is_scipy(point_32, device):
+    """PoCL's CPU device holds its buffers in the host's memory: the default transforms them
+    there with scipy, on as many threads as the device has compute units (the reason names no
+    count: a batch's workers, one thread each, give the same summary)."""
+    from zpnlos_cl.backends.opencl.fft.host import suits
+
+    recon = reconstruct(point_32, "bzp", device=device, sampling="native")
+    assert suits(device.device)  # the tests' device: PoCL's CPU device
+    assert recon.fft == "scipy"
+    why = recon.choices["fft"]["why"]
+    assert "the device is this machine's CPU: scipy.fft on its cores" in why
+    assert "fft scipy (the device is this machine's CPU" in recon.modelled_line()
+
+
+def test_the_default_elsewhere_is_vkfft_where_it_is_installed_and_passes_else_reikna(
+        point_32, device, not_the_host):
     recon = reconstruct(point_32, "bzp", device=device, sampling="native")
     passes = vkfft.can_import_pyvkfft() and vkfft.verdict(device) is None
     assert recon.fft == ("vkfft" if passes else "reikna")
@@ -65,7 +92,7 @@ def fresh_checks(device, monkeypatch):
 
 @needs_vkfft
 def test_the_default_is_set_up_again_with_reikna_where_a_vkfft_plan_fails_its_check(
-        point_32, device, fresh_checks, monkeypatch):
+        point_32, device, fresh_checks, not_the_host, monkeypatch):
     """No self-check of frames the run does not use: the run's own first plan is checked, and
     where it transforms wrong the default's set-up is made again with reikna (its frame, its
     plan), the reason in the choices; the failure is recorded, so the next run starts on
@@ -88,7 +115,7 @@ def test_the_default_is_set_up_again_with_reikna_where_a_vkfft_plan_fails_its_ch
 
 @needs_vkfft
 def test_a_reconstructor_set_up_again_keeps_its_time_window(point_32, device, fresh_checks,
-                                                            monkeypatch):
+                                                            not_the_host, monkeypatch):
     """A Reconstructor built on a geometry with ``t_range`` and set up again with reikna after a
     failed VkFFT plan keeps the same window (applied once, not twice): it takes the captures of
     that geometry and gives reikna's volume."""
@@ -152,7 +179,7 @@ def test_missing_pyvkfft_is_one_line_naming_the_install(point_32, device, monkey
 
 
 def test_a_recorded_failure_refuses_vkfft_without_checking_again(point_32, device,
-                                                               monkeypatch):
+                                                               not_the_host, monkeypatch):
     monkeypatch.setattr(vkfft, "STORE_VERDICTS", False)
     monkeypatch.setattr(vkfft, "_verdicts", {vkfft.library_key(device.device): "VkFFT computes "
                                              "wrong transforms of 2x8x8 frames on this device"})
@@ -177,34 +204,35 @@ def test_a_failure_kept_on_disk_is_read_by_a_later_process(device, monkeypatch, 
     assert vkfft.verdict(device) == "VkFFT does not run here"
 
 
-@needs_vkfft
+@pytest.mark.parametrize("library", PASS_LIBRARIES)
 @pytest.mark.parametrize("lens", LENSES, ids=lambda lens: lens.label.replace(" ", "-"))
-def test_vkfft_volume_equals_reikna_and_numpy(point_32, device, lens):
+def test_pass_library_volume_equals_reikna_and_numpy(point_32, device, lens, library):
     for storage in storages_for(lens):
         reference = reconstruct(point_32, lens, storage=storage, backend="numpy", sampling="native")
         ours = reconstruct(point_32, lens, storage=storage, device=device, fft="reikna",
                            sampling="native")
-        theirs = reconstruct(point_32, lens, storage=storage, device=device, fft="vkfft",
+        theirs = reconstruct(point_32, lens, storage=storage, device=device, fft=library,
                              sampling="native")
-        assert theirs.fft == "vkfft" and theirs.bank_bytes == ours.bank_bytes
+        assert theirs.fft == library and theirs.bank_bytes == ours.bank_bytes
         for volume in (theirs.volume, ours.volume):
             assert np.abs(volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
         assert theirs.allocated_bytes <= theirs.planned_bytes < ours.planned_bytes
 
 
-@needs_vkfft
+@pytest.mark.parametrize("library", PASS_LIBRARIES)
 @pytest.mark.parametrize("storage", ["fly", "spectral", "asm"])
-def test_vkfft_pulse_equals_numpy(point_32, device, storage):
+def test_pass_library_pulse_equals_numpy(point_32, device, storage, library):
     reference = reconstruct(point_32, "rsd", storage=storage, cycles=4, backend="numpy",
                             sampling="native")
-    result = reconstruct(point_32, "rsd", storage=storage, cycles=4, device=device, fft="vkfft",
+    result = reconstruct(point_32, "rsd", storage=storage, cycles=4, device=device, fft=library,
                          sampling="native")
     assert np.abs(result.volume - reference.volume).max() <= TOLERANCE * reference.volume.max()
 
 
-@needs_vkfft
+@pytest.mark.parametrize("library", PASS_LIBRARIES)
 @pytest.mark.parametrize("storage", ["fly", "spatial", "spectral"])
-def test_vkfft_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage):
+def test_pass_library_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage,
+                                                              library):
     """Two planes per forward FFT for real lenses, the last, odd plane without a partner, over
     several batches: the forward transforms run on half the batch's frames."""
     from zpnlos_cl.backends import Model, open_backend
@@ -214,7 +242,7 @@ def test_vkfft_pairs_real_lenses_over_odd_plane_counts(point_32, device, storage
     from zpnlos_cl.volume.grid import volume_grid
 
     depths = np.linspace(0.3, 0.7, 7)
-    backend = open_backend("opencl", device, fft="vkfft")
+    backend = open_backend("opencl", device, fft=library)
     freqs = single_frequency(point_32, 4 * point_32.delta)
     grid = volume_grid(point_32, depths)
     geometry = plane_geometry(point_32.shape, point_32.spacing, backend.fast_fft_size)
@@ -241,24 +269,24 @@ def test_cli_refuses_an_unknown_fft_library(tmp_path):
     assert not (tmp_path / "r.h5").exists()
 
 
-@needs_vkfft
-def test_vkfft_runs_its_own_smooth_frames_with_the_same_volumes(device):
-    """VkFFT takes 2·3·5-smooth frames (80² for a 40-point wall) where reikna takes powers of two
-    (128²): the linear convolution does not depend on the frame, so the ``fly`` volumes of RSD and
-    bZP agree to float32 precision; ``asm``, whose band limit is sampled on its frame,
-    agrees within its own accuracy against the sampled kernel."""
+@pytest.mark.parametrize("library", PASS_LIBRARIES)
+def test_pass_library_runs_its_own_smooth_frames_with_the_same_volumes(device, library):
+    """VkFFT and scipy take 2·3·5-smooth frames (80² for a 40-point wall) where reikna takes
+    powers of two (128²): the linear convolution does not depend on the frame, so the ``fly``
+    volumes of RSD and bZP agree to float32 precision; ``asm``, whose band limit is sampled on
+    its frame, agrees within its own accuracy against the sampled kernel."""
     capture = point_capture([(0.1, -0.05, 0.5)], wall_points=40)
     for lens in (Lens("rsd"), Lens("bzp")):
         ours = reconstruct(capture, lens, device=device, fft="reikna", sampling="native",
                            storage="fly")
-        theirs = reconstruct(capture, lens, device=device, fft="vkfft", sampling="native",
+        theirs = reconstruct(capture, lens, device=device, fft=library, sampling="native",
                              storage="fly")
         assert ours.fft_shape == (128, 128) and theirs.fft_shape == (80, 80)
         assert np.abs(theirs.volume - ours.volume).max() <= TOLERANCE * ours.volume.max()
     fly = reconstruct(capture, "rsd", device=device, sampling="native", storage="fly")
     reikna_asm = reconstruct(capture, "rsd", storage="asm", device=device, sampling="native",
                              fft="reikna")
-    vkfft_asm = reconstruct(capture, "rsd", storage="asm", device=device, fft="vkfft",
+    vkfft_asm = reconstruct(capture, "rsd", storage="asm", device=device, fft=library,
                             sampling="native")
     assert reikna_asm.fft_shape == (128, 128) and vkfft_asm.fft_shape == (80, 80)
     for result in (reikna_asm, vkfft_asm):
@@ -339,3 +367,42 @@ def test_the_field_spectra_go_through_the_kernels_plan_with_the_same_volumes(poi
         half = theirs.plan.batch // (2 if lens.name == "bzp" else 1)
         assert (len(theirs.frequencies) > half) == (planes == 4)
         assert np.abs(theirs.volume - ours.volume).max() <= TOLERANCE * ours.volume.max()
+
+
+@pytest.mark.parametrize("inplace", [True, False], ids=["in-place", "out-of-place"])
+def test_the_host_fft_transforms_the_device_frames_as_numpy(device, inplace):
+    """scipy's plan on the mapped frames: forward and inverse (1/(Fy Fx)), in place and the
+    inverse into another buffer, over a batch of odd-sized frames (every frame its own)."""
+    import pyopencl.array as cla
+
+    from zpnlos_cl.backends.opencl.fft.host import HostFFT
+
+    rng = np.random.default_rng(3)
+    data = (rng.standard_normal((3, 40, 24)) + 1j * rng.standard_normal((3, 40, 24))).astype(
+        np.complex64)
+    plan = HostFFT(device.queue, data.shape, inplace=inplace)
+    array = cla.to_device(device.queue, data)
+    plan.fft(array)
+    spectrum = np.fft.fft2(data.astype(np.complex128))
+    assert np.abs(array.get() - spectrum).max() <= 1e-5 * np.abs(spectrum).max()
+    out = None if inplace else cla.zeros_like(array)
+    plan.ifft(array, out)
+    back = (array if inplace else out).get()
+    assert np.abs(back - data).max() <= 1e-5 * np.abs(data).max()
+    if not inplace:  # the input is left as it was
+        assert np.abs(array.get() - spectrum).max() <= 1e-5 * np.abs(spectrum).max()
+
+
+def test_the_host_fft_suits_cpu_devices_with_the_hosts_memory_only():
+    import pyopencl as cl
+
+    from zpnlos_cl.backends.opencl.fft.host import suits
+
+    class Fake:
+        def __init__(self, kind, unified):
+            self.type, self.host_unified_memory = kind, unified
+
+    assert suits(Fake(cl.device_type.CPU, True))
+    assert not suits(Fake(cl.device_type.GPU, False))
+    assert not suits(Fake(cl.device_type.GPU, True))  # an integrated GPU: not the host's cores
+    assert not suits(Fake(cl.device_type.CPU, False))

@@ -193,7 +193,7 @@ def test_a_region_file_is_smaller_and_says_what_was_modelled(tmp_path, capture):
         assert f["volume"].shape == (8, len(f["y"]), len(f["x"]))
         assert f["x"][0] == pytest.approx(-0.2, abs=capture.spacing[1] / 2)
         assert list(f.attrs["voxels"]) == [8, len(f["y"]), len(f["x"])]
-        fast = next_smooth if f.attrs["fft"] == "vkfft" else next_power_of_two  # the library's
+        fast = next_smooth if f.attrs["fft"] in ("vkfft", "scipy") else next_power_of_two
         assert list(f.attrs["fft_shape"]) == [fast(32 + len(f["y"]) - 1),
                                               fast(32 + len(f["x"]) - 1)]
         assert f.attrs["sampling"] == "native"

@@ -6,7 +6,8 @@
   ``asm`` for all of them, ``fly`` for all, or ``fly+asm`` — the nearer planes ``fly``, the
   farther ``asm``; every other lens ``fly`` (nothing to store, no bank to make).
 * ``fft=None`` (the default): the fastest FFT library installed that has not failed its checks
-  on the device — VkFFT where the extra is installed, else reikna (the OpenCL backend decides
+  on the device — scipy.fft on the host's cores on a CPU device whose memory is the host's
+  (PoCL's), else VkFFT where the extra is installed, else reikna (the OpenCL backend decides
   it: :func:`zpnlos_cl.backends.opencl.choose_fft`); each VkFFT plan is checked against NumPy
   on its own frames before use, and where one fails the set-up is made again with reikna
   (:meth:`~zpnlos_cl.pipeline.preparation.Setup.again`).

@@ -45,7 +45,8 @@ BACKEND_NAMES = BACKENDS  # the backends' one list
 # meaning changes): the batch outputs made under other defaults are then not taken as done.
 # 1: the paper's single frequency, every bin kept; 2: the pulse and first-bounce defaults.
 DEFAULTS_REVISION = 2
-FFT_NAMES = ("reikna", "vkfft")  # zpnlos_cl.backends.opencl.fft.FFT_LIBRARIES (tested equal)
+# zpnlos_cl.backends.opencl.fft.FFT_LIBRARIES (tested equal)
+FFT_NAMES = ("reikna", "vkfft", "scipy")
 
 
 def option(default=None, *, help: str, flag: str | None = "", check=None, **argparse_kwargs):
@@ -174,10 +175,11 @@ class Options:
                           help="opencl (default) or numpy (the float64 reference)")
     fft: str | None = option(check=choice(FFT_NAMES, "FFT library"), choices=FFT_NAMES,
                              type=str.lower,
-                             help="FFT library of the OpenCL backend: reikna or vkfft (pyvkfft, "
-                                  "an optional extra); default: vkfft where it is installed and "
-                                  "none of its plans failed its check against NumPy on the "
-                                  "device, else reikna")
+                             help="FFT library of the OpenCL backend: reikna, vkfft (pyvkfft, "
+                                  "an optional extra) or scipy (scipy.fft on the host's cores); "
+                                  "default: scipy on a CPU device whose memory is the host's, "
+                                  "else vkfft where it is installed and none of its plans failed "
+                                  "its check against NumPy on the device, else reikna")
     wavelength_m: float | None = option(check=number(float, 0, strict=True, says=(
         "wavelength must be a positive number of metres, got {value}")), type=float,
                                         help="wavelength in metres", group="wavelength")

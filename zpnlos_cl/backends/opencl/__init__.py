@@ -1,14 +1,15 @@
-"""The OpenCL backend: lenses generated on the device, FFTs through reikna (or VkFFT), float32.
+"""The OpenCL backend: lenses generated on the device, FFTs through reikna, VkFFT or scipy, float32.
 
 One :class:`OpenCLBackend` serves one reconstruction: its phasor field and its propagator share
 one :class:`~.memory.Allocator`, so the report counts every device byte the reconstruction held.
 
 Modules: ``device`` (device choice, context, building ``kernels_cl`` sources), ``phasor_field``
 (the DFT of H on the device), ``memory`` (the plan, checked before allocating, and the counting
-allocator), ``fft/`` (the FFT library: reikna with the lens fused in, or VkFFT with our snippets
-around it), ``banks`` (``spatial`` and ``spectral`` bank writers), ``propagator`` (the loops
-over batches and frequencies), ``sources`` (the generated defines and the ``kernels_cl``
-snippets), ``render`` (the renderer's accumulation of three-bounce transport).
+allocator), ``fft/`` (the FFT library: reikna with the lens fused in, or VkFFT or scipy's FFT on
+the host's cores with our snippets around it), ``banks`` (``spatial`` and ``spectral`` bank
+writers), ``propagator`` (the loops over batches and frequencies), ``sources`` (the generated
+defines and the ``kernels_cl`` snippets), ``render`` (the renderer's accumulation of
+three-bounce transport).
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from ...budget import choose
 from ...errors import DeviceError, first_line
 from ...physics.geometry import next_power_of_two, next_smooth
 from .. import Model, Plan
-from .fft import check_fft
+from .fft import PASS_LIBRARIES, check_fft
+from .fft.host import suits as suits_host
 from .fft.vkfft import can_import_pyvkfft, require_vkfft, verdict
 from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
@@ -31,8 +33,9 @@ from .render import OpenCLRenderer
 
 def open_backend(device=None, fft: str | None = None) -> "OpenCLBackend":
     """The OpenCL backend on ``device`` (a Device, a spec such as ``"0:1"``, or None: default)
-    with the FFT library ``fft`` (``reikna``, the default, or ``vkfft``: refused in one line
-    unless pyvkfft is installed and has not failed its checks on the device)."""
+    with the FFT library ``fft`` (None: :func:`choose_fft`; ``reikna``; ``scipy``; or
+    ``vkfft``: refused in one line unless pyvkfft is installed and has not failed its checks
+    on the device)."""
     from .device import Device, get_device
 
     chosen = device if isinstance(device, Device) else get_device(device)
@@ -55,9 +58,14 @@ def open_renderer(device=None) -> OpenCLRenderer:
 
 def choose_fft(device) -> tuple[str, str]:
     """The fastest FFT library installed that has not failed its checks on ``device``, and
-    why: VkFFT where pyvkfft is installed and no check of its plans failed there
-    (:func:`~.fft.vkfft.verdict`; each plan is checked on its own frames before use), else
-    reikna."""
+    why: on a CPU device whose memory is the host's (PoCL's), scipy's FFT on its cores
+    (:mod:`.fft.host`: the frames transformed where they lie, 3.6× VkFFT's speed there and no
+    OpenCL FFT to build); elsewhere VkFFT where pyvkfft is installed and no check of its plans
+    failed there (:func:`~.fft.vkfft.verdict`; each plan is checked on its own frames before
+    use), else reikna."""
+    if suits_host(device.device):
+        return "scipy", ("the device is this machine's CPU: scipy.fft on its cores, in the "
+                         "device's memory")
     if not can_import_pyvkfft():
         return "reikna", "VkFFT is not installed (the vkfft extra)"
     failure = verdict(device)
@@ -83,15 +91,16 @@ class OpenCLBackend:
 
     def fast_fft_size(self, n: int) -> int:
         """The FFT library's fast sizes: for reikna powers of two (others use Bluestein, 4–15×
-        slower on PoCL); for VkFFT 2·3·5-smooth sizes (its radix-3 and -5 kernels: a 384² frame
-        ran about 1.7× faster than 512² here). The linear convolution does not depend on the
-        frame, so ``fly``, ``spatial`` and ``spectral`` volumes are the same with either library;
-        ``asm`` follows its frame (:meth:`fft_sizes`)."""
-        return next_smooth(n) if self.fft == "vkfft" else next_power_of_two(n)
+        slower on PoCL); for VkFFT and scipy 2·3·5-smooth sizes (VkFFT's radix-3 and -5
+        kernels: a 384² frame ran about 1.7× faster than 512² here; pocketfft has the same
+        radices). The linear convolution does not depend on the frame, so ``fly``, ``spatial``
+        and ``spectral`` volumes are the same with each library; ``asm`` follows its frame
+        (:meth:`fft_sizes`)."""
+        return next_smooth(n) if self.fft in PASS_LIBRARIES else next_power_of_two(n)
 
     def fft_sizes(self, storage_mode: str) -> Callable[[int], int]:
         """The FFT library's fast sizes, whatever the storage: for reikna they are the powers of
-        two that ``asm`` takes on every backend; VkFFT keeps its own 2·3·5-smooth frame, the
+        two that ``asm`` takes on every backend; VkFFT and scipy keep their 2·3·5-smooth frame, the
         same power of two wherever that is the smallest smooth size (every 2^k-point wall with
         M = N) and otherwise differing from the others' ``asm`` by the band limit's sampling
         (tested)."""

@@ -1,11 +1,11 @@
 """A ``fly`` kernel stepped from frequency to frequency on the device (RSD and trimmed RSD over
-an evenly spaced band, with VkFFT: :func:`zpnlos_cl.physics.pulse_sum.fly_step`): the kernel
-frames of a batch of planes written by ``kernels_cl/lens_step.cl`` — directly at an anchor
-(every ``ANCHOR_FREQUENCIES``-th frequency, and the first of each batch), else as the previous
-frequency's value times a step factor held per sample (made with the batch's first anchor) —
-in place of the lens formula's pass. On the light-cone-transform release's 64 × 64 capture
-(43 frequencies, 106 planes a batch, PoCL's CPU device) it writes the kernel frames in about a
-third of the direct pass's time.
+an evenly spaced band, with VkFFT or scipy's FFT: :func:`zpnlos_cl.physics.pulse_sum.fly_step`):
+the kernel frames of a batch of planes written by ``kernels_cl/lens_step.cl`` — directly at an
+anchor (every ``ANCHOR_FREQUENCIES``-th frequency, and the first of each batch), else as the
+previous frequency's value times a step factor held per sample (made with the batch's first
+anchor) — in place of the lens formula's pass. On the light-cone-transform release's 64 × 64
+capture (43 frequencies, 106 planes a batch, PoCL's CPU device) it writes the kernel frames in
+about a third of the direct pass's time.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import numpy as np
 from ...physics.geometry import PlaneGeometry
 from ...physics.lenses import Lens
 from ...physics.pulse_sum import fly_step, is_anchor
+from .fft import PASS_LIBRARIES
 from .sources import c_float, header
 
 
@@ -22,9 +23,10 @@ def stepped_fly(lens: Lens, storage_mode: str, fft: str, pulse_sum: str,
                 kernel_values: np.ndarray) -> float | None:
     """The step Δk (1/m) a propagation's ``fly`` kernels are stepped by on the device, or None
     where they are evaluated directly: stepped for a spectral pulse sum with ``fly`` storage and
-    VkFFT (reikna fuses the lens formula into its FFT, with no pass of its own to replace) on
-    the lenses and bands :func:`zpnlos_cl.physics.pulse_sum.fly_step` allows."""
-    if storage_mode != "fly" or fft != "vkfft" or pulse_sum != "spectral":
+    an FFT library run between our passes (VkFFT, scipy: :data:`.fft.PASS_LIBRARIES`; reikna
+    fuses the lens formula into its FFT, with no pass of its own to replace) on the lenses and
+    bands :func:`zpnlos_cl.physics.pulse_sum.fly_step` allows."""
+    if storage_mode != "fly" or fft not in PASS_LIBRARIES or pulse_sum != "spectral":
         return None
     return fly_step(lens.name, kernel_values)
 

@@ -93,8 +93,9 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
     ``batch`` planes per FFT batch (``half`` forward frames: batch / 2 for paired real lenses),
     field spectra of ``group`` fields at once (one field per laser and frequency; they wait on
     the host when that is fewer than all), ``block_bins`` time bins of H on the device at once.
-    VkFFT (``fft``) transforms in place and keeps no temporaries of ours (its own, none for
-    frames up to 4096 per axis in single precision, are not counted). ``lasers`` > 1 (a
+    VkFFT and scipy (``fft``) transform in place and keep no temporaries of ours (VkFFT's own,
+    none for frames up to 4096 per axis in single precision, and pocketfft's few rows of host
+    scratch per thread are not counted). ``lasers`` > 1 (a
     multi-laser combination) adds one laser's fields while they are made (when every field
     stays on the device) and the complex sum of a batch of planes. A pulse or a combination
     holds that sum and each laser's illumination path beyond the planes' depths for a batch;

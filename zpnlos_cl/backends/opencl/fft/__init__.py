@@ -3,17 +3,20 @@
 * ``reikna`` (:mod:`.reikna`, the default and the reference): our lens, pairing and product
   snippets fused into its FFT kernels as transformations.
 * ``vkfft`` (:mod:`.vkfft`, pyvkfft's OpenCL backend, an optional extra): the same snippets run
-  as passes of their own around VkFFT's in-place transforms, each plan checked against NumPy
-  on its own frames before use.
+  as passes of their own around VkFFT's in-place transforms (:mod:`.passes`), each plan checked
+  against NumPy on its own frames before use.
+* ``scipy`` (:mod:`.host`, scipy.fft on the host's cores): the same passes around transforms
+  of the frames mapped into the host's memory, for a CPU device whose memory is the host's.
 
-Both build from the graph pieces of :mod:`.graph`; neither imports the other.
+All build from the graph pieces of :mod:`.graph`; none imports another.
 """
 
 from __future__ import annotations
 
 from ....errors import OptionError
 
-FFT_LIBRARIES = ("reikna", "vkfft")
+FFT_LIBRARIES = ("reikna", "vkfft", "scipy")
+PASS_LIBRARIES = ("vkfft", "scipy")  # run between our passes, not fused with them
 
 
 def check_fft(name: str) -> None:
@@ -26,8 +29,12 @@ def compile_computations(thread, lens, storage_mode: str, geometry, layout, fft:
                          queue=None):
     """Build and compile every computation of a propagation
     (:class:`~.graph.Computations`) on ``thread`` with the FFT library ``fft`` (``reikna``, or
-    ``vkfft`` on ``queue``, the thread's command queue)."""
+    ``vkfft`` or ``scipy`` on ``queue``, the thread's command queue)."""
     check_fft(fft)
+    if fft == "scipy":
+        from .host import compile_scipy_computations
+
+        return compile_scipy_computations(thread, queue, lens, storage_mode, geometry, layout)
     if fft == "vkfft":
         from .vkfft import compile_vkfft_computations
 
