@@ -202,3 +202,25 @@ def test_first_build_error_skips_pyopencls_framing_whatever_the_cache_path():
 def test_missing_kernel_source_is_a_clear_error():
     with pytest.raises(DeviceError, match="missing; reinstall"):
         devices.kernel_source("no_such_kernel")
+
+
+def test_a_device_that_compiled_its_probe_is_not_probed_again(device, monkeypatch, tmp_path):
+    """The probe's success is kept on disk (keyed by the device's name, driver and platform
+    versions and our build options): a later process takes the record and builds nothing; a
+    failure is not kept, so a device that was mended is probed again."""
+    import pyopencl as cl
+
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))
+    real = device.device
+    assert devices.build_problem(real) is None  # built, and kept
+    assert (tmp_path / f"{devices.PROBES_NAME}.json").exists()
+
+    class NoBuild:
+        def __init__(self, *args):
+            raise cl.Error("clBuildProgram failed: error: unknown target CPU 'generic'")
+
+    monkeypatch.setattr(cl, "Program", NoBuild)
+    assert devices.build_problem(real) is None  # the record: no build
+    (tmp_path / f"{devices.PROBES_NAME}.json").unlink()
+    assert "unknown target CPU" in devices.build_problem(real)
+    assert not (tmp_path / f"{devices.PROBES_NAME}.json").exists()  # a failure is not kept

@@ -11,7 +11,9 @@ one that cannot is passed over (the reason says so). The case met in practice: t
 3.0 is built on LLVM 14, which does not know CPUs newer than AMD Zen 3 (Zen 4 and 5 among them),
 names them ``generic`` and then refuses to compile for that name; a system PoCL with a kernel
 library per CPU family (Debian's ``pocl-opencl-icd``) compiles there. A device that is named is
-not probed: its build errors say what to do.
+not probed: its build errors say what to do. A device that compiled its probe is kept on disk
+(:mod:`.disk_cache`, keyed by its name, driver and platform versions and our build options), so
+a later process does not build the probe again; one that failed is probed every time.
 
 A device is named as pyopencl does: ``"P"`` or ``"P:D"`` (platform and device indices, as
 ``zpnlos devices`` lists them), or a case-insensitive part of the device or platform name.
@@ -118,16 +120,25 @@ def default_candidates(devices) -> list[tuple[int, int, cl.Device, str]]:
 PROBE_SOURCE = "__kernel void probe(__global float *a) { a[get_global_id(0)] = sqrt(2.0f); }"
 
 
+PROBES_NAME = "device-probes"  # the disk cache's records of the devices that compiled the probe
+
+
 def build_problem(device) -> str | None:
-    """None where ``device`` compiles a small kernel with our build options, else the first
-    error line of its build log."""
+    """None where ``device`` compiles a small kernel with our build options (now, or in an
+    earlier process: the record on disk), else the first error line of its build log."""
     import pyopencl as cl
 
+    from . import disk_cache
+
+    key = f"{disk_cache.cl_device_key(device)} | {' '.join(BUILD_OPTIONS)}"
+    if disk_cache.load(PROBES_NAME).get(key):
+        return None
     try:
         context = cl.Context([device])
         cl.Program(context, PROBE_SOURCE).build(options=BUILD_OPTIONS)
     except cl.Error as error:
         return first_build_error(str(error))
+    disk_cache.store(PROBES_NAME, key, True)
     return None
 
 

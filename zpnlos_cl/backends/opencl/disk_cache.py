@@ -1,5 +1,6 @@
-"""What the OpenCL backend keeps on disk between processes: small JSON records (the VkFFT
-self-check's verdict per device, the VkFFT plans checked per device and frame shape), in one
+"""What the OpenCL backend keeps on disk between processes: small JSON records (the devices
+that compiled the default choice's probe, VkFFT's failure per device, the VkFFT plans checked
+per device and frame shape), in one
 folder — ``$ZPNLOS_CACHE_DIR``, else ``$XDG_CACHE_HOME/zpnlos-cl``, else
 ``~/.cache/zpnlos-cl`` (the tests and CI point it inside the checkout's ignored build area).
 Compiled kernels are PoCL's to keep (``POCL_CACHE_DIR``).
