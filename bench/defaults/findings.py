@@ -5,7 +5,8 @@ same rule.
 Targets (ratios within one run):
 
 * the default 6-cycle RSD pulse on the benchmark capture: ≥ PULSE_VKFFT_GOAL × tal.pf_dev per
-  plane where VkFFT is installed, ≥ PULSE_REIKNA_GOAL × with ``--fft reikna``; focus RMSE ≤
+  plane where its FFT library is a fast one (scipy on a CPU device, VkFFT), ≥ PULSE_REIKNA_GOAL ×
+  on reikna (``--fft reikna``, or the default without either); focus RMSE ≤
   PULSE_RMSE_GOAL against the exact model (native, ``fly``, per-frequency);
 * the confocal pulse: the default ≥ CONFOCAL_SPEEDUP_GOAL × faster end to end than the same
   model summed per frequency, within CONFOCAL_RMSE_GOAL of it (whole volume), and no slower end
@@ -35,17 +36,19 @@ FLAGS = "auto + asm + VkFFT flags"  # the model of the last releases' fast flags
 REIKNA_FLAGS = "auto + asm flags, --fft reikna"
 
 
-def pulse_findings(pulse: dict, vkfft: bool) -> dict:
+def pulse_findings(pulse: dict) -> dict:
     """The pulse targets against tal.pf_dev per plane, for the default and the default on
     reikna, and for the fast flags' model on each FFT library: {row name: finding}."""
     tal = pulse.get("tal", {}).get("per_plane_s")
     out = {}
-    for name, goal in (("default", PULSE_VKFFT_GOAL if vkfft else PULSE_REIKNA_GOAL),
-                       ("default, --fft reikna", PULSE_REIKNA_GOAL), (FLAGS, PULSE_VKFFT_GOAL),
+    for name, goal in (("default", None), ("default, --fft reikna", PULSE_REIKNA_GOAL),
+                       ("default, --fft vkfft", PULSE_VKFFT_GOAL), (FLAGS, PULSE_VKFFT_GOAL),
                        (REIKNA_FLAGS, PULSE_REIKNA_GOAL)):
         run = run_named(pulse["runs"], name)
         if run is None or not tal:
             continue
+        if goal is None:  # the default's library: the fast goal unless it fell back to reikna
+            goal = PULSE_REIKNA_GOAL if run["fft"] == "reikna" else PULSE_VKFFT_GOAL
         ratio = tal / run["propagation_per_plane_s"]
         out[name] = {"fft": run["fft"], "storage": run["storage"], "sampling": run["sampling"],
                      "x_tal": ratio, "goal": goal, "focus_rmse": run["focus_rmse"],
@@ -124,8 +127,7 @@ def fft_findings(fft: dict) -> dict:
 
 def derive_defaults(results: dict) -> dict:
     """Every finding of the experiment (stored as ``results['findings']``)."""
-    vkfft = bool(results.get("meta", {}).get("vkfft"))
-    return {"pulse": pulse_findings(results["pulse"], vkfft),
+    return {"pulse": pulse_findings(results["pulse"]),
             "confocal": confocal_findings(results["confocal"]),
             "single": single_findings(results["single"]),
             "fft": fft_findings(results.get("fft", {}))}

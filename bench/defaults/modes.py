@@ -78,7 +78,7 @@ def pulse_modes() -> list[tuple[str, dict]]:
              ("default, --fft reikna", dict(fft="reikna"))]
     modes += [(REIKNA_FLAGS_NAME, dict(TUNED_FLAGS, fft="reikna"))]
     if has_vkfft():
-        modes += [(FLAGS_NAME, TUNED_FLAGS),
+        modes += [("default, --fft vkfft", dict(fft="vkfft")), (FLAGS_NAME, TUNED_FLAGS),
                   (FLAGS_NAME + ", per-frequency", dict(TUNED_FLAGS, pulse_sum="per-frequency"))]
     return modes
 

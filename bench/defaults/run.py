@@ -2,8 +2,9 @@
 the FFTs each pulse sum needs.
 
 * ``fft``: one batched 512² FFT on the device, VkFFT with the launch parameters measured for it
-  (``zpnlos_cl.backends.opencl.fft.tuning``) against VkFFT's defaults, reikna and NumPy's
-  pocketfft (complex64, one core), interleaved rounds, median.
+  (``zpnlos_cl.backends.opencl.fft.tuning``) against VkFFT's defaults, reikna, scipy's pocketfft
+  on the mapped frames (the default FFT of a CPU device) and NumPy's pocketfft (complex64, one
+  core), interleaved rounds, median.
 * ``pulse``: the benchmark capture (the letter R 1 m from a 2 m wall of 256² points, 700 bins of
   5 mm, laser at the centre), a 6-cycle RSD pulse at λ = 4Δ, volume 0.8–1.2 m, ``pulse_planes``
   planes timed: the default, the default on reikna, the flags of the last releases
@@ -87,8 +88,10 @@ def run_single(capture, planes: int, device) -> dict:
 
 def fft_timing(device, frames=FFT_FRAME, rounds: int = 5) -> dict:
     """Milliseconds per frame of a batched 2-D complex64 FFT (forward + inverse, halved): VkFFT
-    with its measured launch parameters and with its defaults, reikna, NumPy's pocketfft
-    (one core); interleaved rounds, median; the tuning entry of the frame shape."""
+    with its measured launch parameters and with its defaults, reikna, scipy's pocketfft on the
+    device's frames mapped to the host (``fft="scipy"``, as many threads as the device has
+    compute units), NumPy's pocketfft (one core, a new array per transform); interleaved
+    rounds, median; the tuning entry of the frame shape."""
     import pyopencl.array as cla
 
     rng = np.random.default_rng(3)
@@ -107,6 +110,15 @@ def fft_timing(device, frames=FFT_FRAME, rounds: int = 5) -> dict:
         default = vkfft_app(device.queue, frames, tuned=False)
         transforms["VkFFT tuned"] = lambda: (tuned.fft(data), tuned.ifft(data))
         transforms["VkFFT default"] = lambda: (default.fft(data), default.ifft(data))
+    from zpnlos_cl.backends.opencl.fft.host import HostFFT
+
+    mapped = HostFFT(device.queue, frames)
+
+    def scipy_both() -> None:
+        mapped.fft(data)
+        mapped.ifft(data)
+
+    transforms["scipy (mapped, the device's cores)"] = scipy_both
     transforms["NumPy (complex64, 1 core)"] = lambda: np.fft.ifft2(np.fft.fft2(host))
     samples: dict[str, list] = {name: [] for name in transforms}
     for _ in range(rounds):

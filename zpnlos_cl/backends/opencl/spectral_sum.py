@@ -7,10 +7,10 @@ from plane to plane in the sum itself (``kernels_cl/asm_sum.cl``, :mod:`.asm`), 
 spectra read once per batch; ``spectral`` — an identity pass over the stored spectra
 (``bank_sum.mako``); ``fly`` and ``spatial`` — each frequency's forward FFT ends by adding its
 product to the sum (``spectrum_accumulate.mako``), in the frames the per-frequency sum keeps
-its kernels' spectra in (VkFFT transforms the kernels in the inverse FFT's frames meanwhile).
-With VkFFT, RSD and trimmed RSD kernels over an evenly spaced band are stepped from frequency to
-frequency (:mod:`.fly_step`) instead of evaluated each time: the frequencies run in order within
-each batch of planes, so the state carries from one to the next.
+its kernels' spectra in (VkFFT and scipy transform the kernels in the inverse FFT's frames
+meanwhile). With VkFFT or scipy's FFT, RSD and trimmed RSD kernels over an evenly spaced band
+are stepped from frequency to frequency (:mod:`.fly_step`) instead of evaluated each time: the
+frequencies run in order within each batch of planes, so the state carries from one to the next.
 """
 
 from __future__ import annotations
