@@ -168,6 +168,30 @@ def test_by_default_a_capture_whose_first_light_is_hidden_keeps_it(scene):
     assert dark.scene_info["cleanup"]["first_bounce"] == "dark"
 
 
+def test_deciding_that_nothing_is_gated_reads_the_bins_twice_gating_three_times(scene, bounced,
+                                                                              monkeypatch):
+    """The automatic choice needs only where each first return starts (two passes over the
+    bins: peak and mean, then the rise); its end and the background (a third pass) are measured
+    only where something is gated or subtracted."""
+    from zpnlos_cl.capture import cleanup
+
+    passes = []
+    blocks = cleanup._blocks
+    monkeypatch.setattr(cleanup, "_blocks", lambda *args, **kwargs: (
+        passes.append(1), blocks(*args, **kwargs))[1])
+    base, signal = scene
+    assert clean(with_H(base, signal), remove_first_bounce=None).scene_info["cleanup"][
+        "first_bounce"] == "not found"
+    assert len(passes) == 2
+    passes.clear()
+    assert clean(bounced, remove_first_bounce=None).scene_info["cleanup"][
+        "first_bounce"] == "removed"
+    assert len(passes) == 3
+    passes.clear()
+    clean(with_H(base, signal), remove_first_bounce=None, subtract_background=True)
+    assert len(passes) == 3
+
+
 def test_by_default_a_file_that_states_it_holds_no_wall_return_keeps_its_bins(bounced):
     """A reader that states the file holds no wall return (the releases that gate it before
     saving: Wu, Xiao, Ahn) is believed: the early light is the hidden scene's, kept whole, and

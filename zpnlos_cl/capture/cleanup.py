@@ -3,7 +3,8 @@
 Each option is off by default here (the reconstruction's options choose them:
 :mod:`zpnlos_cl.pipeline.choices`) and returns a new capture whose H is a lazy view of the old one
 (``clean``): nothing is loaded whole; the analysis reads H a block of bins at a time (three passes
-when the first return is needed) and the view applies the result to each block it is asked for.
+when the first return is needed; two where only its start is, to decide whether a capture holds
+the wall's own return) and the view applies the result to each block it is asked for.
 
 * ``t_range = (A, B)``, metres of path: only the bins with A ≤ t_k < B are kept (t_start moves
   to the first kept bin).
@@ -70,15 +71,18 @@ def clean(capture, *, t_range=None, remove_first_bounce: bool | None = False,
                                   capture.t_start + k1 * capture.delta_t]}
     background = gate = None
     if remove_first_bounce is not False or subtract_background:
-        returns = first_returns(source, k0, k1, capture.shape)
+        starts = None
         if remove_first_bounce is None:
-            found = ("not in file" if capture.scene_info.get("wall_return_in_file") is False
-                     else wall_return(capture, returns, k0))
+            in_file = capture.scene_info.get("wall_return_in_file") is not False
+            starts = first_starts(source, k0, k1, capture.shape) if in_file else None
+            found = wall_return(capture, starts, k0) if starts is not None else "not in file"
             record["first_bounce"] = found
             remove_first_bounce = found == "removed"
             if not remove_first_bounce and t_range is None and not subtract_background:
                 info = dict(capture.scene_info, cleanup={"first_bounce": found})
                 return dataclasses.replace(capture, scene_info=info)  # H itself: nothing to do
+        needed = remove_first_bounce or subtract_background  # the returns' ends or background
+        returns = first_returns(source, k0, k1, capture.shape, starts) if needed else {}
         if subtract_background:
             background = returns["background"]
             if background is None:
@@ -120,16 +124,16 @@ def window_geometry(geometry, t_range):
                                n_bins=k1 - k0)
 
 
-def wall_return(capture: Capture, returns: dict, k0: int = 0) -> str:
-    """Whether the first returns (:func:`first_returns` of the bins from ``k0`` on) are the
+def wall_return(capture: Capture, starts: dict, k0: int = 0) -> str:
+    """Whether the first returns (:func:`first_starts` of the bins from ``k0`` on) are the
     wall's own light: ``removed`` when at least WALL_SHARE of the lit wall points have theirs
     begin before the earliest bin hidden light can reach, ``not found`` when they begin later,
     ``dark`` when no wall point is lit (module notes)."""
-    lit = returns["end"] > 0
+    lit = starts["lit"]
     if not lit.any():
         return "dark"
     earliest = first_hidden_bins(capture).reshape(capture.shape) - k0
-    early = (returns["start"] < earliest) & lit
+    early = (starts["start"] < earliest) & lit
     return "removed" if early.sum() >= WALL_SHARE * lit.sum() else "not found"
 
 
@@ -180,11 +184,11 @@ def first_true(mask: np.ndarray, indices: np.ndarray) -> np.ndarray:
     return np.where(mask, indices, past).min(axis=0).astype(np.int64)
 
 
-def first_returns(H, k0: int, k1: int, shape) -> dict:
-    """Per wall point (arrays of ``shape``): ``start`` and ``end`` of the first return (bin
-    indices within the window; ``end`` = k1 − k0 when it never falls back) and ``background``
-    (None when no point has bins before its first return),
-    from three block-wise passes over bins k0..k1−1 of H (the first refuses NaN and inf)."""
+def first_starts(H, k0: int, k1: int, shape) -> dict:
+    """Per wall point (arrays of ``shape``): ``peak`` and ``mean`` of bins k0..k1−1, ``lit``
+    (peak above the mean) and ``start``, the first return's first bin within the window (k1 − k0
+    where the point is not lit), from two block-wise passes over those bins of H (the first
+    refuses NaN and inf) — all that :func:`wall_return` needs."""
     n = k1 - k0
     peak = np.full(shape, -np.inf, np.float32)
     mean = np.zeros(shape)
@@ -199,6 +203,17 @@ def first_returns(H, k0: int, k1: int, shape) -> dict:
         first = first_true(crossed, bin_indices(a, b, n))
         found = first < b
         start[found] = first[found]
+    return {"peak": peak, "mean": mean, "lit": lit, "start": start}
+
+
+def first_returns(H, k0: int, k1: int, shape, starts: dict | None = None) -> dict:
+    """Per wall point (arrays of ``shape``): ``start`` and ``end`` of the first return (bin
+    indices within the window; ``end`` = k1 − k0 when it never falls back) and ``background``
+    (None when no point has bins before its first return): :func:`first_starts` (two passes,
+    or ``starts``, their result) and one more block-wise pass over bins k0..k1−1 of H."""
+    n = k1 - k0
+    starts = starts if starts is not None else first_starts(H, k0, k1, shape)
+    peak, mean, lit, start = (starts[key] for key in ("peak", "mean", "lit", "start"))
     sums, counts = np.zeros(shape), np.zeros(shape, np.int64)  # bins before the return
     after, after_counts = np.zeros(shape), np.zeros(shape, np.int64)  # bins after it
     end = np.where(lit, n, 0).astype(np.int64)
