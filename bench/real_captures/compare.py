@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from zpnlos_cl.analysis.metrics import correlation
+
 SEEN = 0.5  # share of the peer's front-view maximum where it "sees the object"
 
 
@@ -44,10 +46,9 @@ def resample(image: np.ndarray, x: np.ndarray, y: np.ndarray, to_x: np.ndarray,
 
 
 def ncc(a: np.ndarray, b: np.ndarray) -> float:
-    """Pearson correlation of two images of one shape (0 where either is constant)."""
-    a, b = np.ravel(a) - np.mean(a), np.ravel(b) - np.mean(b)
-    norm = np.sqrt((a @ a) * (b @ b))
-    return float(a @ b / norm) if norm > 0 else 0.0
+    """Pearson correlation of two images of one shape (0 where either is constant):
+    :func:`zpnlos_cl.analysis.metrics.correlation` of their pixels, in float64."""
+    return correlation(a, b)
 
 
 def agreement(ours: tuple, peer: tuple) -> dict:
