@@ -112,7 +112,7 @@ def fft_timing(device, frames=FFT_FRAME, rounds: int = 5) -> dict:
         transforms["VkFFT default"] = lambda: (default.fft(data), default.ifft(data))
     from zpnlos_cl.backends.opencl.fft.host import HostFFT
 
-    mapped = HostFFT(device.queue, frames)
+    mapped = HostFFT(device.queue)
 
     def scipy_both() -> None:
         mapped.fft(data)

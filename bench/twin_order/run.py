@@ -35,10 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from zpnlos_cl.analysis.metrics import correlation
-
 from bench.core import lct_files, provenance
 from bench.core.common import log
+from bench.real_captures.compare import ncc
 
 DARK = 0.2  # of the reference projection's peak: where RSD sees nothing
 LENSES: tuple[tuple[str, dict[str, int]], ...] = (
@@ -50,12 +49,6 @@ def projection(volume: np.ndarray) -> np.ndarray:
     """The maximum projection along z (``[z, y, x]`` volume), over its peak."""
     front = volume.max(axis=0)
     return front / front.max()
-
-
-def ncc(a: np.ndarray, b: np.ndarray) -> float:
-    """Normalised cross-correlation of two images (:func:`zpnlos_cl.analysis.metrics.correlation`
-    of their pixels)."""
-    return correlation(a, b)
 
 
 def ghost(front: np.ndarray, reference: np.ndarray) -> tuple[float, tuple[int, int]]:

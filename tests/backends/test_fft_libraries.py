@@ -380,7 +380,7 @@ def test_the_host_fft_transforms_the_device_frames_as_numpy(device, inplace):
     rng = np.random.default_rng(3)
     data = (rng.standard_normal((3, 40, 24)) + 1j * rng.standard_normal((3, 40, 24))).astype(
         np.complex64)
-    plan = HostFFT(device.queue, data.shape, inplace=inplace)
+    plan = HostFFT(device.queue)
     array = cla.to_device(device.queue, data)
     plan.fft(array)
     spectrum = np.fft.fft2(data.astype(np.complex128))

@@ -59,10 +59,10 @@ def open_renderer(device=None) -> OpenCLRenderer:
 def choose_fft(device) -> tuple[str, str]:
     """The fastest FFT library installed that has not failed its checks on ``device``, and
     why: on a CPU device whose memory is the host's (PoCL's), scipy's FFT on its cores
-    (:mod:`.fft.host`: the frames transformed where they lie, 3.6× VkFFT's speed there and no
-    OpenCL FFT to build); elsewhere VkFFT where pyvkfft is installed and no check of its plans
-    failed there (:func:`~.fft.vkfft.verdict`; each plan is checked on its own frames before
-    use), else reikna."""
+    (:mod:`.fft.host`: the frames transformed where they lie, faster than VkFFT there and no
+    OpenCL FFT to build; measured in docs/benchmark.md); elsewhere VkFFT where pyvkfft is
+    installed and no check of its plans failed there (:func:`~.fft.vkfft.verdict`; each plan is
+    checked on its own frames before use), else reikna."""
     if suits_host(device.device):
         return "scipy", ("the device is this machine's CPU: scipy.fft on its cores, in the "
                          "device's memory")

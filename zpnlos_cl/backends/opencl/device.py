@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from ...errors import DeviceError
+from . import disk_cache
 
 if TYPE_CHECKING:
     import pyopencl as cl
@@ -127,8 +128,6 @@ def build_problem(device) -> str | None:
     """None where ``device`` compiles a small kernel with our build options (now, or in an
     earlier process: the record on disk), else the first error line of its build log."""
     import pyopencl as cl
-
-    from . import disk_cache
 
     key = f"{disk_cache.cl_device_key(device)} | {' '.join(BUILD_OPTIONS)}"
     if disk_cache.load(PROBES_NAME).get(key):

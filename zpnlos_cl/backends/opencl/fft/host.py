@@ -4,10 +4,9 @@ On an OpenCL device that is this machine's CPU with the host's memory (PoCL's CP
 CPU device whose memory is the host's, ``CL_DEVICE_HOST_UNIFIED_MEMORY``), a batch of frames
 is mapped into the host's address space without a copy and transformed in place by scipy.fft
 (pocketfft) on as many threads as the device has compute units; our snippets run as passes of
-their own around it (:mod:`.passes`), as around VkFFT. On PoCL's CPU device with 2 cores it
-transformed 2,279 frames of 128² (data_s_u's bZP propagation) in 0.17 s where VkFFT took
-0.61 s, and it has no OpenCL program to build: no plan to compile with empty caches, none to
-build and check in a warm run.
+their own around it (:mod:`.passes`), as around VkFFT. It has no OpenCL program to build: no
+plan to compile with empty caches, none to build and check in a warm run. What it measured
+against VkFFT and reikna (per 512² frame, and whole commands) is in docs/benchmark.md.
 
 On any other device it is still correct (mapping copies the frames to the host and back), only
 slower; the default takes it on CPU devices alone (:func:`suits`).
@@ -29,13 +28,13 @@ def suits(cl_device) -> bool:
 
 
 class HostFFT:
-    """A plan of 2-D complex64 transforms over the last two axes of ``shape``, by scipy.fft on
-    ``workers`` threads on the mapped frames (the inverse normalised by 1/(Fy Fx), as NumPy's);
-    nothing to build."""
+    """2-D complex64 transforms over the last two axes of any batch of frames on ``queue``'s
+    device, by scipy.fft on ``workers`` threads (default: the device's compute units) on the
+    mapped frames (the inverse normalised by 1/(Fy Fx), as NumPy's); nothing to build, so one
+    serves every shape."""
 
-    def __init__(self, queue, shape: tuple[int, ...], inplace: bool = True,
-                 workers: int | None = None):
-        self.queue, self.shape, self.inplace = queue, tuple(int(n) for n in shape), inplace
+    def __init__(self, queue, workers: int | None = None):
+        self.queue = queue
         self.workers = workers or max(1, int(queue.device.max_compute_units))
 
     def fft(self, array, out=None) -> None:
@@ -77,14 +76,13 @@ class HostFFT:
 
 
 class ScipyLibrary:
-    """scipy.fft as a :class:`~.passes.PassLibrary`: plans cost nothing, so every transform has
-    its own."""
+    """scipy.fft as a :class:`~.passes.PassLibrary`: plans cost nothing (any shape, in place or
+    not), so every transform has its own."""
 
-    name = "scipy"
     plans_cost = False
 
     def plan(self, queue, shape: tuple[int, ...], inplace: bool = True) -> HostFFT:
-        return HostFFT(queue, shape, inplace)
+        return HostFFT(queue)
 
 
 def compile_scipy_computations(thread, queue, lens, storage_mode: str, geometry,

@@ -45,7 +45,6 @@ class PassLibrary(Protocol):
     1/(Fy Fx), as reikna's and NumPy's); ``plans_cost``: whether each plan is a build worth
     sharing between transforms."""
 
-    name: str
     plans_cost: bool
 
     def plan(self, queue, shape: tuple[int, ...], inplace: bool = True) -> Any: ...

@@ -194,7 +194,6 @@ class VkFFTLibrary:
     """VkFFT as a :class:`~.passes.PassLibrary`: each plan an OpenCL build of its own, checked
     against NumPy on its own frames before use (:func:`vkfft_app`)."""
 
-    name = "vkfft"
     plans_cost = True
 
     def plan(self, queue, shape: tuple[int, ...], inplace: bool = True):
