@@ -34,12 +34,9 @@ inline float2 code_value(int lens, int bits, int code)
     return (float2)(cospi(turns), sinpi(turns));
 }
 
-// Value of any lens at offset (dx, dy) metres on the plane at depth z.
-inline float2 lens_value(int lens, int bits, float dx, float dy, float z, float inv_lam)
+// Value of any lens at zone number `zone`, `distance` metres from its focus.
+inline float2 zone_value(int lens, int bits, float zone, float distance)
 {
-    float r2 = dx * dx + dy * dy;
-    float distance = sqrt(r2 + z * z);
-    float zone = zone_number(r2, z, inv_lam, distance);
     if (lens == LENS_RSD || lens == LENS_TRIMMED) {
         float inv_r = 1.0f / fmax(distance, FLT_MIN);
         return (float2)(cospi(zone) * inv_r, sinpi(zone) * inv_r);
@@ -47,4 +44,12 @@ inline float2 lens_value(int lens, int bits, float dx, float dy, float z, float 
     if (lens == LENS_SZP)
         return (float2)(cospi(zone), 0.0f);
     return code_value(lens, bits, lens_code(lens, bits, zone));
+}
+
+// Value of any lens at offset (dx, dy) metres on the plane at depth z.
+inline float2 lens_value(int lens, int bits, float dx, float dy, float z, float inv_lam)
+{
+    float r2 = dx * dx + dy * dy;
+    float distance = sqrt(r2 + z * z);
+    return zone_value(lens, bits, zone_number(r2, z, inv_lam, distance), distance);
 }

@@ -2,11 +2,12 @@
 names (Oclgrind, for ``tests/backends/test_oclgrind.py``, which starts this script in a process of
 its own with the simulator's ICD environment): ``python tests/oclgrind_cases.py CASE``.
 
-Each case reconstructs (or renders) an 8² capture with 4 planes and reikna's FFTs on the device
-and again on the NumPy backend, and prints one line ``CASE-RESULT {json}``: the device, the
-reikna snippets built into the computations (``kernels_cl/*.mako``), and the largest difference
-of the two volumes (or captures) over the largest value. Oclgrind itself reports each kernel it
-ran (``OCLGRIND_INST_COUNTS``) and every error it found (``OCLGRIND_LOG``).
+Each case reconstructs (or renders) an 8² capture (9² where said) with 4 planes and reikna's
+FFTs (scipy's where said) on the device and again on the NumPy backend, and prints one line
+``CASE-RESULT {json}``: the device, the reikna snippets built into the computations
+(``kernels_cl/*.mako``), and the largest difference of the two volumes (or captures) over the
+largest value. Oclgrind itself reports each kernel it ran (``OCLGRIND_INST_COUNTS``) and every
+error it found (``OCLGRIND_LOG``).
 
 ``--plant-out-of-bounds`` makes ``plane_magnitude`` write one element past its output first (the
 test's check that an error report is caught).
@@ -49,6 +50,10 @@ CASES = {
     "confocal-pulse": ({"confocal": True}, dict(lens="rsd", storage="fly", cycles=2)),
     "confocal-pulse-spectral": ({"confocal": True},
                                 dict(lens="bzp", storage="spectral", cycles=2)),
+    # a real lens's spectral sum from kernel quadrants: scipy's FFT and DCT-I on the mapped
+    # frames (a 9² wall: an FFT frame of even sides, 18², where 8² gives 15²)
+    "confocal-pulse-quadrants": ({"confocal": True, "wall_points": 9},
+                                 dict(lens="bzp", storage="fly", cycles=2, fft="scipy")),
     "render": ({}, None),
     "lens-step": ({}, None),  # the stepped fly kernels (kernels_cl/lens_step.cl) on their own
 }
@@ -125,15 +130,16 @@ def run(case: str) -> dict:
         device_side = render("point", **scene).H
         host_side = render("point", backend="numpy", **scene).H
     else:
-        capture = point_capture([POINT], wall_points=8, wall_size=0.5, **capture_options)
+        capture = point_capture([POINT], **(dict(wall_points=8, wall_size=0.5) | capture_options))
         if case == "pulse-device-dft":  # the DFT of H as the GPU runs it, not the host's BLAS
             module = importlib.import_module("zpnlos_cl.backends.opencl.phasor_field")
             module.dft_on_host = lambda device: False
-        options = dict(options, **DEPTHS)
-        host_side = reconstruct(capture, backend="numpy", **options).volume
+        options = dict({"fft": "reikna"}, **options, **DEPTHS)
+        host_side = reconstruct(capture, backend="numpy",
+                                **{k: v for k, v in options.items() if k != "fft"}).volume
         if case == "rsd-spectral-split":
             devices.Device.max_allocation = property(lambda self: SPLIT_LIMIT)
-        recon = reconstruct(capture, fft="reikna", **options)
+        recon = reconstruct(capture, **options)
         device_side, bank_bytes = recon.volume, recon.bank_bytes
     scale = float(np.abs(host_side).max())
     return {"case": case, "device": devices.get_device().name,

@@ -46,6 +46,8 @@ EXPECTED = {
                        {"field_pad", "lens_fly", "spectrum_accumulate"}),
     "confocal-pulse-spectral": ({"kernel_fft", "plane_magnitude"},
                                 {"field_pad", "lens_fly", "pair_split", "bank_sum"}),
+    "confocal-pulse-quadrants": ({"lens_quadrant", "quadrant_sum", "plane_magnitude"},
+                                 {"field_pad"}),
     "render": ({"render_transient"}, set()),
     "lens-step": ({"lens_anchor", "lens_step"}, set()),
 }

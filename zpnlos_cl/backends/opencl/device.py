@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from ...errors import DeviceError
-from . import disk_cache
+from . import binaries, disk_cache
 
 if TYPE_CHECKING:
     import pyopencl as cl
@@ -219,7 +219,6 @@ class Device:
 
     def __init__(self, choice: DeviceChoice):
         import pyopencl as cl
-        from reikna.cluda import ocl_api
 
         self.choice = choice
         self.device = choice.device
@@ -228,7 +227,7 @@ class Device:
             self.queue = cl.CommandQueue(self.context)
         except cl.Error as error:
             raise DeviceError(f"cannot open OpenCL device {choice.name}: {error}") from error
-        self.thread = ocl_api().Thread(self.queue)
+        self.thread = binaries.reikna_thread(self.queue)
         self._programs: dict[tuple[str, ...], object] = {}
 
     @property
@@ -264,7 +263,7 @@ class Device:
         if key not in self._programs:
             source = "\n".join([header] + [kernel_source(name) for name in names])
             try:
-                built = cl.Program(self.context, source).build(options=BUILD_OPTIONS)
+                built = binaries.build(self.context, self.device, source, BUILD_OPTIONS)
             except cl.Error as error:
                 raise DeviceError(
                     f"OpenCL build of {', '.join(n + '.cl' for n in names)} failed on "

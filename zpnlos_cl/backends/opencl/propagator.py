@@ -33,12 +33,14 @@ from ...physics.phasor_field import illumination_excess, pulse_carriers
 from .. import Plan, PropagationReport
 from . import banks
 from .asm import AsmSum
+from .binaries import reikna_thread
 from .cache import Compiled, cache_of
 from .device import Device, build_failure
 from .fft import compile_computations
 from .fft.graph import Layout
 from .fly_step import FlyStepper, stepped_fly
 from .memory import Allocator, pairs_planes
+from .quadrants import QuadrantSum, takes_quadrants
 from .spectral_sum import spectral_batches
 
 if TYPE_CHECKING:
@@ -67,9 +69,12 @@ class OpenCLPropagator:
         self.pulse_sum = model.pulse_sum
         self.groups = [(g0, min(self.fields, g0 + plan.group))
                        for g0 in range(0, self.fields, plan.group)]
+        spectral_sum = self.pulse_sum == "spectral"
         self.layout = Layout(planes=len(self.grid.z), frequencies=nf, batch=self.batch,
                              half=self.batch // 2 if paired else self.batch, group=plan.group,
-                             paired=paired, spectral_sum=self.pulse_sum == "spectral")
+                             paired=paired, spectral_sum=spectral_sum,
+                             quadrants=takes_quadrants(self.storage, model.fft, spectral_sum,
+                                                       paired, self.geometry.fft_shape))
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total)
         key = (self.lens, self.storage, self.geometry, self.layout, model.fft)
@@ -91,15 +96,17 @@ class OpenCLPropagator:
         self.stepper = None if step is None else FlyStepper(
             device, allocator, self.lens, self.geometry, self.zs, self.layout.planes,
             self.layout.half, self.frequencies.kernel_values, step)
+        self.quadrants = QuadrantSum(
+            device, allocator, self.lens, self.geometry, self.zs, self.layout.planes, self.batch,
+            self.frequencies.kernel_values) if self.layout.quadrants else None
 
     def _compile(self) -> Compiled:
         """Compile the computations on a reikna thread of their own; a build failure names
         the device and its first error."""
         import pyopencl as cl
-        from reikna.cluda import ocl_api
 
         start = time.perf_counter()
-        thread = ocl_api().Thread(self.device.queue)
+        thread = reikna_thread(self.device.queue)
         try:
             computations = compile_computations(thread, self.lens, self.storage, self.geometry,
                                                 self.layout, self.plan.run_model.fft,

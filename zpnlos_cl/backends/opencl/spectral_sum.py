@@ -2,15 +2,17 @@
 K̂_f(z) P̂_f summed into one batch of frames over every group of field spectra, then one inverse
 FFT per plane, the crop and |Φ| (:mod:`zpnlos_cl.physics.pulse_sum` derives it).
 
-Where the sum is formed, by storage: ``asm`` — the transfer functions generated and stepped
-from plane to plane in the sum itself (``kernels_cl/asm_sum.cl``, :mod:`.asm`), the field
-spectra read once per batch; ``spectral`` — an identity pass over the stored spectra
+Where the sum is formed, by storage: ``asm`` — the transfer functions generated and stepped from
+plane to plane in the sum itself (``kernels_cl/asm_sum.cl``, :mod:`.asm`), the field spectra
+read once per batch; ``spectral`` — an identity pass over the stored spectra
 (``bank_sum.mako``); ``fly`` and ``spatial`` — each frequency's forward FFT ends by adding its
-product to the sum (``spectrum_accumulate.mako``), in the frames the per-frequency sum keeps
-its kernels' spectra in (VkFFT and scipy transform the kernels in the inverse FFT's frames
-meanwhile). With VkFFT or scipy's FFT, RSD and trimmed RSD kernels over an evenly spaced band
-are stepped from frequency to frequency (:mod:`.fly_step`) instead of evaluated each time: the
-frequencies run in order within each batch of planes, so the state carries from one to the next.
+product to the sum (``spectrum_accumulate.mako``), in the frames the per-frequency sum keeps its
+kernels' spectra in (VkFFT and scipy transform the kernels in the inverse FFT's frames
+meanwhile); with scipy's FFT, a real lens's ``fly`` kernels are made and transformed one
+quadrant each, several frequencies a pass (:mod:`.quadrants`). With VkFFT or scipy's FFT, RSD
+and trimmed RSD kernels over an evenly spaced band are stepped from frequency to frequency
+(:mod:`.fly_step`) instead of evaluated each time: the frequencies run in order within each
+batch of planes, so the state carries from one to the next.
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ def spectral_batches(propagator, planes, frames, spectra):
                 c.bank_sum(output=total, bank=p.bank[0], phat=phat, carrier=carriers, acc=total,
                            p0=np.int32(p0), f0=np.int32(g0), n=np.int32(g1 - g0),
                            accumulate=np.int32(g > 0))
+            elif p.quadrants is not None:
+                p.quadrants(total, frame, phat, carriers, p0, (g0, g1), first=g == 0)
             else:
                 for j in range(g0, g1):
                     summed = dict(spectra=total, acc=total, phat=phat, f=np.int32(j - g0),

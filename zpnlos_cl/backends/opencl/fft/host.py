@@ -43,6 +43,21 @@ class HostFFT:
     def ifft(self, array, out=None) -> None:
         self._transform(array, out, inverse=True)
 
+    def dct1(self, array) -> None:
+        """``array``'s real frames (float32) by the 2-D DCT-I over their last two axes, in
+        place, unnormalised: the DFT of each frame's even extension (:mod:`..quadrants`)."""
+        import pyopencl as cl
+        import scipy.fft
+
+        frames = array.map_to_host(self.queue, flags=cl.map_flags.READ | cl.map_flags.WRITE)
+        try:
+            result = scipy.fft.dctn(frames, type=1, axes=(-2, -1), workers=self.workers,
+                                    overwrite_x=True)
+            if not np.shares_memory(result, frames):
+                frames[...] = result
+        finally:
+            frames.base.release(self.queue)
+
     def _transform(self, array, out, inverse: bool) -> None:
         """``array``'s frames transformed in place, or into ``out`` (copied there first, then
         transformed in place: no host array of a batch's size)."""

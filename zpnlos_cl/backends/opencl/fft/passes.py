@@ -68,7 +68,7 @@ class PassComputations(Computations):
         self.generate = self.split = self.inverse_input = self.batch_ifft = None
         self.half_fft = self.group_fft = None
         spectral = storage_mode == "spectral"
-        if storage_mode != "asm":
+        if storage_mode != "asm" and not layout.quadrants:
             source = lens_source(lens, storage_mode, geometry, layout, types["input"], common)
             self.generate = compile_(kernels_in(identity(types["input"]), source))
             self.half_fft = library.plan(queue, types["input"].shape)
@@ -88,7 +88,8 @@ class PassComputations(Computations):
                                            inplace=self.inverse_input is not None)
         summed = compile_(bank_sum(types, layout)) if spectral and layout.spectral_sum else None
         super().__init__(field_fft=self._field_fft,
-                         forward=None if storage_mode in ("spectral", "asm") else self._forward,
+                         forward=None if storage_mode in ("spectral", "asm") or layout.quadrants
+                         else self._forward,
                          bank_fft=self._bank_fft if spectral else None, inverse=self._inverse,
                          bank_sum=summed, field_scratch=self.group_fft is None)
 

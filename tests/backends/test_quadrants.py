@@ -1,0 +1,110 @@
+"""Specification of a real lens's spectral pulse sum from kernel quadrants
+(:mod:`zpnlos_cl.backends.opencl.quadrants`).
+
+A real lens's kernel is even on a lattice symmetric about offset 0, so the DFT of its frame is
+the DCT-I of one quadrant, folded and turned by the kernel's place in the frame. With ``fly``
+storage and scipy's FFT a confocal pulse's spectral sum is formed that way, several frequencies a
+pass, and gives the paired path's volume (reikna) and NumPy's to float32 precision, over several
+batches of planes, groups of field spectra and passes with a remainder.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.fft
+
+from zpnlos_cl import point_capture, reconstruct, setup
+from zpnlos_cl.backends.opencl import quadrants
+from zpnlos_cl.backends.opencl.quadrants import shift_table, takes_quadrants
+
+TOLERANCE = 1e-5  # of the volume maximum: the same sum in another float32 order
+NUMPY_TOLERANCE = 1e-4  # OpenCL (float32) against NumPy (float64)
+NATIVE = dict(sampling="native")
+
+
+@pytest.fixture(scope="module")
+def confocal_16():
+    """A point 0.3 m in front of a 1 m, 16 × 16 confocal wall."""
+    return point_capture([(0.05, -0.1, 0.3)], wall_points=16, confocal=True)
+
+
+def max_error(volume, reference) -> float:
+    reference = np.asarray(reference, np.float64)
+    return float(np.abs(np.asarray(volume, np.float64) - reference).max() / reference.max())
+
+
+def test_the_dft_of_an_even_kernel_is_the_dct1_of_its_quadrant():
+    fy, fx, (cy, cx), reach = 24, 32, (9, 7), (9, 7)
+    rng = np.random.default_rng(1)
+    quadrant = np.zeros((fy // 2 + 1, fx // 2 + 1))
+    quadrant[:reach[0] + 1, :reach[1] + 1] = rng.standard_normal((reach[0] + 1, reach[1] + 1))
+    frame = np.zeros((fy, fx))  # the kernel at frame sample (cy + oy, cx + ox)
+    for oy in range(-reach[0], reach[0] + 1):
+        for ox in range(-reach[1], reach[1] + 1):
+            frame[cy + oy, cx + ox] = quadrant[abs(oy), abs(ox)]
+    spectrum = np.fft.fft2(frame)
+    folded = scipy.fft.dctn(quadrant, type=1)
+    my, mx = np.arange(fy), np.arange(fx)
+    fold = folded[np.minimum(my, fy - my)][:, np.minimum(mx, fx - mx)]
+    turned = shift_table(cy, fy)[:, None] * shift_table(cx, fx)[None, :] * fold
+    assert np.abs(turned - spectrum).max() <= 1e-6 * np.abs(spectrum).max()
+
+
+def test_quadrants_take_a_real_lenss_fly_spectral_sum_on_scipy_with_an_even_frame():
+    assert takes_quadrants("fly", "scipy", spectral_sum=True, paired=True, fft_shape=(80, 80))
+    assert not takes_quadrants("fly", "scipy", True, True, (75, 80))  # an odd side
+    assert not takes_quadrants("fly", "scipy", True, False, (80, 80))  # complex, or not symmetric
+    assert not takes_quadrants("fly", "scipy", False, True, (80, 80))  # per-frequency sum
+    assert not takes_quadrants("fly", "reikna", True, True, (80, 80))  # no DCT there
+    assert not takes_quadrants("fly", "vkfft", True, True, (80, 80))
+    assert not takes_quadrants("spatial", "scipy", True, True, (80, 80))  # a bank to read
+
+
+@pytest.mark.parametrize("lens", ["fzp", "bzp", "szp"])
+def test_a_real_lenss_quadrant_sum_equals_the_paired_path_and_numpy(confocal_16, device, lens):
+    options = dict(storage="fly", cycles=4, device=device, **NATIVE)
+    chosen = setup(confocal_16, lens, fft="scipy", **options)
+    assert chosen.engine.propagator(chosen.plan()).layout.quadrants
+    ours = reconstruct(confocal_16, lens, fft="scipy", **options)
+    paired = reconstruct(confocal_16, lens, fft="reikna", **options)
+    numpy = reconstruct(confocal_16, lens, storage="fly", cycles=4, backend="numpy",
+                        pulse_sum="per-frequency", **NATIVE).volume
+    assert ours.pulse_sum == "spectral" and ours.fft == "scipy"
+    assert max_error(ours.volume, paired.volume) <= TOLERANCE
+    assert max_error(ours.volume, numpy) <= NUMPY_TOLERANCE
+    assert ours.allocated_bytes <= ours.planned_bytes
+
+
+def test_quadrants_over_batches_groups_and_passes_with_a_remainder(confocal_16, device,
+                                                                  monkeypatch):
+    """Several batches of planes (the last shorter), the field spectra a group at a time (the
+    fields waiting on the host, three of them) and two frequencies a pass, the last pass of
+    each group shorter: the same volume as the whole sum on the paired path."""
+    from zpnlos_cl.backends.opencl.memory import plans
+
+    monkeypatch.setattr(quadrants, "MAX_FREQUENCIES", 2)
+    options = dict(storage="fly", cycles=4, device=device, depths=np.linspace(0.2, 0.4, 9),
+                   **NATIVE)
+    whole = reconstruct(confocal_16, "bzp", fft="reikna", **options)
+    chosen = setup(confocal_16, "bzp", fft="scipy", **options)
+    plan = chosen.plan()
+    nf = len(chosen.frequencies)
+    candidates = plans(chosen.lens, "fly", chosen.geometry, chosen.frequencies, chosen.grid,
+                       confocal_16, 4, pulse_sum="spectral")
+    grouped = next(p for p in candidates if p.batch == 4 and p.group == 3)
+    assert grouped.fields_on_host and nf == 9
+    grouped = dataclasses.replace(grouped, model=plan.model)
+    propagator = chosen.engine.propagator(grouped)
+    assert propagator.layout.quadrants and propagator.quadrants.per_pass == 2
+    assert len(propagator.batches) == 3  # 4 + 4 + 1 planes
+    propagator.generate()
+    volume = propagator.propagate(chosen.engine.phasor_field(confocal_16, chosen.frequencies,
+                                                             grouped))
+    assert max_error(volume, whole.volume) <= TOLERANCE
+
+
+def test_a_complex_lens_and_an_odd_frame_keep_the_paired_or_direct_path(device):
+    capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16, confocal=True)
+    chosen = setup(capture, "rsd", storage="fly", cycles=4, fft="scipy", device=device, **NATIVE)
+    assert not chosen.engine.propagator(chosen.plan()).layout.quadrants

@@ -1,0 +1,109 @@
+"""A real lens's spectral pulse sum from one quadrant of each kernel (FZP, bZP, sZP with ``fly``
+storage and scipy's FFT on the host's cores).
+
+A real lens's kernel is even: its value depends on the offset only through r² = dx² + dy², so
+on a lattice symmetric about offset 0 (the one :func:`~.memory.pairs_planes` pairs planes on)
+the kernel of a frame of even size F is its even extension from one quadrant of F/2 + 1 samples
+a side, and the DFT of an even sequence is the DCT-I of its quadrant (real, even):
+
+    K̂[m] = e^{-iθ(m)} C[fold(m)],  C = DCT-I(quadrant),  fold(m) = min(m, F − m),
+
+with e^{-iθ} = e^{-2πi (my cy / Fy + mx cx / Fx)} the kernel's place in its frame (centred at
+``(cy, cx)``: ``pair_split.mako`` uses the same phase). So per plane and frequency the lens
+formula runs on a quarter of the frame, the transform is a real DCT-I of a quarter of the samples
+instead of half a complex FFT (the paired planes), and the sum's pass
+(``kernels_cl/quadrant_sum.cl``) adds several frequencies' products to the plane's spectrum in
+one read and write of it (the paired path reads and writes the whole sum once per frequency).
+The quadrants of ``per_pass`` frequencies of a batch are written (``kernels_cl/lens_quadrant.cl``)
+into the frames the inverse FFT uses afterwards: no device memory of their own.
+
+It runs where scipy's FFT transforms the frames in the device's memory (:mod:`.fft.host`),
+which has the DCT-I; reikna has none, and VkFFT's is not wired up here. The volume is the paired
+path's to float32 rounding (the tests hold it to NumPy's); what it measured is in
+docs/benchmark.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...physics.geometry import PlaneGeometry
+from ...physics.lenses import Lens
+from .fft.host import HostFFT
+from .sources import c_float, header
+
+MAX_FREQUENCIES = 8  # frequencies per pass over the sum (more: longer loops, no fewer passes)
+
+
+def takes_quadrants(storage_mode: str, fft: str, spectral_sum: bool, paired: bool,
+                    fft_shape: tuple[int, int]) -> bool:
+    """Whether a propagation forms its spectral sum from kernel quadrants: a confocal pulse's
+    spectral sum with ``fly`` storage, scipy's FFT, real lenses paired on a symmetric lattice
+    (``paired``) and an FFT frame of even sides."""
+    return (storage_mode == "fly" and fft == "scipy" and spectral_sum and paired
+            and all(n % 2 == 0 for n in fft_shape))
+
+
+def shift_table(centre: int, size: int) -> np.ndarray:
+    """e^{-2πi m c / F} for m = 0 … F − 1 (complex64), formed in double precision from the exact
+    integer m c mod F."""
+    turns = 2.0 * ((np.arange(size) * centre) % size) / size
+    return (np.cos(np.pi * turns) - 1j * np.sin(np.pi * turns)).astype(np.complex64)
+
+
+def kernel_reach(lens: Lens, geometry: PlaneGeometry) -> tuple[int, int]:
+    """The largest offset (samples, y and x) a kernel of ``lens`` holds on both sides of 0."""
+    (wy0, wx0), (wy, wx) = geometry.bank_window(lens)
+    (cy, cx), (ky, kx) = geometry.centre, geometry.kernel_shape
+    return min(cy, ky - 1 - cy, -wy0, wy0 + wy - 1), min(cx, kx - 1 - cx, -wx0, wx0 + wx - 1)
+
+
+class QuadrantSum:
+    """The spectral sum of one propagation from kernel quadrants: ``lens`` on ``geometry``,
+    ``planes`` planes at depths ``zs`` (device float32, m), batches of ``batch`` planes, kernel
+    frequencies ``inv_lam`` (1/m)."""
+
+    def __init__(self, device, allocator, lens: Lens, geometry: PlaneGeometry, zs, planes: int,
+                 batch: int, inv_lam: np.ndarray):
+        fy, fx = geometry.fft_shape
+        self.quadrant = (fy // 2 + 1, fx // 2 + 1)
+        reach = kernel_reach(lens, geometry)
+        assert all(r < q - 1 for r, q in zip(reach, self.quadrant)), "a kernel inside its frame"
+        quadrant_size = self.quadrant[0] * self.quadrant[1]
+        # the quadrants (float32) of per_pass frequencies fit in a batch of complex64 frames
+        self.per_pass = max(1, min(MAX_FREQUENCIES, 2 * fy * fx // quadrant_size))
+        defines: dict[str, int | str] = dict(
+            FY=fy, FX=fx, QY=self.quadrant[0], QX=self.quadrant[1], RY=reach[0], RX=reach[1],
+            SY=c_float(geometry.spacing[0]), SX=c_float(geometry.spacing[1]), LENS=lens.id,
+            BATCH=batch, BITS=lens.device_bits)
+        self.program = device.program("lens_values", "lens_quadrant", "quadrant_sum",
+                                      header=header(**defines))
+        self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
+        self.frame_size = fy * fx
+        self.inv_lam = allocator.to_device(np.asarray(inv_lam, np.float32))
+        self.shift_y = allocator.to_device(shift_table(geometry.centre[0], fy))
+        self.shift_x = allocator.to_device(shift_table(geometry.centre[1], fx))
+        self.transform = HostFFT(device.queue)
+
+    def __call__(self, total, frames, phat, carriers, p0: int, group: tuple[int, int],
+                 first: bool) -> None:
+        """Add the frequencies of ``group`` (``(g0, g1)``: their field spectra in ``phat`` from
+        place 0) to the batch's sum ``total`` (frames, written over when ``first``), the kernels
+        of the batch from plane ``p0`` made in ``frames`` (a batch of frames free meanwhile);
+        ``carriers``: the sum's weights and plane carriers, (frequencies, planes)."""
+        import pyopencl.array as cla
+
+        g0, g1 = group
+        for f0 in range(g0, g1, self.per_pass):
+            n = min(self.per_pass, g1 - f0)
+            quadrants = cla.Array(self.queue, (n * self.batch,) + self.quadrant, np.float32,
+                                  data=frames.data)
+            self.program.lens_quadrant(quadrants.size // n, output=quadrants, zs=self.zs,
+                                       inv_lam=self.inv_lam, f0=f0, n=n, p0=p0,
+                                       planes=self.planes)
+            self.transform.dct1(quadrants)
+            self.program.quadrant_sum(self.batch * self.frame_size, acc=total, quadrants=quadrants,
+                                      phat=phat, carrier=carriers, shift_y=self.shift_y,
+                                      shift_x=self.shift_x, g=f0 - g0, f0=f0, n=n, p0=p0,
+                                      planes=self.planes,
+                                      accumulate=int(not (first and f0 == g0)))
