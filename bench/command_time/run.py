@@ -8,9 +8,11 @@ For each scene (``/work/data/lct/data_*.mat`` by default; ``--data``), the comma
 (the flags of the measured-capture path; storage, FFT and sampling left to the planner) is timed
 as a subprocess, wall clock, from the interpreter's start to its exit:
 
-* ``warm_s``: the median of ``repeats`` runs after one run that fills the caches (compiled
-  kernels in ``POCL_CACHE_DIR``, the backend's records in ``ZPNLOS_CACHE_DIR``, both this run's
-  own temporary folders, kept between the runs);
+* ``warm_s``: the median of ``repeats`` runs after ``FILL_RUNS`` runs that fill the caches
+  (compiled kernels in ``POCL_CACHE_DIR``, the backend's records and program binaries in
+  ``ZPNLOS_CACHE_DIR``, both this run's own temporary folders, kept between the runs);
+  ``fill_runs_s`` the fill runs' times (the backend keeps a program's binary at its second build,
+  so the second run pays for fetching the binaries, once);
 * ``empty_s`` (``--empty``, the scenes named there; default the first two): one run with fresh,
   empty cache folders — what a first run in a new shape costs;
 * ``breakdown``: what the warm command reports (``timings_s``: compile, preparation, phasor field,
@@ -60,6 +62,9 @@ STARTUP = ("import zpnlos_cl.apps.cli.main, zpnlos_cl.apps.cli.reconstruct, "
            "zpnlos_cl.pipeline.reconstructor, zpnlos_cl.io.formats, pyopencl")
 
 
+# runs that fill the caches before the warm ones: the first builds every program (a marker kept
+# for each), the second keeps their binaries (zpnlos_cl.backends.opencl.binaries)
+FILL_RUNS = 2
 EXTRA: list[str] = []  # flags added to FLAGS (``--extra``: e.g. ``--fft reikna``)
 BASE: list[str] = list(FLAGS)  # the command's own flags: FLAGS, or none (``--plain``)
 
@@ -95,18 +100,19 @@ def timed(argv: list[str], env: dict) -> tuple[float, str]:
     return seconds, done.stdout
 
 
-def command_runs(code: Path, scene: Path, caches: Path, repeats: int) -> tuple[list, dict]:
-    """``repeats`` warm wall times of the command (after one that fills ``caches``) and the
-    last run's JSON summary."""
+def command_runs(code: Path, scene: Path, caches: Path,
+                 repeats: int) -> tuple[list, dict, list]:
+    """``repeats`` warm wall times of the command (after FILL_RUNS that fill ``caches``), the
+    last run's JSON summary and the fill runs' wall times."""
     env = environment(code, caches)
     out = caches / "out.h5"
-    timed(command(code, scene, out), env)
+    fills = [timed(command(code, scene, out), env)[0] for _ in range(FILL_RUNS)]
     times, summary = [], {}
     for _ in range(repeats):
         seconds, stdout = timed(command(code, scene, out), env)
         times.append(seconds)
         summary = json.loads(stdout)
-    return times, summary
+    return times, summary, fills
 
 
 def empty_run(code: Path, scene: Path) -> tuple[float, dict]:
@@ -170,12 +176,12 @@ def scene_record(code: Path, scene: Path, repeats: int, empty: bool) -> dict:
     with tempfile.TemporaryDirectory(prefix="zpnlos-warm-") as folder:
         caches = Path(folder)
         log(f"{scene.name}: the command, warm")
-        warm, summary = command_runs(code, scene, caches, repeats)
+        warm, summary, fills = command_runs(code, scene, caches, repeats)
         startup = startup_time(code, caches, repeats)
     timings = summary.get("timings_s", {})
     warm_s = statistics.median(warm)
     record = {"scene": scene.stem, "volume_shape": summary.get("shape"),
-              "warm_runs_s": warm, "warm_s": warm_s, "startup_s": startup,
+              "fill_runs_s": fills, "warm_runs_s": warm, "warm_s": warm_s, "startup_s": startup,
               "breakdown": {**timings, "outside_s": warm_s - float(timings.get("total", 0.0))},
               "storage": summary.get("storage"), "fft": summary.get("fft"),
               "choices": summary.get("choices"), "planes": summary.get("planes"),

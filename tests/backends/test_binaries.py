@@ -1,7 +1,8 @@
 """Specification of the programs kept as binaries on disk (:mod:`.opencl.binaries`).
 
-A program is built from its source once per device, build options and source; a later build
-loads the kept binary instead, and runs the same. A binary that cannot be loaded is built again
+A program is built from its source the first two times for a device, build options and source
+(the first leaves a marker, the second keeps the binary: a program built once never pays for
+fetching its binary); later builds load the kept binary instead, and run the same. A binary that cannot be loaded is built again
 from its source and replaced; a folder that cannot be written only loses the cache. reikna's
 computations build through the same cache. A source that does not compile is still refused with
 the compiler's error.
@@ -45,13 +46,22 @@ def runs_twice(device, program) -> bool:
     return bool(np.array_equal(x.get(), 2 * np.arange(8, dtype=np.float32)))
 
 
-def test_a_program_is_built_from_source_once_then_from_its_binary(device, folder,
-                                                                  source_builds):
+def build_twice(device, source=SOURCE):
+    """Two builds of ``source``: a marker, then its binary kept."""
+    for _ in range(2):
+        binaries.build(device.context, device.device, source, OPTIONS)
+
+
+def test_a_program_built_twice_from_source_is_then_built_from_its_binary(device, folder,
+                                                                         source_builds):
     first = binaries.build(device.context, device.device, SOURCE, OPTIONS)
-    assert source_builds == [SOURCE] and len(list(folder.glob("*.bin"))) == 1
-    second = binaries.build(device.context, device.device, SOURCE, [OPTIONS])
-    assert source_builds == [SOURCE]  # the kept binary, no second source build
-    assert runs_twice(device, first) and runs_twice(device, second)
+    assert source_builds == [SOURCE] and not list(folder.glob("*.bin"))  # a marker only
+    assert len(list(folder.glob("*.seen"))) == 1
+    second = binaries.build(device.context, device.device, SOURCE, OPTIONS)
+    assert source_builds == [SOURCE, SOURCE] and len(list(folder.glob("*.bin"))) == 1
+    third = binaries.build(device.context, device.device, SOURCE, [OPTIONS])
+    assert source_builds == [SOURCE, SOURCE]  # the kept binary, no third source build
+    assert all(runs_twice(device, p) for p in (first, second, third))
 
 
 def test_the_binary_is_named_by_the_device_the_options_and_the_source(device):
@@ -63,12 +73,12 @@ def test_the_binary_is_named_by_the_device_the_options_and_the_source(device):
 
 def test_a_binary_that_does_not_load_is_built_again_and_replaced(device, folder,
                                                                  source_builds):
-    binaries.build(device.context, device.device, SOURCE, OPTIONS)
+    build_twice(device)
     (path,) = folder.glob("*.bin")
     good = path.read_bytes()
     path.write_bytes(b"not a program binary")
     program = binaries.build(device.context, device.device, SOURCE, OPTIONS)
-    assert source_builds == [SOURCE, SOURCE] and runs_twice(device, program)
+    assert source_builds == [SOURCE] * 3 and runs_twice(device, program)
     assert path.read_bytes() != b"not a program binary" and len(path.read_bytes()) == len(good)
 
 
@@ -76,14 +86,17 @@ def test_a_folder_that_cannot_be_written_only_loses_the_cache(device, tmp_path, 
     blocked = tmp_path / "a file"
     blocked.write_text("")
     monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(blocked))
-    assert runs_twice(device, binaries.build(device.context, device.device, SOURCE, OPTIONS))
+    for _ in range(3):
+        assert runs_twice(device, binaries.build(device.context, device.device, SOURCE,
+                                                 OPTIONS))
 
 
 def test_a_source_that_does_not_compile_is_refused_with_the_compilers_error(device, folder):
-    with pytest.raises(cl.Error, match="undeclared identifier"):
-        binaries.build(device.context, device.device, SOURCE.replace("x[i] *=", "y[i] *="),
-                       OPTIONS)
-    assert not list(folder.glob("*.bin"))
+    for _ in range(2):
+        with pytest.raises(cl.Error, match="undeclared identifier"):
+            binaries.build(device.context, device.device,
+                           SOURCE.replace("x[i] *=", "y[i] *="), OPTIONS)
+    assert not list(folder.glob("*"))
 
 
 def test_reikna_computations_build_through_the_cache(device, folder, source_builds):
@@ -102,8 +115,9 @@ def test_reikna_computations_build_through_the_cache(device, folder, source_buil
         return y.get()
 
     first = doubled(binaries.reikna_thread(device.queue))
+    doubled(binaries.reikna_thread(device.queue))
     built = len(source_builds)
-    assert built >= 1 and list(folder.glob("*.bin"))
-    second = doubled(binaries.reikna_thread(device.queue))
-    assert len(source_builds) == built  # every program of the second thread from its binary
-    assert np.array_equal(first, 2 * np.arange(16)) and np.array_equal(second, first)
+    assert built >= 2 and list(folder.glob("*.bin"))
+    third = doubled(binaries.reikna_thread(device.queue))
+    assert len(source_builds) == built  # every program of the third thread from its binary
+    assert np.array_equal(first, 2 * np.arange(16)) and np.array_equal(third, first)

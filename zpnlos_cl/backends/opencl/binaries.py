@@ -4,11 +4,15 @@ PoCL builds a program from its source again in every process, even with its own 
 (``POCL_CACHE_DIR``): it preprocesses and hashes the source first, about 30 ms a program on
 this project's CPUs, and pyopencl leaves its own binary cache off for PoCL, trusting PoCL's.
 Loading a program's binary skips that (about 1–2 ms). So every program the backend builds — our
-``kernels_cl`` sources and the computations reikna renders — goes through :func:`build`: its
-binary is kept in the backend's cache folder (:func:`.disk_cache.cache_dir`, ``binaries/``),
-named by a hash of the device (name, driver and platform versions), the build options and the
-source. A binary that cannot be read, loaded or built is built from its source again (and
-replaced); nothing fails for want of the cache, and a build error is the source build's.
+``kernels_cl`` sources and the computations reikna renders — goes through :func:`build`, and a
+program built a second time (in a later process) has its binary kept in the backend's cache
+folder (:func:`.disk_cache.cache_dir`, ``binaries/``), named by a hash of the device (name,
+driver and platform versions), the build options and the source; later builds load it. Not at
+the first build: asking PoCL for a program's binary costs about a tenth of a second or more
+(it finishes the program's code), which a command with empty caches would pay for every program
+whether or not it is ever built again — the first build leaves only a marker. A binary that
+cannot be read, loaded or built is built from its source again (and replaced); nothing fails
+for want of the cache, and a build error is the source build's.
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ def binary_path(cl_device, source: str, options: str) -> Path:
 def build(context, cl_device, source: str, options: str | list[str]):
     """The built pyopencl program of ``source`` for ``cl_device`` (the only device of
     ``context``) with ``options``: from its kept binary where there is one that builds, else
-    from the source (its binary then kept)."""
+    from the source (its binary then kept where it was built before, else a marker left)."""
     import pyopencl as cl
 
     options = options if isinstance(options, str) else " ".join(options)
@@ -52,8 +56,21 @@ def build(context, cl_device, source: str, options: str | list[str]):
             program._source = source
             return program
     program = cl.Program(context, source).build(options=options)
-    keep(path, program)
+    seen = path.with_suffix(".seen")
+    if seen.exists():  # built before: worth keeping
+        keep(path, program)
+    else:
+        mark(seen)
     return program
+
+
+def mark(path: Path) -> None:
+    """Leave the empty marker ``path`` (a first build; skipped where it cannot be written)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    except OSError:
+        pass
 
 
 def keep(path: Path, program) -> None:
