@@ -2,10 +2,10 @@
 
 A program is built from its source the first two times for a device, build options and source
 (the first leaves a marker, the second keeps the binary: a program built once never pays for
-fetching its binary); later builds load the kept binary instead, and run the same. A binary that cannot be loaded is built again
-from its source and replaced; a folder that cannot be written only loses the cache. reikna's
-computations build through the same cache. A source that does not compile is still refused with
-the compiler's error.
+fetching its binary); later builds load the kept binary instead, and run the same. A binary that
+cannot be loaded is built again from its source and replaced; a folder that cannot be written
+only loses the cache. reikna's computations build through the same cache. A source that does not
+compile is still refused with the compiler's error.
 """
 
 import numpy as np
