@@ -54,6 +54,8 @@ CASES = {
     # frames (a 9² wall: an FFT frame of even sides, 18², where 8² gives 15²)
     "confocal-pulse-quadrants": ({"confocal": True, "wall_points": 9},
                                  dict(lens="bzp", storage="fly", cycles=2, fft="scipy")),
+    "bzp-fly-quadrants": ({"wall_points": 9}, dict(lens="bzp", storage="fly", cycles=0,
+                                                   fft="scipy")),
     "render": ({}, None),
     "lens-step": ({}, None),  # the stepped fly kernels (kernels_cl/lens_step.cl) on their own
 }

@@ -250,7 +250,11 @@ def test_pass_library_pairs_real_lenses_over_odd_plane_counts(point_32, device, 
     plan = backend.plan(point_32, model, batch_bytes=4 * geometry.frame_size * 8)
     propagator = backend.propagator(plan)
     assert len(propagator.batches) >= 2 and propagator.layout.paired
-    assert propagator.computations.kernel_frames == propagator.batch // 2
+    if propagator.layout.quadrants:  # scipy's fly: each kernel from a quadrant (test_quadrants)
+        assert (storage, library) == ("fly", "scipy")
+        assert propagator.computations.kernel_frames == 0  # no forward FFT of kernel frames
+    else:
+        assert propagator.computations.kernel_frames == propagator.batch // 2
     propagator.generate()
     volume = propagator.propagate(backend.phasor_field(point_32, freqs, plan))
     reference = reconstruct(point_32, "bzp", storage=storage, backend="numpy",

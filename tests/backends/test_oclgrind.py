@@ -48,6 +48,7 @@ EXPECTED = {
                                 {"field_pad", "lens_fly", "pair_split", "bank_sum"}),
     "confocal-pulse-quadrants": ({"lens_quadrant", "quadrant_sum", "plane_magnitude"},
                                  {"field_pad"}),
+    "bzp-fly-quadrants": ({"lens_quadrant", "quadrant_product", "plane_magnitude"}, {"field_pad"}),
     "render": ({"render_transient"}, set()),
     "lens-step": ({"lens_anchor", "lens_step"}, set()),
 }

@@ -3,9 +3,10 @@
 
 A real lens's kernel is even on a lattice symmetric about offset 0, so the DFT of its frame is
 the DCT-I of one quadrant, folded and turned by the kernel's place in the frame. With ``fly``
-storage and scipy's FFT a confocal pulse's spectral sum is formed that way, several frequencies a
-pass, and gives the paired path's volume (reikna) and NumPy's to float32 precision, over several
-batches of planes, groups of field spectra and passes with a remainder.
+storage and scipy's FFT a real lens's spectra are made that way — a confocal pulse's spectral
+sum several frequencies a pass, every other propagation one frequency at a time — and give the
+paired path's volume (reikna) and NumPy's to float32 precision, over several batches of planes,
+groups of field spectra and passes with a remainder.
 """
 
 import dataclasses
@@ -51,14 +52,13 @@ def test_the_dft_of_an_even_kernel_is_the_dct1_of_its_quadrant():
     assert np.abs(turned - spectrum).max() <= 1e-6 * np.abs(spectrum).max()
 
 
-def test_quadrants_take_a_real_lenss_fly_spectral_sum_on_scipy_with_an_even_frame():
-    assert takes_quadrants("fly", "scipy", spectral_sum=True, paired=True, fft_shape=(80, 80))
-    assert not takes_quadrants("fly", "scipy", True, True, (75, 80))  # an odd side
-    assert not takes_quadrants("fly", "scipy", True, False, (80, 80))  # complex, or not symmetric
-    assert not takes_quadrants("fly", "scipy", False, True, (80, 80))  # per-frequency sum
-    assert not takes_quadrants("fly", "reikna", True, True, (80, 80))  # no DCT there
-    assert not takes_quadrants("fly", "vkfft", True, True, (80, 80))
-    assert not takes_quadrants("spatial", "scipy", True, True, (80, 80))  # a bank to read
+def test_quadrants_take_a_real_lenss_fly_kernels_on_scipy_with_an_even_frame():
+    assert takes_quadrants("fly", "scipy", paired=True, fft_shape=(80, 80))
+    assert not takes_quadrants("fly", "scipy", True, (75, 80))  # an odd side
+    assert not takes_quadrants("fly", "scipy", False, (80, 80))  # complex, or not symmetric
+    assert not takes_quadrants("fly", "reikna", True, (80, 80))  # no DCT there
+    assert not takes_quadrants("fly", "vkfft", True, (80, 80))
+    assert not takes_quadrants("spatial", "scipy", True, (80, 80))  # a bank to read
 
 
 @pytest.mark.parametrize("lens", ["fzp", "bzp", "szp"])
@@ -102,6 +102,25 @@ def test_quadrants_over_batches_groups_and_passes_with_a_remainder(confocal_16, 
     volume = propagator.propagate(chosen.engine.phasor_field(confocal_16, chosen.frequencies,
                                                              grouped))
     assert max_error(volume, whole.volume) <= TOLERANCE
+
+
+@pytest.mark.parametrize("cycles", [0, 4], ids=["one-frequency", "pulse"])
+@pytest.mark.parametrize("lens", ["bzp", "szp"])
+def test_a_laser_points_real_lens_takes_one_frequencys_quadrants_at_a_time(point_32, device,
+                                                                          lens, cycles):
+    """A laser point's capture (one frequency, or a pulse summed per frequency after each
+    inverse FFT): each frequency's spectra from its quadrants, as the paired path and NumPy."""
+    options = dict(storage="fly", cycles=cycles, device=device, depths=[0.45, 0.5, 0.55],
+                   **NATIVE)
+    chosen = setup(point_32, lens, fft="scipy", **options)
+    assert chosen.engine.propagator(chosen.plan()).layout.quadrants
+    ours = reconstruct(point_32, lens, fft="scipy", **options)
+    paired = reconstruct(point_32, lens, fft="reikna", **options)
+    numpy = reconstruct(point_32, lens, storage="fly", cycles=cycles, backend="numpy",
+                        depths=[0.45, 0.5, 0.55], **NATIVE).volume
+    assert not cycles or ours.pulse_sum == "per-frequency"
+    assert max_error(ours.volume, paired.volume) <= TOLERANCE
+    assert max_error(ours.volume, numpy) <= NUMPY_TOLERANCE
 
 
 def test_a_complex_lens_and_an_odd_frame_keep_the_paired_or_direct_path(device):

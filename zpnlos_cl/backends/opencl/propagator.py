@@ -40,7 +40,7 @@ from .fft import compile_computations
 from .fft.graph import Layout
 from .fly_step import FlyStepper, stepped_fly
 from .memory import Allocator, pairs_planes
-from .quadrants import QuadrantSum, takes_quadrants
+from .quadrants import QuadrantKernels, takes_quadrants
 from .spectral_sum import spectral_batches
 
 if TYPE_CHECKING:
@@ -73,8 +73,8 @@ class OpenCLPropagator:
         self.layout = Layout(planes=len(self.grid.z), frequencies=nf, batch=self.batch,
                              half=self.batch // 2 if paired else self.batch, group=plan.group,
                              paired=paired, spectral_sum=spectral_sum,
-                             quadrants=takes_quadrants(self.storage, model.fft, spectral_sum,
-                                                       paired, self.geometry.fft_shape))
+                             quadrants=takes_quadrants(self.storage, model.fft, paired,
+                                                       self.geometry.fft_shape))
         self.report = PropagationReport(fft_shape=self.geometry.fft_shape, batch=self.batch,
                                         planned_bytes=plan.total)
         key = (self.lens, self.storage, self.geometry, self.layout, model.fft)
@@ -96,7 +96,7 @@ class OpenCLPropagator:
         self.stepper = None if step is None else FlyStepper(
             device, allocator, self.lens, self.geometry, self.zs, self.layout.planes,
             self.layout.half, self.frequencies.kernel_values, step)
-        self.quadrants = QuadrantSum(
+        self.quadrants = QuadrantKernels(
             device, allocator, self.lens, self.geometry, self.zs, self.layout.planes, self.batch,
             self.frequencies.kernel_values) if self.layout.quadrants else None
 
@@ -234,6 +234,8 @@ class OpenCLPropagator:
         if self.storage == "asm":
             assert self.asm is not None, "asm storage builds its AsmSum"
             self.asm(spectra, phat, p0, self.batch, f0=f_index, fg=in_group)
+        elif self.quadrants is not None:
+            self.quadrants.product(spectra, frame, phat, p0, f_index, in_group)
         else:
             assert c.forward is not None, "fly and spatial storage compile a forward pass"
             c.forward(spectra=spectra, phat=phat, f=np.int32(in_group), inverse=0,

@@ -1,4 +1,4 @@
-"""A real lens's spectral pulse sum from one quadrant of each kernel (FZP, bZP, sZP with ``fly``
+"""A real lens's kernel spectra from one quadrant of each kernel (FZP, bZP, sZP with ``fly``
 storage and scipy's FFT on the host's cores).
 
 A real lens's kernel is even: its value depends on the offset only through r² = dx² + dy², so
@@ -10,12 +10,15 @@ a side, and the DFT of an even sequence is the DCT-I of its quadrant (real, even
 
 with e^{-iθ} = e^{-2πi (my cy / Fy + mx cx / Fx)} the kernel's place in its frame (centred at
 ``(cy, cx)``: ``pair_split.mako`` uses the same phase). So per plane and frequency the lens
-formula runs on a quarter of the frame, the transform is a real DCT-I of a quarter of the samples
-instead of half a complex FFT (the paired planes), and the sum's pass
-(``kernels_cl/quadrant_sum.cl``) adds several frequencies' products to the plane's spectrum in
-one read and write of it (the paired path reads and writes the whole sum once per frequency).
-The quadrants of ``per_pass`` frequencies of a batch are written (``kernels_cl/lens_quadrant.cl``)
-into the frames the inverse FFT uses afterwards: no device memory of their own.
+formula runs on a quarter of the frame (``kernels_cl/lens_quadrant.cl``) and the transform is a
+real DCT-I of a quarter of the samples instead of half a complex FFT (the paired planes). A
+confocal pulse's spectral sum (:meth:`QuadrantKernels.add_to_sum`,
+``kernels_cl/quadrant_sum.cl``) adds several frequencies' products to the planes' spectra in one
+read and write of them (the paired path reads and writes the whole sum once per frequency);
+every other propagation (one frequency, a laser point's per-frequency sum) takes one
+frequency's products as the inverse FFT's input (:meth:`QuadrantKernels.product`,
+``kernels_cl/quadrant_product.cl``). The quadrants are written into frames the propagation has
+free meanwhile (the inverse FFT's output): no device memory of their own.
 
 It runs where scipy's FFT transforms the frames in the device's memory (:mod:`.fft.host`),
 which has the DCT-I; reikna has none, and VkFFT's is not wired up here. The volume is the paired
@@ -35,12 +38,12 @@ from .sources import c_float, header
 MAX_FREQUENCIES = 8  # frequencies per pass over the sum (more: longer loops, no fewer passes)
 
 
-def takes_quadrants(storage_mode: str, fft: str, spectral_sum: bool, paired: bool,
+def takes_quadrants(storage_mode: str, fft: str, paired: bool,
                     fft_shape: tuple[int, int]) -> bool:
-    """Whether a propagation forms its spectral sum from kernel quadrants: a confocal pulse's
-    spectral sum with ``fly`` storage, scipy's FFT, real lenses paired on a symmetric lattice
-    (``paired``) and an FFT frame of even sides."""
-    return (storage_mode == "fly" and fft == "scipy" and spectral_sum and paired
+    """Whether a propagation makes its kernels' spectra from quadrants: ``fly`` storage,
+    scipy's FFT, real lenses paired on a symmetric lattice (``paired``) and an FFT frame of even
+    sides."""
+    return (storage_mode == "fly" and fft == "scipy" and paired
             and all(n % 2 == 0 for n in fft_shape))
 
 
@@ -58,8 +61,8 @@ def kernel_reach(lens: Lens, geometry: PlaneGeometry) -> tuple[int, int]:
     return min(cy, ky - 1 - cy, -wy0, wy0 + wy - 1), min(cx, kx - 1 - cx, -wx0, wx0 + wx - 1)
 
 
-class QuadrantSum:
-    """The spectral sum of one propagation from kernel quadrants: ``lens`` on ``geometry``,
+class QuadrantKernels:
+    """The kernel spectra of one propagation from quadrants: ``lens`` on ``geometry``,
     ``planes`` planes at depths ``zs`` (device float32, m), batches of ``batch`` planes, kernel
     frequencies ``inv_lam`` (1/m)."""
 
@@ -77,7 +80,7 @@ class QuadrantSum:
             SY=c_float(geometry.spacing[0]), SX=c_float(geometry.spacing[1]), LENS=lens.id,
             BATCH=batch, BITS=lens.device_bits)
         self.program = device.program("lens_values", "lens_quadrant", "quadrant_sum",
-                                      header=header(**defines))
+                                      "quadrant_product", header=header(**defines))
         self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
         self.frame_size = fy * fx
         self.inv_lam = allocator.to_device(np.asarray(inv_lam, np.float32))
@@ -85,23 +88,38 @@ class QuadrantSum:
         self.shift_x = allocator.to_device(shift_table(geometry.centre[1], fx))
         self.transform = HostFFT(device.queue)
 
-    def __call__(self, total, frames, phat, carriers, p0: int, group: tuple[int, int],
-                 first: bool) -> None:
+    def quadrants(self, frames, f0: int, n: int, p0: int):
+        """The DCT-I of the quadrants of ``n`` frequencies from ``f0`` for the batch from plane
+        ``p0``, made in ``frames`` (a batch of frames free meanwhile): float32
+        ``(n · batch, Fy/2 + 1, Fx/2 + 1)``, frequency-major."""
+        import pyopencl.array as cla
+
+        quadrants = cla.Array(self.queue, (n * self.batch,) + self.quadrant, np.float32,
+                              data=frames.data)
+        self.program.lens_quadrant(quadrants.size // n, output=quadrants, zs=self.zs,
+                                   inv_lam=self.inv_lam, f0=f0, n=n, p0=p0, planes=self.planes)
+        self.transform.dct1(quadrants)
+        return quadrants
+
+    def product(self, spectra, frames, phat, p0: int, f_index: int, in_group: int) -> None:
+        """``spectra`` (a batch of frames) = the kernel spectra of the batch from plane ``p0`` at
+        kernel frequency ``f_index`` times the field spectrum held at ``in_group`` in ``phat``;
+        the kernels made in ``frames`` (free meanwhile)."""
+        quadrants = self.quadrants(frames, f_index, 1, p0)
+        self.program.quadrant_product(self.batch * self.frame_size, spectra=spectra,
+                                      quadrants=quadrants, phat=phat, shift_y=self.shift_y,
+                                      shift_x=self.shift_x, g=in_group)
+
+    def add_to_sum(self, total, frames, phat, carriers, p0: int, group: tuple[int, int],
+                   first: bool) -> None:
         """Add the frequencies of ``group`` (``(g0, g1)``: their field spectra in ``phat`` from
         place 0) to the batch's sum ``total`` (frames, written over when ``first``), the kernels
         of the batch from plane ``p0`` made in ``frames`` (a batch of frames free meanwhile);
         ``carriers``: the sum's weights and plane carriers, (frequencies, planes)."""
-        import pyopencl.array as cla
-
         g0, g1 = group
         for f0 in range(g0, g1, self.per_pass):
             n = min(self.per_pass, g1 - f0)
-            quadrants = cla.Array(self.queue, (n * self.batch,) + self.quadrant, np.float32,
-                                  data=frames.data)
-            self.program.lens_quadrant(quadrants.size // n, output=quadrants, zs=self.zs,
-                                       inv_lam=self.inv_lam, f0=f0, n=n, p0=p0,
-                                       planes=self.planes)
-            self.transform.dct1(quadrants)
+            quadrants = self.quadrants(frames, f0, n, p0)
             self.program.quadrant_sum(self.batch * self.frame_size, acc=total, quadrants=quadrants,
                                       phat=phat, carrier=carriers, shift_y=self.shift_y,
                                       shift_x=self.shift_x, g=f0 - g0, f0=f0, n=n, p0=p0,

@@ -42,7 +42,8 @@ def spectral_batches(propagator, planes, frames, spectra):
                            p0=np.int32(p0), f0=np.int32(g0), n=np.int32(g1 - g0),
                            accumulate=np.int32(g > 0))
             elif p.quadrants is not None:
-                p.quadrants(total, frame, phat, carriers, p0, (g0, g1), first=g == 0)
+                p.quadrants.add_to_sum(total, frame, phat, carriers, p0, (g0, g1),
+                                       first=g == 0)
             else:
                 for j in range(g0, g1):
                     summed = dict(spectra=total, acc=total, phat=phat, f=np.int32(j - g0),

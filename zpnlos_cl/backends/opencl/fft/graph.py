@@ -53,7 +53,7 @@ class Layout:
         paired: two real kernels per forward FFT frame.
         spectral_sum: a confocal pulse's frequencies summed on the spectra (one inverse FFT
             per plane), not after one inverse FFT each.
-        quadrants: that sum formed from one quadrant of each real kernel
+        quadrants: the kernels' spectra made from one quadrant of each real kernel
             (:mod:`..quadrants`): no forward FFT of kernel frames to compile.
     """
 
