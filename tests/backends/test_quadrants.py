@@ -17,7 +17,8 @@ import scipy.fft
 
 from zpnlos_cl import point_capture, reconstruct, setup
 from zpnlos_cl.backends.opencl import quadrants
-from zpnlos_cl.backends.opencl.quadrants import shift_table, takes_quadrants
+from zpnlos_cl.backends.opencl.quadrants import takes_quadrants
+from zpnlos_cl.backends.opencl.sources import shift_table
 
 TOLERANCE = 1e-5  # of the volume maximum: the same sum in another float32 order
 NUMPY_TOLERANCE = 1e-4  # OpenCL (float32) against NumPy (float64)

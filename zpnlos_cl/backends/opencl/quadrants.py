@@ -33,7 +33,7 @@ import numpy as np
 from ...physics.geometry import PlaneGeometry
 from ...physics.lenses import Lens
 from .fft.host import HostFFT
-from .sources import c_float, header
+from .sources import c_float, header, shift_table
 
 MAX_FREQUENCIES = 8  # frequencies per pass over the sum (more: longer loops, no fewer passes)
 
@@ -45,13 +45,6 @@ def takes_quadrants(storage_mode: str, fft: str, paired: bool,
     sides."""
     return (storage_mode == "fly" and fft == "scipy" and paired
             and all(n % 2 == 0 for n in fft_shape))
-
-
-def shift_table(centre: int, size: int) -> np.ndarray:
-    """e^{-2πi m c / F} for m = 0 … F − 1 (complex64), formed in double precision from the exact
-    integer m c mod F."""
-    turns = 2.0 * ((np.arange(size) * centre) % size) / size
-    return (np.cos(np.pi * turns) - 1j * np.sin(np.pi * turns)).astype(np.complex64)
 
 
 def kernel_reach(lens: Lens, geometry: PlaneGeometry) -> tuple[int, int]:
@@ -84,8 +77,8 @@ class QuadrantKernels:
         self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
         self.frame_size = fy * fx
         self.inv_lam = allocator.to_device(np.asarray(inv_lam, np.float32))
-        self.shift_y = allocator.to_device(shift_table(geometry.centre[0], fy))
-        self.shift_x = allocator.to_device(shift_table(geometry.centre[1], fx))
+        self.shift_y = allocator.to_device(shift_table(geometry.centre[0], fy).astype(np.complex64))
+        self.shift_x = allocator.to_device(shift_table(geometry.centre[1], fx).astype(np.complex64))
         self.transform = HostFFT(device.queue)
 
     def quadrants(self, frames, f0: int, n: int, p0: int):

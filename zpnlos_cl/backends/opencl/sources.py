@@ -8,6 +8,8 @@ sides cannot drift apart. Reikna transformations are the ``kernels_cl/*.mako`` s
 
 from __future__ import annotations
 
+import numpy as np
+
 from ...physics import storage
 from ...physics.lenses import LENS_IDS
 from .device import kernel_source
@@ -37,19 +39,25 @@ def pair_twiddle_module(centre: tuple[int, int], fft_shape: tuple[int, int]):
     e^{iθ} = e^{2πi (my cy / Fy + mx cx / Fx)} that ``pair_split.mako`` turns a pair's spectrum
     by, formed in double precision and rounded to float32 once (a product of two table values
     costs a complex multiplication per sample instead of two divisions, a sine and a cosine)."""
-    import numpy as np
     from reikna.cluda import Module
     from reikna.helpers import template_def
 
     def table(name: str, c: int, n: int) -> str:
-        turns = 2.0 * ((np.arange(n) * c) % n) / n  # exact integers before the one division
-        values = ", ".join(f"(float2)({c_float(np.cos(np.pi * t))}, {c_float(np.sin(np.pi * t))})"
-                           for t in turns)
+        values = ", ".join(f"(float2)({c_float(v.real)}, {c_float(v.imag)})"
+                           for v in np.conj(shift_table(c, n)))
         return f"__constant float2 ${{prefix}}{name}[{n}] = {{{values}}};\n"
 
     (cy, cx), (fy, fx) = centre, fft_shape
     text = table("y", cy, fy) + table("x", cx, fx)
     return Module(template_def(["prefix"], text))
+
+
+def shift_table(centre: int, size: int) -> np.ndarray:
+    """e^{-2πi m c / F} for m = 0 … F − 1: the DFT's phase of a kernel centred at sample ``c``
+    of a frame of ``F`` (complex128, formed from the exact integer m c mod F before the one
+    division; :func:`pair_twiddle_module` holds its conjugate, :mod:`.quadrants` itself)."""
+    turns = 2.0 * ((np.arange(size) * centre) % size) / size
+    return np.cos(np.pi * turns) - 1j * np.sin(np.pi * turns)
 
 
 def transformation(name: str, parameters: list, **render_kwds):
