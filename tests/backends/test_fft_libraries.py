@@ -397,6 +397,25 @@ def test_the_host_fft_transforms_the_device_frames_as_numpy(device, inplace):
         assert np.abs(array.get() - spectrum).max() <= 1e-5 * np.abs(spectrum).max()
 
 
+def test_the_host_fft_pads_the_fields_at_the_origin_of_its_frames(device):
+    """The field spectra on scipy: the fields written into zeroed frames (whatever the frames
+    held before) and transformed: the spectrum of the zero-padded fields, the fields left as
+    they were."""
+    import pyopencl.array as cla
+
+    from zpnlos_cl.backends.opencl.fft.host import HostFFT
+
+    rng = np.random.default_rng(4)
+    fields = (rng.standard_normal((3, 9, 7)) + 1j * rng.standard_normal((3, 9, 7))).astype(
+        np.complex64)
+    source = cla.to_device(device.queue, fields)
+    out = cla.to_device(device.queue, np.full((3, 18, 16), 7 + 7j, np.complex64))
+    HostFFT(device.queue).fft_padded(source, out)
+    spectrum = np.fft.fft2(fields.astype(np.complex128), s=(18, 16))
+    assert np.abs(out.get() - spectrum).max() <= 1e-5 * np.abs(spectrum).max()
+    assert np.array_equal(source.get(), fields)
+
+
 def test_the_host_fft_suits_cpu_devices_with_the_hosts_memory_only():
     import pyopencl as cl
 

@@ -46,9 +46,9 @@ EXPECTED = {
                        {"field_pad", "lens_fly", "spectrum_accumulate"}),
     "confocal-pulse-spectral": ({"kernel_fft", "plane_magnitude"},
                                 {"field_pad", "lens_fly", "pair_split", "bank_sum"}),
-    "confocal-pulse-quadrants": ({"lens_quadrant", "quadrant_sum", "plane_magnitude"},
-                                 {"field_pad"}),
-    "bzp-fly-quadrants": ({"lens_quadrant", "quadrant_product", "plane_magnitude"}, {"field_pad"}),
+    # scipy's FFT: the fields padded on the host as they are transformed, no snippet built
+    "confocal-pulse-quadrants": ({"lens_quadrant", "quadrant_sum", "plane_magnitude"}, set()),
+    "bzp-fly-quadrants": ({"lens_quadrant", "quadrant_product", "plane_magnitude"}, set()),
     "render": ({"render_transient"}, set()),
     "lens-step": ({"lens_anchor", "lens_step"}, set()),
 }

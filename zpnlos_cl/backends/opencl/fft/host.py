@@ -43,6 +43,25 @@ class HostFFT:
     def ifft(self, array, out=None) -> None:
         self._transform(array, out, inverse=True)
 
+    def fft_padded(self, fields, out) -> None:
+        """The spectra of ``fields`` (a batch of complex64 frames of the wall's shape) placed at
+        the origin of ``out``'s zero-padded frames, into ``out``: the zeros and the fields
+        written where ``out`` lies, then transformed in place."""
+        import pyopencl as cl
+
+        ny, nx = fields.shape[-2:]
+        source = fields.map_to_host(self.queue, flags=cl.map_flags.READ)
+        try:
+            frames = out.map_to_host(self.queue, flags=cl.map_flags.WRITE_INVALIDATE_REGION)
+            try:
+                frames[...] = 0
+                frames[:, :ny, :nx] = source
+                self._in_place(frames, inverse=False)
+            finally:
+                frames.base.release(self.queue)
+        finally:
+            source.base.release(self.queue)
+
     def dct1(self, array) -> None:
         """``array``'s real frames (float32) by the 2-D DCT-I over their last two axes, in
         place, unnormalised: the DFT of each frame's even extension (:mod:`..quadrants`)."""
@@ -92,9 +111,11 @@ class HostFFT:
 
 class ScipyLibrary:
     """scipy.fft as a :class:`~.passes.PassLibrary`: plans cost nothing (any shape, in place or
-    not), so every transform has its own."""
+    not), so every transform has its own; the field spectra are padded on the host as they are
+    transformed (no padding pass to build)."""
 
     plans_cost = False
+    pads = True  # fft_padded: the fields written into zeroed frames where they lie
 
     def plan(self, queue, shape: tuple[int, ...], inplace: bool = True) -> HostFFT:
         return HostFFT(queue)

@@ -43,9 +43,12 @@ class PassLibrary(Protocol):
     2-D complex64 transforms over the last two axes of ``shape`` with ``fft(array)`` and
     ``ifft(array, out=None)`` (in place, or the inverse into ``out``; the inverse normalised by
     1/(Fy Fx), as reikna's and NumPy's); ``plans_cost``: whether each plan is a build worth
-    sharing between transforms."""
+    sharing between transforms; ``pads``: whether its plans also have ``fft_padded(fields,
+    out)``, the spectra of fields placed at the origin of zero-padded frames (no padding pass of
+    ours to build)."""
 
     plans_cost: bool
+    pads: bool
 
     def plan(self, queue, shape: tuple[int, ...], inplace: bool = True) -> Any: ...
 
@@ -64,7 +67,8 @@ class PassComputations(Computations):
         def compile_(computation):
             return computation.compile(thread, compiler_options=BUILD_OPTIONS)
 
-        self.pad = compile_(field_fft(geometry, layout, types["phat"], core=identity))
+        self.pad = None if library.pads else compile_(
+            field_fft(geometry, layout, types["phat"], core=identity))
         self.generate = self.split = self.inverse_input = self.batch_ifft = None
         self.half_fft = self.group_fft = None
         spectral = storage_mode == "spectral"
@@ -103,6 +107,10 @@ class PassComputations(Computations):
         own, else with the kernels' forward plan, ``half`` frames at a time through the first
         frames of ``scratch`` (a batch of frames free meanwhile): one plan to build instead of
         two, for two copies of the group."""
+        if self.pad is None:  # the library pads as it transforms
+            assert self.group_fft is not None, "a library that pads plans the field spectra"
+            self.group_fft.fft_padded(field, output)
+            return
         self.pad(output=output, field=field)
         if self.group_fft is not None:
             self.group_fft.fft(output)

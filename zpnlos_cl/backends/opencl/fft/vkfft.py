@@ -195,6 +195,7 @@ class VkFFTLibrary:
     against NumPy on its own frames before use (:func:`vkfft_app`)."""
 
     plans_cost = True
+    pads = False
 
     def plan(self, queue, shape: tuple[int, ...], inplace: bool = True):
         return vkfft_app(queue, shape, inplace=inplace)
