@@ -35,7 +35,9 @@ from ...physics.lenses import Lens
 from .fft.host import HostFFT
 from .sources import c_float, header, shift_table
 
-MAX_FREQUENCIES = 8  # frequencies per pass over the sum (more: longer loops, no fewer passes)
+# frequencies per pass over a spectral sum, at most; also bounded by the frames the quadrants
+# are made in (a batch of complex64 frames holds 7 frequencies' float32 quadrants at 128²)
+MAX_FREQUENCIES = 8
 
 
 def takes_quadrants(storage_mode: str, fft: str, paired: bool,
