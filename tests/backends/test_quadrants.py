@@ -128,3 +128,15 @@ def test_a_complex_lens_and_an_odd_frame_keep_the_paired_or_direct_path(device):
     capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16, confocal=True)
     chosen = setup(capture, "rsd", storage="fly", cycles=4, fft="scipy", device=device, **NATIVE)
     assert not chosen.engine.propagator(chosen.plan()).layout.quadrants
+
+
+def test_the_planner_counts_quadrant_forward_passes_at_their_share_of_paired_frames():
+    from zpnlos_cl.backends.opencl.memory import QUADRANT_FORWARD, frame_passes
+
+    planes, frequencies = 172, 67  # one batch of 172 planes, 86 paired frames, every frequency
+    paired = frame_passes("fly", planes, frequencies, planes, planes // 2, frequencies,
+                          pulse_sum="spectral")
+    quadrants = frame_passes("fly", planes, frequencies, planes, planes // 2, frequencies,
+                             pulse_sum="spectral", quadrants=True)
+    saved = frequencies * (planes // 2) * (1 - QUADRANT_FORWARD)
+    assert 0 < QUADRANT_FORWARD < 1 and quadrants == pytest.approx(paired - saved)

@@ -25,6 +25,7 @@ from ...physics.phasor_field import CHUNK_BYTES, Frequencies
 from ...volume.grid import VolumeGrid
 from .. import Model, Plan
 from .fly_step import stepped_fly
+from .quadrants import takes_quadrants
 
 COMPLEX64 = 8
 FLOAT32 = 4
@@ -35,6 +36,11 @@ FFT_TEMPORARIES = 2
 DFT_LAUNCH = 0.1
 # relative time of one frequency's multiply-add (or asm transfer function) over one frame
 MULTIPLY_ADD = 0.25
+# a real lens's forward transforms made from quadrants (.quadrants), relative to the paired
+# frames' FFT: the value with which the model's quadrant and paired plans of the light-cone
+# transform release's charts differ as their measured propagations do, about twice
+# (bench/results/2026-12-25-quadrants: 1.28-1.48 s paired, 0.64-0.66 s from quadrants)
+QUADRANT_FORWARD = 0.45
 # relative time of each plane range beyond the first (its set-up: a bank of its own, maybe a
 # compile), so that a bank of every plane is preferred wherever it fits
 PIECE_SETUP = 1.0
@@ -144,16 +150,18 @@ def plan_buffers(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequen
 
 def frame_passes(storage_mode: str, planes: int, frequencies: int, batch: int, half: int,
                  group: int, bank_frequencies: int | None = None,
-                 pulse_sum: str = "per-frequency") -> float:
+                 pulse_sum: str = "per-frequency", quadrants: bool = False) -> float:
     """Relative time of a plan: FFT passes over one frame, plus one per FFT launch (small
     batches cost launches), a multiply-add over a frame MULTIPLY_ADD. Kernels: forward
     (``half`` frames) and inverse per plane batch and field (``frequencies``: one per laser and
     frequency; ``spectral`` storage: inverse only, its bank of ``bank_frequencies`` (default
     all) made once; ``asm``: inverse only, after its transfer functions' pass); a spectral
     ``pulse_sum``: one inverse per plane batch, after every field's multiply-add; fields: once
-    for all, or per plane batch when held a group at a time."""
+    for all, or per plane batch when held a group at a time; ``quadrants``: the forward
+    transforms made from kernel quadrants, QUADRANT_FORWARD of the paired frames' time."""
     batches = -(-planes // batch)
-    forward = 0 if storage_mode in ("spectral", "asm") else half
+    forward = 0.0 if storage_mode in ("spectral", "asm") else float(half)
+    forward *= QUADRANT_FORWARD if quadrants else 1.0
     products = 0 if forward else batch * MULTIPLY_ADD  # asm, spectral: the product's own pass
     if pulse_sum == "spectral":
         kernel = batches * (frequencies * (forward + (1 if forward else 0) + products)
@@ -179,6 +187,7 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
     planes: the way a bank too large for the device's largest buffer still runs. Each holds
     ``model`` (what they run, the backend's :meth:`~.OpenCLBackend.plan` gives it)."""
     paired = pairs_planes(lens, geometry)
+    quadrants = takes_quadrants(storage_mode, fft, paired, geometry.fft_shape)
     ny, nx = geometry.capture_shape
     points = laser_points(capture)
     lasers = 1 if points is None else len(points)
@@ -201,7 +210,7 @@ def plans(lens: Lens, storage_mode: str, geometry: PlaneGeometry, frequencies: F
                     # one pass over H per group and laser it holds
                     launches = -(-capture.n_bins // block_bins) * (-(-nf // group) + lasers - 1)
                     passes = pieces * frame_passes(storage_mode, per, nf, batch, half, group,
-                                                   len(frequencies), pulse_sum)
+                                                   len(frequencies), pulse_sum, quadrants)
                     out.append(Plan(batch=batch, group=group, fields_on_host=group < nf,
                                     block_bins=block_bins, pieces=pieces, buffers=buffers,
                                     passes=passes + DFT_LAUNCH * launches
