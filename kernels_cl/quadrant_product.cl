@@ -2,8 +2,8 @@
 // (zpnlos_cl/backends/opencl/quadrants.py): frame sample i = (b, my, mx) of a batch of BATCH
 // planes is e^{-i theta} Q[b, qy, qx] phat[g, my, mx], Q the kernel's DCT-I, (qy, qx) the fold of
 // (my, mx) onto the quadrant, e^{-i theta} = shift_y[my] shift_x[mx] the kernel's place in its
-// frame: what the inverse FFT of a plane takes. Needs FY, FX, QY, QX, BATCH and times()
-// (quadrant_sum.cl).
+// frame: what the inverse FFT of a plane takes. Needs FY, FX, QY, QX, BATCH and times(),
+// folded(), frame_shift() (quadrant_sum.cl).
 
 __kernel void quadrant_product(__global float2 *spectra, __global const float *quadrants,
                                __global const float2 *phat, __global const float2 *shift_y,
@@ -13,7 +13,7 @@ __kernel void quadrant_product(__global float2 *spectra, __global const float *q
     if (i >= BATCH * FY * FX)
         return;
     int mx = i % FX, my = (i / FX) % FY, b = i / (FX * FY);
-    int q = b * (QY * QX) + (my < QY ? my : FY - my) * QX + (mx < QX ? mx : FX - mx);
     float2 field = phat[g * (FY * FX) + my * FX + mx];
-    spectra[i] = quadrants[q] * times(field, times(shift_y[my], shift_x[mx]));
+    float2 shift = frame_shift(shift_y, shift_x, my, mx);
+    spectra[i] = quadrants[folded(b, my, mx)] * times(field, shift);
 }

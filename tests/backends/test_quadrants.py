@@ -124,7 +124,7 @@ def test_a_laser_points_real_lens_takes_one_frequencys_quadrants_at_a_time(point
     assert max_error(ours.volume, numpy) <= NUMPY_TOLERANCE
 
 
-def test_a_complex_lens_and_an_odd_frame_keep_the_paired_or_direct_path(device):
+def test_a_complex_lens_keeps_the_direct_path(device):
     capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16, confocal=True)
     chosen = setup(capture, "rsd", storage="fly", cycles=4, fft="scipy", device=device, **NATIVE)
     assert not chosen.engine.propagator(chosen.plan()).layout.quadrants

@@ -49,13 +49,6 @@ def takes_quadrants(storage_mode: str, fft: str, paired: bool,
             and all(n % 2 == 0 for n in fft_shape))
 
 
-def kernel_reach(lens: Lens, geometry: PlaneGeometry) -> tuple[int, int]:
-    """The largest offset (samples, y and x) a kernel of ``lens`` holds on both sides of 0."""
-    (wy0, wx0), (wy, wx) = geometry.bank_window(lens)
-    (cy, cx), (ky, kx) = geometry.centre, geometry.kernel_shape
-    return min(cy, ky - 1 - cy, -wy0, wy0 + wy - 1), min(cx, kx - 1 - cx, -wx0, wx0 + wx - 1)
-
-
 class QuadrantKernels:
     """The kernel spectra of one propagation from quadrants: ``lens`` on ``geometry``,
     ``planes`` planes at depths ``zs`` (device float32, m), batches of ``batch`` planes, kernel
@@ -65,7 +58,10 @@ class QuadrantKernels:
                  batch: int, inv_lam: np.ndarray):
         fy, fx = geometry.fft_shape
         self.quadrant = (fy // 2 + 1, fx // 2 + 1)
-        reach = kernel_reach(lens, geometry)
+        # a real lens keeps the whole lattice, symmetric where planes pair: it reaches as far
+        # on either side of offset 0 as its centre sample lies from the lattice's edge
+        assert geometry.symmetric and not lens.is_complex, "a real lens on a symmetric lattice"
+        reach = geometry.centre
         assert all(r < q - 1 for r, q in zip(reach, self.quadrant)), "a kernel inside its frame"
         quadrant_size = self.quadrant[0] * self.quadrant[1]
         # the quadrants (float32) of per_pass frequencies fit in a batch of complex64 frames

@@ -14,6 +14,8 @@ slower; the default takes it on CPU devices alone (:func:`suits`).
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 
 from .graph import Computations
@@ -47,66 +49,59 @@ class HostFFT:
         """The spectra of ``fields`` (a batch of complex64 frames of the wall's shape) placed at
         the origin of ``out``'s zero-padded frames, into ``out``: the zeros and the fields
         written where ``out`` lies, then transformed in place."""
-        import pyopencl as cl
-
         ny, nx = fields.shape[-2:]
-        source = fields.map_to_host(self.queue, flags=cl.map_flags.READ)
-        try:
-            frames = out.map_to_host(self.queue, flags=cl.map_flags.WRITE_INVALIDATE_REGION)
-            try:
-                frames[...] = 0
-                frames[:, :ny, :nx] = source
-                self._in_place(frames, inverse=False)
-            finally:
-                frames.base.release(self.queue)
-        finally:
-            source.base.release(self.queue)
+        with self.mapped(fields, "read") as source, self.mapped(out, "write") as frames:
+            frames[...] = 0
+            frames[:, :ny, :nx] = source
+            self._in_place(frames, inverse=False)
 
     def dct1(self, array) -> None:
         """``array``'s real frames (float32) by the 2-D DCT-I over their last two axes, in
         place, unnormalised: the DFT of each frame's even extension (:mod:`..quadrants`)."""
-        import pyopencl as cl
         import scipy.fft
 
-        frames = array.map_to_host(self.queue, flags=cl.map_flags.READ | cl.map_flags.WRITE)
-        try:
-            result = scipy.fft.dctn(frames, type=1, axes=(-2, -1), workers=self.workers,
-                                    overwrite_x=True)
-            if not np.shares_memory(result, frames):
-                frames[...] = result
-        finally:
-            frames.base.release(self.queue)
+        with self.mapped(array, "update") as frames:
+            written_back(frames, scipy.fft.dctn(frames, type=1, axes=(-2, -1),
+                                                workers=self.workers, overwrite_x=True))
 
     def _transform(self, array, out, inverse: bool) -> None:
         """``array``'s frames transformed in place, or into ``out`` (copied there first, then
         transformed in place: no host array of a batch's size)."""
-        import pyopencl as cl
-
         if out is None:
-            frames = array.map_to_host(self.queue, flags=cl.map_flags.READ | cl.map_flags.WRITE)
-            try:
+            with self.mapped(array, "update") as frames:
                 self._in_place(frames, inverse)
-            finally:
-                frames.base.release(self.queue)
             return
-        source = array.map_to_host(self.queue, flags=cl.map_flags.READ)
-        try:
-            frames = out.map_to_host(self.queue, flags=cl.map_flags.WRITE_INVALIDATE_REGION)
-            try:
-                frames[...] = source
-                self._in_place(frames, inverse)
-            finally:
-                frames.base.release(self.queue)
-        finally:
-            source.base.release(self.queue)
+        with self.mapped(array, "read") as source, self.mapped(out, "write") as frames:
+            frames[...] = source
+            self._in_place(frames, inverse)
 
     def _in_place(self, frames: np.ndarray, inverse: bool) -> None:
         import scipy.fft
 
         transform = scipy.fft.ifft2 if inverse else scipy.fft.fft2
-        result = transform(frames, workers=self.workers, overwrite_x=True)
-        if not np.shares_memory(result, frames):  # pocketfft transforms contiguous frames in place
-            frames[...] = result
+        written_back(frames, transform(frames, workers=self.workers, overwrite_x=True))
+
+    @contextlib.contextmanager
+    def mapped(self, array, access: str):
+        """``array``'s frames as a host array while the block runs (blocking: after the
+        device's kernels before it), then released: ``read``, ``write`` (its old contents
+        dropped) or ``update``."""
+        import pyopencl as cl
+
+        flags = {"read": cl.map_flags.READ, "write": cl.map_flags.WRITE_INVALIDATE_REGION,
+                 "update": cl.map_flags.READ | cl.map_flags.WRITE}[access]
+        frames = array.map_to_host(self.queue, flags=flags)
+        try:
+            yield frames
+        finally:
+            frames.base.release(self.queue)
+
+
+def written_back(frames: np.ndarray, result: np.ndarray) -> None:
+    """``result`` of a transform of ``frames`` asked to overwrite them, into ``frames`` where
+    pocketfft did not already transform them in place (it does for contiguous frames)."""
+    if not np.shares_memory(result, frames):
+        frames[...] = result
 
 
 class ScipyLibrary:

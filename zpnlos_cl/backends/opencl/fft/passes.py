@@ -60,7 +60,6 @@ class PassComputations(Computations):
     def __init__(self, thread, queue, library: PassLibrary, lens, storage_mode: str, geometry,
                  layout):
         types = types_of(geometry, layout)
-        common = template_values(lens, geometry, layout)
         self.layout, self.storage = layout, storage_mode
         self.kernel_frames = 0  # frames per forward transform (half a batch: paired real lenses)
 
@@ -72,7 +71,11 @@ class PassComputations(Computations):
         self.generate = self.split = self.inverse_input = self.batch_ifft = None
         self.half_fft = self.group_fft = None
         spectral = storage_mode == "spectral"
-        if storage_mode != "asm" and not layout.quadrants:
+        needs_lens = storage_mode != "asm" and not layout.quadrants
+        inverse_input = spectral and not layout.spectral_sum  # the bank's products: a pass
+        # the lens snippets' values (formula and twiddle modules), for the passes that use them
+        common = template_values(lens, geometry, layout) if needs_lens or inverse_input else {}
+        if needs_lens:
             source = lens_source(lens, storage_mode, geometry, layout, types["input"], common)
             self.generate = compile_(kernels_in(identity(types["input"]), source))
             self.half_fft = library.plan(queue, types["input"].shape)
@@ -81,7 +84,7 @@ class PassComputations(Computations):
                                               with_field=storage_mode != "spectral"))
         if self.half_fft is None or not library.plans_cost:  # the field spectra's own plan
             self.group_fft = library.plan(queue, types["phat"].shape)
-        if spectral and not layout.spectral_sum:
+        if inverse_input:
             self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
                                                       core=identity))
         half_bytes = layout.half * int(np.prod(types["input"].shape[1:])) * 8
