@@ -10,6 +10,8 @@ groups of field spectra and passes with a remainder.
 """
 
 import dataclasses
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -60,6 +62,25 @@ def test_quadrants_take_a_real_lenss_fly_kernels_on_scipy_with_an_even_frame():
     assert not takes_quadrants("fly", "reikna", True, (80, 80))  # no DCT there
     assert not takes_quadrants("fly", "vkfft", True, (80, 80))
     assert not takes_quadrants("spatial", "scipy", True, (80, 80))  # a bank to read
+
+
+LOADS_REIKNA = """
+import sys
+from zpnlos_cl import point_capture, reconstruct
+capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16, confocal=True)
+reconstruct(capture, "bzp", storage="fly", cycles=4, fft=sys.argv[1], sampling="native")
+print("reikna" in sys.modules)
+"""
+
+
+@pytest.mark.parametrize("fft, loaded", [("scipy", False), ("reikna", True)])
+def test_the_quadrant_path_never_loads_reikna(fft, loaded):
+    """Quadrants and scipy's FFT compile no reikna computation, so reikna (about 0.15 s of
+    imports and template compiling) stays unloaded; reikna's FFT loads it."""
+    done = subprocess.run([sys.executable, "-c", LOADS_REIKNA, fft], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-1] == str(loaded)
 
 
 @pytest.mark.parametrize("lens", ["fzp", "bzp", "szp"])

@@ -253,6 +253,9 @@ def test_first_returns_follow_their_rules_point_by_point_whatever_the_blocks(mon
     start, end, background = plain_first_returns(H, k0, 300)
     assert np.array_equal(found["start"], start) and np.array_equal(found["end"], end)
     np.testing.assert_allclose(found["background"], background, rtol=1e-6)
+    ends_only = cleanup.first_returns(H, k0, 300, H.shape[1:], background=False)
+    assert "background" not in ends_only  # the bins after the returns are not summed
+    assert np.array_equal(ends_only["start"], start) and np.array_equal(ends_only["end"], end)
 
 
 def test_bins_are_compared_to_float64_levels_exactly():

@@ -82,7 +82,8 @@ def clean(capture, *, t_range=None, remove_first_bounce: bool | None = False,
                 info = dict(capture.scene_info, cleanup={"first_bounce": found})
                 return dataclasses.replace(capture, scene_info=info)  # H itself: nothing to do
         needed = remove_first_bounce or subtract_background  # the returns' ends or background
-        returns = first_returns(source, k0, k1, capture.shape, starts) if needed else {}
+        returns = first_returns(source, k0, k1, capture.shape, starts,
+                                background=subtract_background) if needed else {}
         if subtract_background:
             background = returns["background"]
             if background is None:
@@ -206,11 +207,13 @@ def first_starts(H, k0: int, k1: int, shape) -> dict:
     return {"peak": peak, "mean": mean, "lit": lit, "start": start}
 
 
-def first_returns(H, k0: int, k1: int, shape, starts: dict | None = None) -> dict:
+def first_returns(H, k0: int, k1: int, shape, starts: dict | None = None,
+                  background: bool = True) -> dict:
     """Per wall point (arrays of ``shape``): ``start`` and ``end`` of the first return (bin
-    indices within the window; ``end`` = k1 − k0 when it never falls back) and ``background``
-    (None when no point has bins before its first return): :func:`first_starts` (two passes,
-    or ``starts``, their result) and one more block-wise pass over bins k0..k1−1 of H."""
+    indices within the window; ``end`` = k1 − k0 when it never falls back) and, with
+    ``background``, ``background`` (None when no point has bins before its first return):
+    :func:`first_starts` (two passes, or ``starts``, their result) and one more block-wise pass
+    over bins k0..k1−1 of H (the bins after each return summed only for the background)."""
     n = k1 - k0
     starts = starts if starts is not None else first_starts(H, k0, k1, shape)
     peak, mean, lit, start = (starts[key] for key in ("peak", "mean", "lit", "start"))
@@ -230,13 +233,16 @@ def first_returns(H, k0: int, k1: int, shape, starts: dict | None = None) -> dic
         found = first < b
         end[found] = first[found]
         open_ &= ~found
-        later = (k >= end.astype(k.dtype)[None]) & (~open_ & lit)[None]
-        after += np.where(later, block, np.float32(0)).sum(axis=0, dtype=np.float64)
-        after_counts += later.sum(axis=0)
+        if background:
+            later = (k >= end.astype(k.dtype)[None]) & (~open_ & lit)[None]
+            after += np.where(later, block, np.float32(0)).sum(axis=0, dtype=np.float64)
+            after_counts += later.sum(axis=0)
+    if not background:
+        return {"start": start, "end": end}
     known = counts >= MIN_BINS
-    background = None  # no point has bins before its first return: nothing to measure
+    measured = None  # no point has bins before its first return: nothing to measure
     if known.any():
         outside = np.where(after_counts + counts > 0, (sums + after) /
                            np.maximum(after_counts + counts, 1), mean)
-        background = np.where(known, sums / np.maximum(counts, 1), outside).astype(np.float32)
-    return {"start": start, "end": end, "background": background}
+        measured = np.where(known, sums / np.maximum(counts, 1), outside).astype(np.float32)
+    return {"start": start, "end": end, "background": measured}

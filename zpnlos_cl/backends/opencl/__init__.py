@@ -80,14 +80,12 @@ class OpenCLBackend:
     name = "opencl"
 
     def __init__(self, device, fft: str = "reikna", fft_reason: str = "given"):
-        from .binaries import reikna_thread
-
         self.device = device
         self.device_name = device.name
         self.fft = fft
         self.fft_reason = fft_reason
-        # a thread of its own, so that its FFT temporaries are this reconstruction's alone
-        self.allocator = Allocator(reikna_thread(device.queue))
+        # an allocator of its own, so that its FFT temporaries are this reconstruction's alone
+        self.allocator = Allocator(device.queue)
 
     def fast_fft_size(self, n: int) -> int:
         """The FFT library's fast sizes: for reikna powers of two (others use Bluestein, 4–15×

@@ -98,6 +98,23 @@ def reikna_thread(queue):
     return _thread_class()(queue)
 
 
+class ThreadOnDemand:
+    """The reikna thread of one set of computations, made the first time one is compiled:
+    importing reikna (its Mako templates are compiled as it loads) costs about 0.15 s, and the
+    default CPU path (scipy's FFT around our own programs) compiles no reikna computation.
+    ``made`` is the thread, or None where nothing asked for one."""
+
+    def __init__(self, queue):
+        self.queue = queue
+        self.made = None
+
+    def __call__(self):
+        """The thread, made on the first call."""
+        if self.made is None:
+            self.made = reikna_thread(self.queue)
+        return self.made
+
+
 @functools.cache
 def _thread_class():
     """reikna's OpenCL thread with its one program build (``Thread._compile``) through

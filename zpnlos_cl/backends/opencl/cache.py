@@ -33,9 +33,10 @@ _caches: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 @dataclass
 class Compiled:
-    """The computations of one key, compiled on their own reikna ``thread``."""
+    """The computations of one key, compiled on their own reikna ``thread`` (None where none
+    of them is reikna's: the default CPU path)."""
 
-    thread: Thread
+    thread: Thread | None
     computations: Computations
     compile_s: float
 

@@ -212,7 +212,7 @@ def kernel_source(name: str, suffix: str = ".cl") -> str:
 
 
 class Device:
-    """An OpenCL context, queue and reikna thread on one device, with a program cache.
+    """An OpenCL context and queue on one device, with a program cache.
 
     Create it once per process (``get_device``) and pass it to the OpenCL paths.
     """
@@ -227,7 +227,6 @@ class Device:
             self.queue = cl.CommandQueue(self.context)
         except cl.Error as error:
             raise DeviceError(f"cannot open OpenCL device {choice.name}: {error}") from error
-        self.thread = binaries.reikna_thread(self.queue)
         self._programs: dict[tuple[str, ...], object] = {}
 
     @property
@@ -276,13 +275,23 @@ class Device:
         group = self.work_group(kernel)
         return -(-global_size // group) * group, group
 
+    @functools.cached_property
+    def thread(self):
+        """A reikna thread on this device's queue, made at first use (reikna is imported only
+        where one of its computations is compiled: :class:`.binaries.ThreadOnDemand`)."""
+        return binaries.reikna_thread(self.queue)
+
     def empty(self, shape, dtype):
-        """A device array (reikna / pyopencl) of ``shape`` and ``dtype``."""
-        return self.thread.array(shape, np.dtype(dtype))
+        """A pyopencl device array of ``shape`` and ``dtype``."""
+        import pyopencl.array as cl_array
+
+        return cl_array.empty(self.queue, shape, np.dtype(dtype))
 
     def to_device(self, array: np.ndarray):
         """Copy a host array to a new device array."""
-        return self.thread.to_device(np.ascontiguousarray(array))
+        import pyopencl.array as cl_array
+
+        return cl_array.to_device(self.queue, np.ascontiguousarray(array))
 
 
 # OpenCL C scalar types of kernel arguments and the NumPy type each is passed as.

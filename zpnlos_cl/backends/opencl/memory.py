@@ -235,34 +235,50 @@ def default_batch_bytes(device) -> int:
 
 
 class Allocator:
-    """Device arrays of one reconstruction, on its own reikna thread, with the bytes alive at
-    once counted: ``peak`` is the most held together, FFT temporaries included."""
+    """Device arrays of one reconstruction on ``queue``, with the bytes alive at once counted:
+    ``peak`` is the most held together, FFT temporaries included. Arrays are pyopencl's until
+    the reconstruction's computations were compiled on a reikna thread (:meth:`use_thread`);
+    from then on they are that thread's, whose temporaries are counted too."""
 
-    def __init__(self, thread):
-        self.thread = thread
+    def __init__(self, queue):
+        self.queue = queue
+        self.thread = None
         self.live = 0
         self.peak = 0
 
     def use_thread(self, thread) -> None:
-        """Allocate on ``thread`` from now on and count its FFT temporaries (the thread the
-        reconstruction's computations were compiled on: :mod:`.cache`)."""
+        """Allocate on reikna's ``thread`` from now on and count its FFT temporaries (the
+        thread the reconstruction's computations were compiled on, :mod:`.cache`; None where
+        they were compiled without reikna: pyopencl's arrays, no temporaries)."""
         self.thread = thread
 
     def empty(self, shape, dtype):
+        if self.thread is None:
+            import pyopencl.array as cl_array
+
+            return self._count(cl_array.empty(self.queue, shape, np.dtype(dtype)))
         return self._count(self.thread.array(shape, np.dtype(dtype)))
 
     def to_device(self, host: np.ndarray):
-        return self._count(self.thread.to_device(np.ascontiguousarray(host)))
+        host = np.ascontiguousarray(host)
+        if self.thread is None:
+            import pyopencl.array as cl_array
+
+            return self._count(cl_array.to_device(self.queue, host))
+        return self._count(self.thread.to_device(host))
 
     @property
     def temporaries(self) -> int:
-        """Bytes of the FFT library's temporary buffers on this thread."""
+        """Bytes of the FFT library's temporary buffers on this reconstruction's thread."""
+        if self.thread is None:
+            return 0
         return int(self.thread.temp_alloc._statistics()["real_size_total"])
 
     def pack_temporaries(self) -> None:
         """Let the computations compiled on this thread share their temporaries (reikna packs
         them largest first: two of the largest FFT array's size), and count them."""
-        self.thread.temp_alloc.pack()
+        if self.thread is not None:
+            self.thread.temp_alloc.pack()
         self.peak = max(self.peak, self.live + self.temporaries)
 
     def _count(self, array):

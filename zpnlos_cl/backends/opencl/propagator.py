@@ -33,7 +33,7 @@ from ...physics.phasor_field import illumination_excess, pulse_carriers
 from .. import Plan, PropagationReport
 from . import banks
 from .asm import AsmSum
-from .binaries import reikna_thread
+from .binaries import ThreadOnDemand
 from .cache import Compiled, cache_of
 from .device import Device, build_failure
 from .fft import compile_computations
@@ -101,12 +101,12 @@ class OpenCLPropagator:
             self.frequencies.kernel_values) if self.layout.quadrants else None
 
     def _compile(self) -> Compiled:
-        """Compile the computations on a reikna thread of their own; a build failure names
-        the device and its first error."""
+        """Compile the computations on a reikna thread of their own (made only if one of them
+        is reikna's); a build failure names the device and its first error."""
         import pyopencl as cl
 
         start = time.perf_counter()
-        thread = reikna_thread(self.device.queue)
+        thread = ThreadOnDemand(self.device.queue)
         try:
             computations = compile_computations(thread, self.lens, self.storage, self.geometry,
                                                 self.layout, self.plan.run_model.fft,
@@ -115,7 +115,7 @@ class OpenCLPropagator:
             raise DeviceError(f"OpenCL build of the {self.lens.label} {self.storage} pipeline "
                               f"failed on {self.device.name}: "
                               f"{build_failure(str(error))}") from error
-        return Compiled(thread, computations, time.perf_counter() - start)
+        return Compiled(thread.made, computations, time.perf_counter() - start)
 
     # -- generation ---------------------------------------------------------------------------
     def generate(self) -> None:

@@ -28,8 +28,9 @@ def check_fft(name: str) -> None:
 def compile_computations(thread, lens, storage_mode: str, geometry, layout, fft: str = "reikna",
                          queue=None):
     """Build and compile every computation of a propagation
-    (:class:`~.graph.Computations`) on ``thread`` with the FFT library ``fft`` (``reikna``, or
-    ``vkfft`` or ``scipy`` on ``queue``, the thread's command queue)."""
+    (:class:`~.graph.Computations`) with the FFT library ``fft`` (``reikna``, or ``vkfft`` or
+    ``scipy`` on ``queue``); ``thread()`` gives the reikna thread to compile reikna's
+    computations on (:class:`~..binaries.ThreadOnDemand`: made only where one is compiled)."""
     check_fft(fft)
     if fft == "scipy":
         from .host import compile_scipy_computations
@@ -41,4 +42,4 @@ def compile_computations(thread, lens, storage_mode: str, geometry, layout, fft:
         return compile_vkfft_computations(thread, queue, lens, storage_mode, geometry, layout)
     from .reikna import compile_reikna_computations
 
-    return compile_reikna_computations(thread, lens, storage_mode, geometry, layout)
+    return compile_reikna_computations(thread(), lens, storage_mode, geometry, layout)

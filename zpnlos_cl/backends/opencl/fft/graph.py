@@ -79,15 +79,21 @@ class Computations:
     field_scratch: bool = False  # field_fft takes ``scratch``, a batch of frames it may use
 
 
+def shapes_of(geometry: PlaneGeometry, layout: Layout) -> dict[str, tuple[int, int, int]]:
+    """The complex64 arrays' shapes of a propagation: a batch of frames (``frame``), the
+    forward FFT's frames (``input``: half of them for paired real lenses) and a group of
+    field spectra (``phat``)."""
+    fy, fx = geometry.fft_shape
+    return {"frame": (layout.batch, fy, fx), "input": (layout.half, fy, fx),
+            "phat": (layout.group, fy, fx)}
+
+
 def types_of(geometry: PlaneGeometry, layout: Layout) -> dict:
-    """The array types of a propagation: a batch of frames, the forward FFT's frames (half of
-    them for paired real lenses) and a group of field spectra."""
+    """The reikna array types of :func:`shapes_of`'s arrays."""
     from reikna.core import Type
 
-    fy, fx = geometry.fft_shape
-    return {"frame": Type(np.complex64, shape=(layout.batch, fy, fx)),
-            "input": Type(np.complex64, shape=(layout.half, fy, fx)),
-            "phat": Type(np.complex64, shape=(layout.group, fy, fx))}
+    return {name: Type(np.complex64, shape=shape)
+            for name, shape in shapes_of(geometry, layout).items()}
 
 
 def reikna_fft(array_t):

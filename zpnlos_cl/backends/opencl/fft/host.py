@@ -119,7 +119,7 @@ class ScipyLibrary:
 def compile_scipy_computations(thread, queue, lens, storage_mode: str, geometry,
                                layout) -> Computations:
     """The computations of a propagation with scipy's FFT on the frames of ``queue``'s device
-    (the queue of reikna's ``thread``)."""
+    (``thread()``: the reikna thread of the passes that are reikna computations)."""
     from .passes import PassComputations
 
     return PassComputations(thread, queue, ScipyLibrary(), lens, storage_mode, geometry, layout)

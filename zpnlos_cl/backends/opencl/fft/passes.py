@@ -19,6 +19,7 @@ free meanwhile. Where plans cost nothing (scipy) every transform has its own.
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Protocol
 
 import numpy as np
@@ -32,6 +33,7 @@ from .graph import (
     inverse_fft,
     kernels_in,
     lens_source,
+    shapes_of,
     spectra_out,
     template_values,
     types_of,
@@ -55,19 +57,24 @@ class PassLibrary(Protocol):
 
 class PassComputations(Computations):
     """The computations of :class:`~.graph.Computations`, called the same way, with
-    ``library``'s transforms between our snippets' passes."""
+    ``library``'s transforms between our snippets' passes; those passes that are reikna
+    computations are compiled on ``thread()`` (asked for only where one is built)."""
 
     def __init__(self, thread, queue, library: PassLibrary, lens, storage_mode: str, geometry,
                  layout):
-        types = types_of(geometry, layout)
+        shapes = shapes_of(geometry, layout)
         self.layout, self.storage = layout, storage_mode
         self.kernel_frames = 0  # frames per forward transform (half a batch: paired real lenses)
 
         def compile_(computation):
-            return computation.compile(thread, compiler_options=BUILD_OPTIONS)
+            return computation.compile(thread(), compiler_options=BUILD_OPTIONS)
+
+        @functools.cache
+        def types() -> dict:  # reikna's types, made where a pass is a reikna computation
+            return types_of(geometry, layout)
 
         self.pad = None if library.pads else compile_(
-            field_fft(geometry, layout, types["phat"], core=identity))
+            field_fft(geometry, layout, types()["phat"], core=identity))
         self.generate = self.split = self.inverse_input = self.batch_ifft = None
         self.half_fft = self.group_fft = None
         spectral = storage_mode == "spectral"
@@ -76,24 +83,24 @@ class PassComputations(Computations):
         # the lens snippets' values (formula and twiddle modules), for the passes that use them
         common = template_values(lens, geometry, layout) if needs_lens or inverse_input else {}
         if needs_lens:
-            source = lens_source(lens, storage_mode, geometry, layout, types["input"], common)
-            self.generate = compile_(kernels_in(identity(types["input"]), source))
-            self.half_fft = library.plan(queue, types["input"].shape)
-            self.kernel_frames = types["input"].shape[0]
-            self.split = compile_(spectra_out(identity(types["input"]), types, layout, common,
+            source = lens_source(lens, storage_mode, geometry, layout, types()["input"], common)
+            self.generate = compile_(kernels_in(identity(types()["input"]), source))
+            self.half_fft = library.plan(queue, shapes["input"])
+            self.kernel_frames = shapes["input"][0]
+            self.split = compile_(spectra_out(identity(types()["input"]), types(), layout, common,
                                               with_field=storage_mode != "spectral"))
         if self.half_fft is None or not library.plans_cost:  # the field spectra's own plan
-            self.group_fft = library.plan(queue, types["phat"].shape)
+            self.group_fft = library.plan(queue, shapes["phat"])
         if inverse_input:
-            self.inverse_input = compile_(inverse_fft(types, layout, storage_mode, common,
+            self.inverse_input = compile_(inverse_fft(types(), layout, storage_mode, common,
                                                       core=identity))
-        half_bytes = layout.half * int(np.prod(types["input"].shape[1:])) * 8
+        half_bytes = layout.half * int(np.prod(shapes["input"][1:])) * 8
         self.chunked = (library.plans_cost and self.half_fft is not None
                         and self.inverse_input is None and aligned(queue, half_bytes))
         if not self.chunked:  # an inverse plan of its own
-            self.batch_ifft = library.plan(queue, types["frame"].shape,
+            self.batch_ifft = library.plan(queue, shapes["frame"],
                                            inplace=self.inverse_input is not None)
-        summed = compile_(bank_sum(types, layout)) if spectral and layout.spectral_sum else None
+        summed = compile_(bank_sum(types(), layout)) if spectral and layout.spectral_sum else None
         super().__init__(field_fft=self._field_fft,
                          forward=None if storage_mode in ("spectral", "asm") or layout.quadrants
                          else self._forward,

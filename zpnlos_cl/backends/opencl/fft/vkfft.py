@@ -203,9 +203,9 @@ class VkFFTLibrary:
 
 def compile_vkfft_computations(thread, queue, lens, storage_mode: str, geometry,
                                layout) -> Computations:
-    """The computations of a propagation with VkFFT on ``queue`` (the queue of reikna's
-    ``thread``; pyvkfft must be installed and not have failed its checks on the device:
-    :func:`require_vkfft`, called by the backend)."""
+    """The computations of a propagation with VkFFT on ``queue`` (``thread()``: the reikna
+    thread of the passes that are reikna computations; pyvkfft must be installed and not have
+    failed its checks on the device: :func:`require_vkfft`, called by the backend)."""
     from .passes import PassComputations
 
     return PassComputations(thread, queue, VkFFTLibrary(), lens, storage_mode, geometry, layout)
