@@ -204,6 +204,19 @@ def test_missing_kernel_source_is_a_clear_error():
         devices.kernel_source("no_such_kernel")
 
 
+def test_the_default_device_opens_in_its_probes_context(monkeypatch, tmp_path):
+    """PoCL sets its compiler up at a process's first build and tears it down with the last
+    context, so the context the probe built in is the chosen device's (handed over once): its
+    programs do not pay that set-up again."""
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))  # no record: the probe builds
+    monkeypatch.delenv("PYOPENCL_CTX", raising=False)
+    choice = devices.choose_device()
+    kept = devices._probed.get(choice.device)
+    assert kept is not None
+    assert devices.Device(choice).context is kept
+    assert devices.probe_context(choice.device) is None
+
+
 def test_a_device_that_compiled_its_probe_is_not_probed_again(device, monkeypatch, tmp_path):
     """The probe's success is kept on disk (keyed by the device's name, driver and platform
     versions and our build options): a later process takes the record and builds nothing; a

@@ -138,7 +138,20 @@ def build_problem(device) -> str | None:
     except cl.Error as error:
         return first_build_error(str(error))
     disk_cache.store(PROBES_NAME, key, True)
+    _probed[device] = context
     return None
+
+
+# The context each device's probe built in, kept for its Device (:func:`probe_context`): PoCL
+# sets its compiler up at a process's first build (about half a second) and tears it down with
+# the last context, so a probe whose context were dropped would have the next build pay again.
+_probed: dict = {}
+
+
+def probe_context(device):
+    """The context ``device``'s probe built in, this process (None where it was not probed);
+    handed over once."""
+    return _probed.pop(device, None)
 
 
 def first_compiling(candidates) -> DeviceChoice:
@@ -223,7 +236,7 @@ class Device:
         self.choice = choice
         self.device = choice.device
         try:
-            self.context = cl.Context([choice.device])
+            self.context = probe_context(choice.device) or cl.Context([choice.device])
             self.queue = cl.CommandQueue(self.context)
         except cl.Error as error:
             raise DeviceError(f"cannot open OpenCL device {choice.name}: {error}") from error
