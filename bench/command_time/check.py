@@ -36,6 +36,13 @@ def check_command_time(record: dict) -> list[str]:
                 s.get("warm_over_fk_command", math.nan), s["warm_s"] / s["fk_command_s"],
                 rel_tol=1e-9)):
             problems.append(f"{where}: warm_over_fk_command is not warm_s / fk_command_s")
+        if "again_s" in s:
+            if not math.isclose(s["again_s"], statistics.median(s.get("again_runs_s") or
+                                                                 [math.nan]), rel_tol=1e-9):
+                problems.append(f"{where}: again_s is not the median of its runs")
+            if not math.isclose(s.get("again_over_fk", math.nan), s["again_s"] / s["fk_s"],
+                                rel_tol=1e-9):
+                problems.append(f"{where}: again_over_fk is not again_s / fk_s")
         if "empty_s" in s and not math.isclose(s["empty_over_warm"], s["empty_s"] / s["warm_s"],
                                                rel_tol=1e-9):
             problems.append(f"{where}: empty_over_warm is not empty_s / warm_s")

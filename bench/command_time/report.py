@@ -19,20 +19,22 @@ def cell(value, digits: int = 2) -> str:
 def table(record: dict) -> list[str]:
     """One row per scene: the whole command warm and empty, f-k, the ratios, the breakdown."""
     lines = ["| scene | storage | warm s | empty s | f-k s | warm / f-k | f-k command s | "
-             "warm / f-k command | empty / warm | start-up s | "
+             "warm / f-k command | again s | again / f-k | empty / warm | start-up s | "
              + " | ".join(k.removesuffix("_s") + " s" for k in KEYS) + " |",
-             "|" + "---|" * (10 + len(KEYS))]
+             "|" + "---|" * (12 + len(KEYS))]
     for s in record["scenes"]:
         b = s["breakdown"]
         lines.append(f"| {s['scene']} | {s['storage']} | {cell(s['warm_s'])} | "
                      f"{cell(s.get('empty_s'))} | {cell(s['fk_s'])} | {cell(s['warm_over_fk'])} | "
                      f"{cell(s.get('fk_command_s'))} | {cell(s.get('warm_over_fk_command'))} | "
+                     f"{cell(s.get('again_s'))} | {cell(s.get('again_over_fk'))} | "
                      f"{cell(s.get('empty_over_warm'))} | {cell(s['startup_s'])} | "
                      + " | ".join(cell(timing(b, k)) for k in KEYS) + " |")
     m = record["medians"]
     lines += ["", f"Median warm / f-k {cell(m['warm_over_fk'])} (largest "
                   f"{cell(m['warm_over_fk_max'])}); median warm / f-k as a whole command "
-                  f"{cell(m.get('warm_over_fk_command'))}; largest empty / warm "
+                  f"{cell(m.get('warm_over_fk_command'))}; median again in one process / f-k "
+                  f"{cell(m.get('again_over_fk'))}; largest empty / warm "
                   f"{cell(m['empty_over_warm_max'])}."]
     return lines
 

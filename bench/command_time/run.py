@@ -26,7 +26,11 @@ as a subprocess, wall clock, from the interpreter's start to its exit:
 * ``fk_command_s``: f-k as a whole command (:mod:`bench.peers.fk_command`: a fresh process that
   imports, reads the file, prepares it, migrates and writes the volume), timed as our command is:
   the median of ``repeats`` runs after one. ``warm_over_fk_command`` is the like-for-like ratio
-  beside ``warm_over_fk``, the issue's (whole command against f-k's arithmetic alone).
+  beside ``warm_over_fk``, the issue's (whole command against f-k's arithmetic alone);
+* ``again_s``: the command run again in one process (:mod:`.again`: its entry point called once,
+  then ``repeats`` times more, the median of those, on the warm caches): what a notebook,
+  ``zpnlos watch`` or a batch worker pays per capture once the interpreter has started.
+  ``again_over_fk`` is its ratio to f-k's arithmetic.
 
 ``warm_over_fk`` and ``empty_over_warm`` are the ratios per scene; the record's ``medians`` their
 medians and largest values. ``--code DIR`` runs the command from another checkout (its commit is
@@ -123,6 +127,16 @@ def empty_run(code: Path, scene: Path) -> tuple[float, dict]:
     return seconds, json.loads(stdout)
 
 
+def again_time(code: Path, scene: Path, caches: Path, repeats: int) -> tuple[float, list]:
+    """The median seconds of the command run again in one process (:mod:`.again`, this
+    checkout's script on ``code``'s package), and each run's."""
+    script = Path(__file__).with_name("again.py")
+    argv = [sys.executable, str(script), str(scene), str(caches / "again.h5"), str(repeats),
+            *BASE, *EXTRA]
+    times = json.loads(timed(argv, environment(code, caches))[1])
+    return statistics.median(times), times
+
+
 def startup_time(code: Path, caches: Path, repeats: int) -> float:
     """The median wall time of the interpreter importing the command's modules alone."""
     env = environment(code, caches)
@@ -178,10 +192,13 @@ def scene_record(code: Path, scene: Path, repeats: int, empty: bool) -> dict:
         log(f"{scene.name}: the command, warm")
         warm, summary, fills = command_runs(code, scene, caches, repeats)
         startup = startup_time(code, caches, repeats)
+        log(f"{scene.name}: the command again in one process")
+        again, again_runs = again_time(code, scene, caches, repeats)
     timings = summary.get("timings_s", {})
     warm_s = statistics.median(warm)
     record = {"scene": scene.stem, "volume_shape": summary.get("shape"),
               "fill_runs_s": fills, "warm_runs_s": warm, "warm_s": warm_s, "startup_s": startup,
+              "again_runs_s": again_runs, "again_s": again,
               "breakdown": {**timings, "outside_s": warm_s - float(timings.get("total", 0.0))},
               "storage": summary.get("storage"), "fft": summary.get("fft"),
               "choices": summary.get("choices"), "planes": summary.get("planes"),
@@ -189,6 +206,7 @@ def scene_record(code: Path, scene: Path, repeats: int, empty: bool) -> dict:
     log(f"{scene.name}: f-k")
     record["fk_s"], record["fk_shape"] = fk_time(scene, repeats)
     record["warm_over_fk"] = warm_s / record["fk_s"]
+    record["again_over_fk"] = again / record["fk_s"]
     record["fk_command_s"] = fk_command_time(scene, repeats)
     record["warm_over_fk_command"] = warm_s / record["fk_command_s"]
     if empty:
@@ -204,8 +222,10 @@ def medians(scenes: list[dict]) -> dict:
     ratio = [s["warm_over_fk"] for s in scenes]
     empty = [s["empty_over_warm"] for s in scenes if "empty_over_warm" in s]
     whole = [s["warm_over_fk_command"] for s in scenes if "warm_over_fk_command" in s]
+    again = [s["again_over_fk"] for s in scenes if "again_over_fk" in s]
     return {"warm_over_fk": statistics.median(ratio), "warm_over_fk_max": max(ratio),
             "warm_over_fk_command": statistics.median(whole) if whole else None,
+            "again_over_fk": statistics.median(again) if again else None,
             "empty_over_warm_max": max(empty) if empty else None}
 
 

@@ -76,3 +76,24 @@ def test_a_record_written_before_the_preparation_timing_was_renamed_still_reads(
     assert table(record_of(old)) == table(record_of(new))
     assert "| 0.25 |" in table(record_of(old))[2] and "preparation s" in table(record_of(old))[0]
 
+
+
+def test_the_command_again_in_one_process_gives_its_ratio_to_f_k():
+    """The command run again in the process that ran it (imports loaded, programs built): its
+    median is its runs', its ratio to f-k's arithmetic follows, the scenes' median is the
+    record's, and a wrong one is named."""
+    scenes = [scene("a", [2.0, 2.0], 1.0), scene("b", [3.0, 3.0], 1.0),
+              scene("c", [4.0, 4.0], 2.0)]
+    for s, runs in zip(scenes, ([0.5, 0.7], [0.4, 0.4], [1.0, 3.0])):
+        again = sum(runs) / 2
+        s |= {"again_runs_s": runs, "again_s": again, "again_over_fk": again / s["fk_s"]}
+    record = record_of(*scenes)
+    assert check_command_time(record) == []
+    assert record["medians"]["again_over_fk"] == 0.6  # 0.6, 0.4, 1.0
+    assert any("| 0.60 | 0.60 |" in row for row in table(record))
+    wrong = copy.deepcopy(record)
+    wrong["scenes"][0]["again_s"] = 0.9
+    wrong["scenes"][2]["again_over_fk"] = 2.0
+    problems = check_command_time(wrong)
+    assert any("a: again_s is not the median" in p for p in problems)
+    assert any("c: again_over_fk is not" in p for p in problems)
