@@ -56,6 +56,10 @@ CASES = {
                                  dict(lens="bzp", storage="fly", cycles=2, fft="scipy")),
     "bzp-fly-quadrants": ({"wall_points": 9}, dict(lens="bzp", storage="fly", cycles=0,
                                                    fft="scipy")),
+    # the same sum four samples a work item (kernels_cl/quadrant_sum4.cl): a 12² wall's 24²
+    # frames, rows of a multiple of 8
+    "confocal-pulse-quadrants-by-four": ({"confocal": True, "wall_points": 12},
+                                         dict(lens="bzp", storage="fly", cycles=2, fft="scipy")),
     "render": ({}, None),
     "lens-step": ({}, None),  # the stepped fly kernels (kernels_cl/lens_step.cl) on their own
 }

@@ -49,6 +49,8 @@ EXPECTED = {
     # scipy's FFT: the fields padded on the host as they are transformed, no snippet built
     "confocal-pulse-quadrants": ({"lens_quadrant", "quadrant_sum", "plane_magnitude"}, set()),
     "bzp-fly-quadrants": ({"lens_quadrant", "quadrant_product", "plane_magnitude"}, set()),
+    "confocal-pulse-quadrants-by-four": ({"lens_quadrant", "quadrant_sum4", "plane_magnitude"},
+                                         set()),
     "render": ({"render_transient"}, set()),
     "lens-step": ({"lens_anchor", "lens_step"}, set()),
 }

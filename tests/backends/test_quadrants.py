@@ -98,6 +98,24 @@ def test_a_real_lenss_quadrant_sum_equals_the_paired_path_and_numpy(confocal_16,
     assert ours.allocated_bytes <= ours.planned_bytes
 
 
+@pytest.mark.parametrize("side, by_four", [(16, True), (17, False)], ids=["32", "36"])
+def test_the_spectral_sum_takes_four_samples_a_work_item_on_rows_of_a_multiple_of_8(
+        device, monkeypatch, side, by_four):
+    """Rows of a multiple of 8 samples (a 16-point wall: 32² frames) take the sum four samples
+    a work item, the volume of one sample a work item to float32 rounding; others (a 17-point
+    wall: 36², whose rows fold mid-quadruple) take one. Either is the paired path's."""
+    capture = point_capture([(0.05, -0.1, 0.3)], wall_points=side, confocal=True)
+    options = dict(storage="fly", cycles=4, device=device, fft="scipy", **NATIVE)
+    assert quadrants.sums_by_four(setup(capture, "bzp", **options).geometry.fft_shape) is by_four
+    ours = reconstruct(capture, "bzp", **options)
+    paired = reconstruct(capture, "bzp", **dict(options, fft="reikna"))
+    assert max_error(ours.volume, paired.volume) <= TOLERANCE
+    if by_four:
+        monkeypatch.setattr(quadrants, "sums_by_four", lambda shape: False)
+        one_by_one = reconstruct(capture, "bzp", **options)
+        assert max_error(ours.volume, one_by_one.volume) <= 1e-6
+
+
 def test_quadrants_over_batches_groups_and_passes_with_a_remainder(confocal_16, device,
                                                                   monkeypatch):
     """Several batches of planes (the last shorter), the field spectra a group at a time (the

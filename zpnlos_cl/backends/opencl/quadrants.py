@@ -14,7 +14,9 @@ formula runs on a quarter of the frame (``kernels_cl/lens_quadrant.cl``) and the
 real DCT-I of a quarter of the samples instead of half a complex FFT (the paired planes). A
 confocal pulse's spectral sum (:meth:`QuadrantKernels.add_to_sum`,
 ``kernels_cl/quadrant_sum.cl``) adds several frequencies' products to the planes' spectra in one
-read and write of them (the paired path reads and writes the whole sum once per frequency);
+read and write of them (the paired path reads and writes the whole sum once per frequency), four
+samples of a row per work item where the frame's side is a multiple of 8
+(``kernels_cl/quadrant_sum4.cl``: about half the time on PoCL's CPU device);
 every other propagation (one frequency, a laser point's per-frequency sum) takes one
 frequency's products as the inverse FFT's input (:meth:`QuadrantKernels.product`,
 ``kernels_cl/quadrant_product.cl``). The quadrants are written into frames the propagation has
@@ -49,6 +51,13 @@ def takes_quadrants(storage_mode: str, fft: str, paired: bool,
             and all(n % 2 == 0 for n in fft_shape))
 
 
+def sums_by_four(fft_shape: tuple[int, int]) -> bool:
+    """Whether the spectral sum takes four samples of a row per work item
+    (``kernels_cl/quadrant_sum4.cl``): frames whose rows are a multiple of 8 samples, where
+    four neighbouring samples fold onto four neighbouring quadrant samples."""
+    return fft_shape[1] % 8 == 0
+
+
 class QuadrantKernels:
     """The kernel spectra of one propagation from quadrants: ``lens`` on ``geometry``,
     ``planes`` planes at depths ``zs`` (device float32, m), batches of ``batch`` planes, kernel
@@ -70,8 +79,11 @@ class QuadrantKernels:
             FY=fy, FX=fx, QY=self.quadrant[0], QX=self.quadrant[1], RY=reach[0], RX=reach[1],
             SY=c_float(geometry.spacing[0]), SX=c_float(geometry.spacing[1]), LENS=lens.id,
             BATCH=batch, BITS=lens.device_bits)
+        self.by_four = sums_by_four(geometry.fft_shape)
         self.program = device.program("lens_values", "lens_quadrant", "quadrant_sum",
-                                      "quadrant_product", header=header(**defines))
+                                      "quadrant_product",
+                                      *(["quadrant_sum4"] if self.by_four else []),
+                                      header=header(**defines))
         self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
         self.frame_size = fy * fx
         self.inv_lam = allocator.to_device(np.asarray(inv_lam, np.float32))
@@ -111,8 +123,9 @@ class QuadrantKernels:
         for f0 in range(g0, g1, self.per_pass):
             n = min(self.per_pass, g1 - f0)
             quadrants = self.quadrants(frames, f0, n, p0)
-            self.program.quadrant_sum(self.batch * self.frame_size, acc=total, quadrants=quadrants,
-                                      phat=phat, carrier=carriers, shift_y=self.shift_y,
-                                      shift_x=self.shift_x, g=f0 - g0, f0=f0, n=n, p0=p0,
-                                      planes=self.planes,
-                                      accumulate=int(not (first and f0 == g0)))
+            add, items = ((self.program.quadrant_sum4, self.batch * self.frame_size // 4)
+                          if self.by_four else
+                          (self.program.quadrant_sum, self.batch * self.frame_size))
+            add(items, acc=total, quadrants=quadrants, phat=phat, carrier=carriers,
+                shift_y=self.shift_y, shift_x=self.shift_x, g=f0 - g0, f0=f0, n=n, p0=p0,
+                planes=self.planes, accumulate=int(not (first and f0 == g0)))
