@@ -27,6 +27,17 @@ def sigint_inside_a_weakref_callback() -> None:
     assert ref() is None
 
 
+@pytest.fixture(autouse=True)
+def sigint_as_a_terminal_leaves_it():
+    """Each test starts with Python's own SIGINT handler, whatever pytest inherited: a job
+    started in the background by a shell has SIGINT ignored, which a command keeps (tested
+    below)."""
+    previous = signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 @pytest.fixture(scope="module")
 def capture_path(tmp_path_factory):
     path = tmp_path_factory.mktemp("ctrl_c") / "point.h5"
@@ -72,6 +83,21 @@ def test_a_sigint_swallowed_by_a_weakref_callback_still_stops_with_130_and_no_fi
     assert "Traceback" not in stderr and "Exception ignored" not in stderr
     if at == "update":  # stopped at the next batch, not after all of them (4 or more)
         assert calls["update"] == 1
+
+
+def test_a_command_started_with_sigint_ignored_keeps_it_ignored(capture_path, tmp_path,
+                                                                monkeypatch, capsys):
+    """``nohup zpnlos ... &``: Ctrl-C was ignored when the command started, so a SIGINT during
+    it changes nothing — the volume is written, exit 0 — and the disposition is left ignored."""
+    bar, calls = progress_that_interrupts("update")
+    monkeypatch.setattr(reconstructing, "progress_bar", bar)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    out = tmp_path / "recon.h5"
+    status = main(["reconstruct", str(capture_path), "-o", str(out), "--planes", "64",
+                   "--memory-budget", "300kB", "--quiet"])
+    assert status == 0, capsys.readouterr().err
+    assert out.exists() and calls["update"] > 1
+    assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
 
 
 def test_outside_a_command_a_sigint_is_python_s_own():
