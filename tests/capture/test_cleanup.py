@@ -96,6 +96,28 @@ def test_no_option_is_the_capture_itself(bounced):
     assert clean(bounced) is bounced
 
 
+@pytest.mark.parametrize("held", [False, True], ids=["array", "held-bins"])
+def test_gating_changes_blocks_of_its_own_never_the_bins_it_reads(bounced, held):
+    """The gate and the background are applied to blocks of their own: the capture's H (an
+    array, or bins held in memory, whose reads are views of them) is the same after every bin
+    of the cleaned capture was read, and so is a second reading."""
+    before = np.array(bounced.H, copy=True)
+    source = bounced
+    if held:  # H read lazily, then held: its blocks are views of the held bins
+        lazy_h = lazy.LazyH(before.shape, lambda a, b: before[a:b].copy())
+        source = lazy.hold_bins(dataclasses.replace(bounced, H=lazy_h), None, 2**30)
+        assert np.shares_memory(source.H[0:4], source.H[0:8])
+    kept = np.array(source.H[0:source.n_bins], copy=True)
+    cleaned = clean(source, remove_first_bounce=True, subtract_background=True)
+    first = np.array(cleaned.H[0:cleaned.n_bins], copy=True)
+    held_cleaned = lazy.hold_bins(cleaned, None, 2**30)  # the gated bins kept as read
+    assert np.array_equal(np.asarray(held_cleaned.H[0:cleaned.n_bins]), first)
+    assert np.array_equal(np.asarray(cleaned.H[0:cleaned.n_bins]), first)
+    assert np.array_equal(np.asarray(source.H[0:source.n_bins]), kept)
+    assert np.array_equal(np.asarray(bounced.H), before)
+    assert not np.array_equal(first, kept)  # the gate did change the bins it gave
+
+
 def test_clean_up_reads_H_a_block_of_bins_at_a_time(bounced, monkeypatch):
     reads = []
 

@@ -98,7 +98,8 @@ def clean(capture, *, t_range=None, remove_first_bounce: bool | None = False,
                 capture.t_start + (k0 + np.median(gate)) * capture.delta_t)
 
     def read(a: int, b: int) -> np.ndarray:
-        block = np.array(source[k0 + a:k0 + b], dtype=np.float32)
+        # a block of its own to change (a held H gives views of its memory, a file fresh arrays)
+        block = np.require(source[k0 + a:k0 + b], np.float32, ["C", "W", "O"])
         if background is not None:
             block -= background[None]
         if gate is not None:

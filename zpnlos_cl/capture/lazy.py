@@ -90,9 +90,13 @@ def held_view(source, k0: int, k1: int) -> LazyH:
     kept in memory; any other bin is read from ``source`` when asked for. The file handle, if
     any, stays ``source``'s."""
     ny, nx = (int(n) for n in source.shape[1:])
-    kept = np.empty((k1 - k0, ny, nx), np.float32)
-    for b0, b1 in bin_blocks(k1 - k0, 4 * ny * nx):
-        kept[b0:b1] = np.asarray(source[k0 + b0:k0 + b1], dtype=np.float32)
+    blocks = list(bin_blocks(k1 - k0, 4 * ny * nx))
+    if len(blocks) == 1:  # one read: its block is kept as it is, if it is one of its own
+        kept = np.require(source[k0:k1], np.float32, ["C", "O"])
+    else:
+        kept = np.empty((k1 - k0, ny, nx), np.float32)
+        for b0, b1 in blocks:
+            kept[b0:b1] = np.asarray(source[k0 + b0:k0 + b1], dtype=np.float32)
 
     def read(a: int, b: int) -> np.ndarray:
         if k0 <= a and b <= k1:
