@@ -85,7 +85,7 @@ class OpenCLBackend:
         self.fft = fft
         self.fft_reason = fft_reason
         # an allocator of its own, so that its FFT temporaries are this reconstruction's alone
-        self.allocator = Allocator(device.queue)
+        self.allocator = Allocator(device)
 
     def fast_fft_size(self, n: int) -> int:
         """The FFT library's fast sizes: for reikna powers of two (others use Bluestein, 4–15×

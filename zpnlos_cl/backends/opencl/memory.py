@@ -235,13 +235,14 @@ def default_batch_bytes(device) -> int:
 
 
 class Allocator:
-    """Device arrays of one reconstruction on ``queue``, with the bytes alive at once counted:
-    ``peak`` is the most held together, FFT temporaries included. Arrays are pyopencl's until
-    the reconstruction's computations were compiled on a reikna thread (:meth:`use_thread`);
-    from then on they are that thread's, whose temporaries are counted too."""
+    """Device arrays of one reconstruction on ``device``, with the bytes alive at once counted:
+    ``peak`` is the most held together, FFT temporaries included. Arrays are the device's
+    (pyopencl's) until the reconstruction's computations were compiled on a reikna thread
+    (:meth:`use_thread`); from then on they are that thread's, whose temporaries are counted
+    too."""
 
-    def __init__(self, queue):
-        self.queue = queue
+    def __init__(self, device):
+        self.device = device
         self.thread = None
         self.live = 0
         self.peak = 0
@@ -249,23 +250,17 @@ class Allocator:
     def use_thread(self, thread) -> None:
         """Allocate on reikna's ``thread`` from now on and count its FFT temporaries (the
         thread the reconstruction's computations were compiled on, :mod:`.cache`; None where
-        they were compiled without reikna: pyopencl's arrays, no temporaries)."""
+        they were compiled without reikna: the device's arrays, no temporaries)."""
         self.thread = thread
 
     def empty(self, shape, dtype):
         if self.thread is None:
-            import pyopencl.array as cl_array
-
-            return self._count(cl_array.empty(self.queue, shape, np.dtype(dtype)))
+            return self._count(self.device.empty(shape, dtype))
         return self._count(self.thread.array(shape, np.dtype(dtype)))
 
     def to_device(self, host: np.ndarray):
-        host = np.ascontiguousarray(host)
-        if self.thread is None:
-            import pyopencl.array as cl_array
-
-            return self._count(cl_array.to_device(self.queue, host))
-        return self._count(self.thread.to_device(host))
+        maker = self.device if self.thread is None else self.thread
+        return self._count(maker.to_device(np.ascontiguousarray(host)))
 
     @property
     def temporaries(self) -> int:

@@ -79,13 +79,16 @@ class QuadrantKernels:
             FY=fy, FX=fx, QY=self.quadrant[0], QX=self.quadrant[1], RY=reach[0], RX=reach[1],
             SY=c_float(geometry.spacing[0]), SX=c_float(geometry.spacing[1]), LENS=lens.id,
             BATCH=batch, BITS=lens.device_bits)
-        self.by_four = sums_by_four(geometry.fft_shape)
+        by_four = sums_by_four(geometry.fft_shape)
         self.program = device.program("lens_values", "lens_quadrant", "quadrant_sum",
-                                      "quadrant_product",
-                                      *(["quadrant_sum4"] if self.by_four else []),
+                                      "quadrant_product", *(["quadrant_sum4"] if by_four else []),
                                       header=header(**defines))
         self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
         self.frame_size = fy * fx
+        # the spectral sum's kernel and work items, four frame samples an item where they can be
+        self.sum_kernel, self.sum_items = (
+            (self.program.quadrant_sum4, batch * self.frame_size // 4) if by_four
+            else (self.program.quadrant_sum, batch * self.frame_size))
         self.inv_lam = allocator.to_device(np.asarray(inv_lam, np.float32))
         self.shift_y = allocator.to_device(shift_table(geometry.centre[0], fy).astype(np.complex64))
         self.shift_x = allocator.to_device(shift_table(geometry.centre[1], fx).astype(np.complex64))
@@ -123,9 +126,7 @@ class QuadrantKernels:
         for f0 in range(g0, g1, self.per_pass):
             n = min(self.per_pass, g1 - f0)
             quadrants = self.quadrants(frames, f0, n, p0)
-            add, items = ((self.program.quadrant_sum4, self.batch * self.frame_size // 4)
-                          if self.by_four else
-                          (self.program.quadrant_sum, self.batch * self.frame_size))
-            add(items, acc=total, quadrants=quadrants, phat=phat, carrier=carriers,
-                shift_y=self.shift_y, shift_x=self.shift_x, g=f0 - g0, f0=f0, n=n, p0=p0,
-                planes=self.planes, accumulate=int(not (first and f0 == g0)))
+            self.sum_kernel(self.sum_items, acc=total, quadrants=quadrants, phat=phat,
+                            carrier=carriers, shift_y=self.shift_y, shift_x=self.shift_x,
+                            g=f0 - g0, f0=f0, n=n, p0=p0, planes=self.planes,
+                            accumulate=int(not (first and f0 == g0)))
