@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from zpnlos_cl import CaptureError, OptionError, peak_position, reconstruct, render, write_capture
-from zpnlos_cl.capture import lazy
+from zpnlos_cl.capture import cleanup, lazy
 from zpnlos_cl.io.reconstructions import read_reconstruction
 from zpnlos_cl.capture.cleanup import clean
 from zpnlos_cl.apps.cli.main import main
@@ -118,24 +118,50 @@ def test_gating_changes_blocks_of_its_own_never_the_bins_it_reads(bounced, held)
     assert not np.array_equal(first, kept)  # the gate did change the bins it gave
 
 
+class CountingH:
+    """``capture``'s H that records how many bins each read asks for."""
+
+    def __init__(self, capture):
+        self.shape, self.dtype = capture.H.shape, np.float32
+        self.H, self.reads = np.asarray(capture.H), []
+
+    def __getitem__(self, key):
+        self.reads.append(key.stop - key.start)
+        return self.H[key]
+
+
+def counted(capture):
+    return dataclasses.replace(capture, H=CountingH(capture))
+
+
 def test_clean_up_reads_H_a_block_of_bins_at_a_time(bounced, monkeypatch):
-    reads = []
-
-    class Counting:
-        shape, dtype = bounced.H.shape, np.float32
-
-        def __getitem__(self, key):
-            reads.append(key.stop - key.start)
-            return np.asarray(bounced.H)[key]
-
     big = clean(bounced, remove_first_bounce=True, subtract_background=True)
-    monkeypatch.setattr(lazy, "BLOCK_BYTES", 16 * 4 * WALL_POINTS**2)  # 16 bins
-    small = clean(dataclasses.replace(bounced, H=Counting()), remove_first_bounce=True,
-                  subtract_background=True)
-    assert reads and max(reads) <= 16 and sum(reads) == 3 * bounced.n_bins  # three passes
+    monkeypatch.setattr(lazy, "BLOCK_BYTES", 16 * 4 * WALL_POINTS**2)  # 16 bins: whole passes
+    monkeypatch.setattr(cleanup, "SEARCH_BYTES", 8 * 4 * WALL_POINTS**2)  # 8 bins: searches
+    source = counted(bounced)
+    small = clean(source, remove_first_bounce=True, subtract_background=True)
+    reads, n = source.H.reads, bounced.n_bins
+    assert reads and max(reads) <= 16
+    # every bin for the peaks and means, every bin for the background, and the search for the
+    # returns' starts stopped at the last of them
+    assert 2 * n < sum(reads) < 3 * n
     reads.clear()
     np.testing.assert_allclose(np.asarray(small.H[40:56]), np.asarray(big.H)[40:56])
     assert reads == [16]  # the view reads only the bins asked for
+
+
+def test_the_searches_stop_once_every_first_return_is_found(bounced, monkeypatch):
+    whole = clean(bounced, remove_first_bounce=True)  # H in one block: nothing to stop early
+    monkeypatch.setattr(cleanup, "SEARCH_BYTES", 8 * 4 * WALL_POINTS**2)  # 8 bins a step
+    source = counted(bounced)
+    gated = clean(source, remove_first_bounce=True)
+    ends = cleanup.first_returns(bounced.H, 0, bounced.n_bins, bounced.shape,
+                                 background=False)["end"]
+    last = int(ends.max())
+    assert last < bounced.n_bins / 2  # the first bounce ends early in this capture
+    # one pass over every bin, then the two searches each up to the block holding the last end
+    assert sum(source.H.reads) <= bounced.n_bins + 2 * (last + 1 + 8)
+    np.testing.assert_array_equal(np.asarray(gated.H), np.asarray(whole.H))
 
 
 def test_a_time_window_outside_the_capture_is_one_line(bounced):
@@ -269,8 +295,8 @@ def test_first_returns_follow_their_rules_point_by_point_whatever_the_blocks(mon
     H[40:46] += rng.uniform(20, 60, (6, 6, 7)).astype(np.float32)  # a return across a block edge
     H[:, 0, 0] = 0  # a dark point
     H[150:152, 1, 1] += 500  # a late, bright one
-    monkeypatch.setattr(cleanup, "bin_blocks",
-                        lambda n, per: [(a, min(n, a + 37)) for a in range(0, n, 37)])
+    monkeypatch.setattr(cleanup, "bin_ranges",  # the searches stop early, mid-way too
+                        lambda n, per, budget: [(a, min(n, a + 37)) for a in range(0, n, 37)])
     found = cleanup.first_returns(H, k0, 300, H.shape[1:])
     start, end, background = plain_first_returns(H, k0, 300)
     assert np.array_equal(found["start"], start) and np.array_equal(found["end"], end)

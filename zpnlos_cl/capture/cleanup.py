@@ -4,7 +4,10 @@ Each option is off by default here (the reconstruction's options choose them:
 :mod:`zpnlos_cl.pipeline.choices`) and returns a new capture whose H is a lazy view of the old one
 (``clean``): nothing is loaded whole; the analysis reads H a block of bins at a time (three passes
 when the first return is needed; two where only its start is, to decide whether a capture holds
-the wall's own return) and the view applies the result to each block it is asked for.
+the wall's own return; the searches for the returns' starts and ends stop once they have found
+every lit point's, which on a measured capture is a few hundred bins of its thousands, and only
+the background's sums read every bin again) and the view applies the result to each block it is
+asked for.
 
 * ``t_range = (A, B)``, metres of path: only the bins with A ≤ t_k < B are kept (t_start moves
   to the first kept bin).
@@ -40,8 +43,9 @@ import dataclasses
 import numpy as np
 
 from ..errors import CaptureError, OptionError
-from .lazy import LazyH, bin_blocks
-from .model import Capture, CaptureGeometry, MultiLaserCapture, geometry_of
+from . import lazy
+from .lazy import LazyH
+from .model import Capture, CaptureGeometry, MultiLaserCapture, bin_ranges, geometry_of
 from .signal import first_hidden_bins
 
 LEVEL = 0.5  # of the way from the mean to the peak: where the first return starts
@@ -49,6 +53,7 @@ FALL = 1e-3  # of the peak above the background: where it has ended
 GUARD_BINS = 2  # bins before the first return's start left out of the background
 MIN_BINS = 8  # fewer bins than this before the first return: the background is the mean
 WALL_SHARE = 0.5  # of the lit wall points whose first return begins before any hidden light
+SEARCH_BYTES = 4 * 2**20  # bytes of H per step of the searches, which stop once all is found
 
 
 def clean(capture, *, t_range=None, remove_first_bounce: bool | None = False,
@@ -157,8 +162,12 @@ def window(capture: Capture, t_range) -> tuple[int, int]:
     return k0, k1
 
 
-def _blocks(H, k0: int, k1: int, shape, check: bool = False):
-    for a, b in bin_blocks(k1 - k0, 4 * shape[0] * shape[1]):
+def _blocks(H, k0: int, k1: int, shape, check: bool = False, whole: bool = False):
+    """``(a, b, block)``: bins k0 + a … k0 + b − 1 of H as float32, SEARCH_BYTES at a time (a
+    search that stops once it has found all it looks for), or BLOCK_BYTES (``whole``: a pass
+    over every bin); ``check`` refuses NaN and inf."""
+    budget = lazy.BLOCK_BYTES if whole else SEARCH_BYTES
+    for a, b in bin_ranges(k1 - k0, 4 * shape[0] * shape[1], budget):
         block = np.asarray(H[k0 + a:k0 + b], dtype=np.float32)
         if check and not np.all(np.isfinite(block)):
             raise CaptureError(f"H holds NaN or inf values (bins {k0 + a} to {k0 + b - 1}); "
@@ -194,17 +203,21 @@ def first_starts(H, k0: int, k1: int, shape) -> dict:
     n = k1 - k0
     peak = np.full(shape, -np.inf, np.float32)
     mean = np.zeros(shape)
-    for _, _, block in _blocks(H, k0, k1, shape, check=True):
+    for _, _, block in _blocks(H, k0, k1, shape, check=True, whole=True):
         np.maximum(peak, block.max(axis=0), out=peak)
         mean += block.sum(axis=0, dtype=np.float64) / n
     lit = peak > mean
     rise = float32_ceiling(mean + LEVEL * (peak - mean))
     start = np.full(shape, n, np.int64)
+    searching = lit.copy()
     for a, b, block in _blocks(H, k0, k1, shape):
-        crossed = (block >= rise[None]) & (lit & (start == n))[None]
+        if not searching.any():
+            break  # every lit point's start is found: the later bins cannot change it
+        crossed = (block >= rise[None]) & searching[None]
         first = first_true(crossed, bin_indices(a, b, n))
         found = first < b
         start[found] = first[found]
+        searching &= ~found
     return {"peak": peak, "mean": mean, "lit": lit, "start": start}
 
 
@@ -222,7 +235,11 @@ def first_returns(H, k0: int, k1: int, shape, starts: dict | None = None,
     after, after_counts = np.zeros(shape), np.zeros(shape, np.int64)  # bins after it
     end = np.where(lit, n, 0).astype(np.int64)
     open_ = lit.copy()
+    # no bin from here on is before a lit point's return (only lit points' sums set levels)
+    last_before = int(start[lit].max()) - GUARD_BINS if lit.any() else 0
     for a, b, block in _blocks(H, k0, k1, shape):
+        if not background and not open_.any() and a >= last_before:
+            break  # every return has ended and every bin before one is summed
         k = bin_indices(a, b, n)
         before = k < (start - GUARD_BINS).astype(k.dtype)[None]
         sums += np.where(before, block, np.float32(0)).sum(axis=0, dtype=np.float64)

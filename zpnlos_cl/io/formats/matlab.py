@@ -161,6 +161,16 @@ def histograms(fields: dict, name: str, source: str, ndim: int, where: str = "")
     return value
 
 
+def bins_first(block) -> np.ndarray:
+    """``block`` (an array whose last axis is time, as MATLAB releases store histograms) as
+    float32 with time first, C-contiguous: moved and cast in one pass into a fresh array (a cast,
+    then a transposing copy of the cast, took ten times as long on a 64² × 2048-bin scan)."""
+    block = np.asarray(block)
+    out = np.empty((block.shape[-1],) + block.shape[:-1], np.float32)
+    out[...] = np.moveaxis(block, -1, 0)
+    return out
+
+
 def points(value: np.ndarray, count: int | None, name: str, source: str) -> np.ndarray:
     """Positions stored (n, 3) or (3, n) as (n, 3); ``count`` points expected (None: any)."""
     value = np.asarray(value, dtype=np.float64)

@@ -30,7 +30,7 @@ import numpy as np
 from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
-from .matlab import histograms, numbers
+from .matlab import bins_first, histograms, numbers
 
 FLAGS = {"wall_size": "--wall-size METRES", "bin_width": "--bin-width (e.g. 32ps)"}
 
@@ -116,7 +116,7 @@ def _shifted(data, frame, shifts: np.ndarray, k0: int, k1: int, nt: int) -> np.n
     if a >= b:
         return out
     part = data[:, :, a:b] if frame is None else data[frame, :, :, a:b]
-    block = np.moveaxis(np.asarray(part, dtype=np.float32), -1, 0)
+    block = bins_first(part)
     if not shifts.any():
         out[a - lo:b - lo] = block
         return out

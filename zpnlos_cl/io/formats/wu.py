@@ -36,7 +36,7 @@ from ...capture.model import JITTER_KEY
 from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
-from .matlab import scalar, square_scan
+from .matlab import bins_first, scalar, square_scan
 
 JITTER_PS = (1.0, 1e5)  # a plausible system jitter, picoseconds (the files: 702 and 794)
 TIME_RES_S = (1e-14, 1e-8)  # a plausible TDC bin, seconds (the files: 3.2e-11)
@@ -94,7 +94,7 @@ def read_wu(fields: dict, source: str, handle=None):
                                  f"{info[JITTER_KEY] * 1000:.4g} mm of path")
 
     def read(k0, k1):  # (k, first axis, second axis)
-        block = np.moveaxis(np.asarray(data[:, :, k0:k1], dtype=np.float32), -1, 0)
+        block = bins_first(data[:, :, k0:k1])
         return np.maximum(block, 0.0)
 
     return build(Layout(source, grid, [read], nt, time_res * SPEED_OF_LIGHT, 0.0, lasers=None,
