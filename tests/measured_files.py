@@ -4,9 +4,15 @@ and y (the test's own frame: x to the right, y up, as the authors' figures draw 
 function says which upstream code its layout follows (docs/captures.md has the lines); the
 readers must give back the H, the axes and the bins."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 
 C = 299_792_458.0
+# the releases' own files (absent in CI), where bench/real_captures/captures.py finds them
+DATA = Path(os.environ.get("ZPNLOS_MEASURED_DIR", Path(__file__).resolve().parents[1] / "build"
+                           / "measured"))
 
 
 def confocal_point_H(x, y, point, n_bins, delta_t, t_start=0.0):

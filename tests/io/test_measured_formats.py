@@ -6,12 +6,11 @@ is kept, malformed files are refused in one line with exit 2 and no output, and 
 on disk (when there) are read and described."""
 
 import json
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 from measured_files import (
+    DATA,
     C,
     ahn_5d,
     ahn_confocal,
@@ -215,8 +214,6 @@ def test_each_malformed_file_is_one_line_exit_2_and_no_output(tmp_path, capsys, 
 
 # --- the releases' own files (absent in CI) -----------------------------------------------------
 
-DATA = Path(os.environ.get("ZPNLOS_MEASURED_DIR", Path(__file__).resolve().parents[2] / "build"
-                           / "measured"))  # as bench/real_captures/captures.py
 REAL = [("wu/H.mat", "MAT_WU2021", (64, 64, 512), 32.0),
         ("wu/mannequin.mat", "MAT_WU2021", (64, 64, 512), 32.0),
         *[(f"xiao/{k}.mat", "MAT_XIAO18M", (32, 32, 512), 32.0) for k in range(1, 6)],

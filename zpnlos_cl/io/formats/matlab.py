@@ -1,5 +1,5 @@
-"""MATLAB .mat files, v5 (through ``scipy.io``) and v7.3 (HDF5, through ``h5py``), read the same
-way.
+"""MATLAB .mat files, v5 (through ``scipy.io``, or :mod:`.mat5` where every variable is a numeric
+array) and v7.3 (HDF5, through ``h5py``), read the same way.
 
 Every array is given in MATLAB's own index order, whatever the version: scipy returns that order;
 a v7.3 file stores arrays column-major, so h5py sees every shape reversed, and
@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...errors import CaptureError
+from . import mat5
 
 if TYPE_CHECKING:
     import h5py
@@ -83,6 +84,9 @@ def load(path, source: str) -> tuple[dict, str, h5py.File | None]:
             raise CaptureError(f"cannot open {source} as a MATLAB v7.3 file: "
                                f"{str(error).splitlines()[0] if str(error) else error}") from error
         return {k: _v73(v) for k, v in handle.items() if not k.startswith("#")}, "v7.3", handle
+    numeric = mat5.read_numeric(path)  # a file of numeric arrays alone, without scipy.io
+    if numeric is not None:
+        return numeric, "v5", None
     import scipy.io
 
     try:
