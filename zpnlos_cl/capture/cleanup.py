@@ -102,13 +102,16 @@ def clean(capture, *, t_range=None, remove_first_bounce: bool | None = False,
             record["first_return_end_median_m"] = float(
                 capture.t_start + (k0 + np.median(gate)) * capture.delta_t)
 
+    gate_end = 0 if gate is None else int(gate.max())
+
     def read(a: int, b: int) -> np.ndarray:
         # a block of its own to change (a held H gives views of its memory, a file fresh arrays)
         block = np.require(source[k0 + a:k0 + b], np.float32, ["C", "W", "O"])
         if background is not None:
             block -= background[None]
-        if gate is not None:
-            block[np.arange(a, b)[:, None, None] < gate[None]] = 0.0
+        top = min(b, gate_end)  # no bin from the last return's end on is gated
+        if top > a:
+            block[:top - a][np.arange(a, top)[:, None, None] < gate[None]] = 0.0
         return block
 
     info = dict(capture.scene_info, cleanup=record)
