@@ -10,6 +10,7 @@ default is set up again with reikna and a given ``vkfft`` is refused in one line
 pyvkfft is missing.
 """
 
+import subprocess
 import sys
 
 import numpy as np
@@ -429,3 +430,41 @@ def test_the_host_fft_suits_cpu_devices_with_the_hosts_memory_only():
     assert not suits(Fake(cl.device_type.GPU, False))
     assert not suits(Fake(cl.device_type.GPU, True))  # an integrated GPU: not the host's cores
     assert not suits(Fake(cl.device_type.CPU, False))
+
+
+IMPORTS_AHEAD = """
+import sys, threading
+from zpnlos_cl.backends.opencl.fft import host
+before = "scipy.fft" in sys.modules
+host.import_ahead()
+for thread in threading.enumerate():
+    if thread.name == "zpnlos-import-ahead":
+        thread.join()
+print(before, "scipy.fft" in sys.modules)
+"""
+
+
+def test_scipy_fft_is_imported_ahead_on_a_thread_of_its_own():
+    done = subprocess.run([sys.executable, "-c", IMPORTS_AHEAD], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0 and not done.stderr, done.stderr
+    assert done.stdout.split() == ["False", "True"]
+
+
+@pytest.mark.parametrize("flags, ahead", [((), True), (("--fft", "scipy"), True),
+                                          (("--fft", "reikna"), False),
+                                          (("--backend", "numpy"), False)])
+def test_the_command_imports_scipy_fft_ahead_only_where_it_may_be_the_fft(
+        tmp_path, monkeypatch, flags, ahead):
+    """Before reading the capture, ``zpnlos reconstruct`` starts scipy.fft's import where it
+    is the FFT a CPU device defaults to (or the one given); never for another library."""
+    from zpnlos_cl.apps.cli import reconstruct as command
+    from zpnlos_cl.apps.cli.main import main
+
+    calls = []
+    monkeypatch.setattr(command, "import_ahead", lambda: calls.append(True))
+    capture = tmp_path / "point.h5"
+    assert main(["synth", "point", "-o", str(capture), "--wall-points", "8", "--quiet"]) == 0
+    assert main(["reconstruct", str(capture), "-o", str(tmp_path / "r.h5"), "--quiet",
+                 *flags]) == 0
+    assert calls == ([True] if ahead else [])

@@ -110,7 +110,7 @@ def clean(capture, *, t_range=None, remove_first_bounce: bool | None = False,
         if background is not None:
             block -= background[None]
         top = min(b, gate_end)  # no bin from the last return's end on is gated
-        if top > a:
+        if gate is not None and top > a:
             block[:top - a][np.arange(a, top)[:, None, None] < gate[None]] = 0.0
         return block
 

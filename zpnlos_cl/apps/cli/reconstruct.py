@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 
+from ...backends.opencl.fft.host import import_ahead
 from .common import (
     add_read_options,
     human_bytes,
@@ -29,10 +30,13 @@ def cmd_reconstruct(args) -> int:
     source = input_path(args.capture)
     out = output_path(args.out, (".h5", ".hdf5"))
     png = output_path(args.png, (".png",)) if args.png else None
+    options = command_options(args)  # refused in one line before the file is read
+    if options.backend == "opencl" and options.fft in (None, "scipy"):
+        import_ahead()  # a CPU device's default FFT: its import overlaps the file's reading
     _, capture = load_capture(args, source, sequence_ok=True)  # lazy: reads refuse NaN/inf
     if isinstance(capture, CaptureSequence):
-        return reconstruct_sequence(args, capture, source, out, png)
-    chosen = command_setup(capture, args)
+        return reconstruct_sequence(args, options, capture, source, out, png)
+    chosen = command_setup(capture, args, options=options)
     with reconstruction_writer(out, chosen.grid.shape, source) as writer:
         recon = run_setup(chosen, capture, args, out=writer.volume)
         writer.finish(recon)
@@ -64,7 +68,7 @@ def add_parser(commands, common) -> None:
     recon.set_defaults(func=cmd_reconstruct)
 
 
-def reconstruct_sequence(args, sequence, source, out, png) -> int:
+def reconstruct_sequence(args, options, sequence, source, out, png) -> int:
     """Every frame of a file of frames into one file, ``volume`` [frame, z, y, x], on one
     Reconstructor: set up once from the frames' geometry (depths given, or the time window's
     reach), each frame's planes written as they finish, the next frame read while one
@@ -77,8 +81,7 @@ def reconstruct_sequence(args, sequence, source, out, png) -> int:
     from .common import progress_bar
 
     start = time.perf_counter()
-    rec = Reconstructor(sequence.first.geometry, options=command_options(args),
-                        device=args.device)
+    rec = Reconstructor(sequence.first.geometry, options=options, device=args.device)
     frames = iter(sequence)  # each cleaned by the Reconstructor (the options' clean-up)
     update, close = progress_bar(len(sequence) * rec.shape[0], "frames", args.quiet)
     times = []

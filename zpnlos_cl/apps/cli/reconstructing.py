@@ -16,13 +16,15 @@ def command_options(args, **overrides) -> Options:
     return Options.from_args(args, **overrides)
 
 
-def command_setup(capture, args, **overrides):
-    """What the command line's options model for ``capture`` (one set-up, its depths from the
-    capture's signal where unset, the file read once; see
-    :func:`zpnlos_cl.pipeline.preparation.setup`)."""
+def command_setup(capture, args, options: Options | None = None):
+    """What the command line's options (``options``, already made from ``args``, or made here)
+    model for ``capture`` (one set-up, its depths from the capture's signal where unset, the
+    file read once; see :func:`zpnlos_cl.pipeline.preparation.setup`)."""
     from ...pipeline.preparation import setup
 
-    return setup(capture, options=command_options(args, **overrides), device=args.device)
+    if options is None:
+        options = command_options(args)
+    return setup(capture, options=options, device=args.device)
 
 
 def run_setup(chosen, capture, args, out=None, description: str = "propagating"):

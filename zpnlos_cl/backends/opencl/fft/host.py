@@ -15,6 +15,8 @@ slower; the default takes it on CPU devices alone (:func:`suits`).
 from __future__ import annotations
 
 import contextlib
+import sys
+import threading
 
 import numpy as np
 
@@ -123,3 +125,20 @@ def compile_scipy_computations(thread, queue, lens, storage_mode: str, geometry,
     from .passes import PassComputations
 
     return PassComputations(thread, queue, ScipyLibrary(), lens, storage_mode, geometry, layout)
+
+
+def import_ahead() -> None:
+    """Start importing scipy.fft on a thread of its own and return at once: for a command about
+    to read a capture, whose reading (zlib's inflating, NumPy's copies) runs outside the GIL,
+    so that scipy.fft's imports (its array-API layer and scipy.special: 0.15 s on the benchmark
+    machine) overlap it; the first transform then finds the module loaded, or waits for the
+    thread on the import's lock. A guess, made before the device is opened (scipy is the FFT of
+    a CPU device): where another library is chosen, the thread's import goes unused. A failure
+    is left for the transform's own import to raise."""
+    if "scipy.fft" not in sys.modules:
+        threading.Thread(target=_import_scipy_fft, name="zpnlos-import-ahead").start()
+
+
+def _import_scipy_fft() -> None:
+    with contextlib.suppress(Exception):  # the transform's own import reports it
+        import scipy.fft  # noqa: F401
