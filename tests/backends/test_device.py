@@ -207,14 +207,20 @@ def test_missing_kernel_source_is_a_clear_error():
 def test_the_default_device_opens_in_its_probes_context(monkeypatch, tmp_path):
     """PoCL sets its compiler up at a process's first build and tears it down with the last
     context, so the context the probe built in is the chosen device's (handed over once): its
-    programs do not pay that set-up again."""
+    programs do not pay that set-up again. The probe's build is a program every reconstruction
+    builds, which the device then holds: built once."""
     monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))  # no record: the probe builds
     monkeypatch.delenv("PYOPENCL_CTX", raising=False)
     choice = devices.choose_device()
     kept = devices._probed.get(choice.device)
     assert kept is not None
-    assert devices.Device(choice).context is kept
+    opened = devices.Device(choice)
+    assert opened.context is kept.context
     assert devices.probe_context(choice.device) is None
+    builds = []
+    monkeypatch.setattr(devices.binaries, "build", lambda *a: builds.append(a))
+    program = opened.program(devices.PROBE_PROGRAM)
+    assert builds == [] and program.accumulate_frequency is not None  # the probe's own build
 
 
 def test_a_device_that_compiled_its_probe_is_not_probed_again(device, monkeypatch, tmp_path):
@@ -237,3 +243,35 @@ def test_a_device_that_compiled_its_probe_is_not_probed_again(device, monkeypatc
     (tmp_path / f"{devices.PROBES_NAME}.json").unlink()
     assert "unknown target CPU" in devices.build_problem(real)
     assert not (tmp_path / f"{devices.PROBES_NAME}.json").exists()  # a failure is not kept
+
+
+def ahead_threads():
+    import threading
+
+    return [t for t in threading.enumerate() if t.name == "zpnlos-open-ahead"]
+
+
+def test_a_device_opened_ahead_is_the_one_get_device_gives_opened_once(monkeypatch, tmp_path):
+    """A command starts opening its device on a thread while it reads the capture; its own
+    get_device then waits for that and takes the same Device: the device is chosen, probed
+    and opened once."""
+    monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))  # no record: the probe builds
+    p, d, _ = devices.list_devices()[0]
+    spec = f"{p}:{d} "  # a spec of its own: a Device no other test holds
+    calls = []
+    real = devices.choose_device
+    monkeypatch.setattr(devices, "choose_device", lambda s=None: calls.append(s) or real(s))
+    devices.open_ahead(spec)
+    device = devices.get_device(spec)
+    for thread in ahead_threads():
+        thread.join()
+    assert calls == [spec] and devices.get_device(spec) is device
+
+
+def test_a_device_that_cannot_be_opened_ahead_is_refused_by_get_device(capsys):
+    devices.open_ahead("97:97")
+    for thread in ahead_threads():
+        thread.join()
+    assert capsys.readouterr().err == ""  # nothing printed from the thread
+    with pytest.raises(DeviceError, match="no OpenCL device 97:97"):
+        devices.get_device("97:97")

@@ -451,20 +451,22 @@ def test_scipy_fft_is_imported_ahead_on_a_thread_of_its_own():
     assert done.stdout.split() == ["False", "True"]
 
 
-@pytest.mark.parametrize("flags, ahead", [((), True), (("--fft", "scipy"), True),
-                                          (("--fft", "reikna"), False),
-                                          (("--backend", "numpy"), False)])
-def test_the_command_imports_scipy_fft_ahead_only_where_it_may_be_the_fft(
-        tmp_path, monkeypatch, flags, ahead):
-    """Before reading the capture, ``zpnlos reconstruct`` starts scipy.fft's import where it
-    is the FFT a CPU device defaults to (or the one given); never for another library."""
+@pytest.mark.parametrize("flags, opened, imported", [
+    ((), True, True), (("--fft", "scipy"), True, True), (("--fft", "reikna"), True, False),
+    (("--backend", "numpy"), False, False)])
+def test_the_command_opens_its_device_and_imports_scipy_fft_ahead_where_it_may_need_them(
+        tmp_path, monkeypatch, flags, opened, imported):
+    """Before reading the capture, ``zpnlos reconstruct`` starts opening the OpenCL device (the
+    OpenCL backend only) and importing scipy.fft where it is the FFT a CPU device defaults to
+    (or the one given); never for another library or backend."""
     from zpnlos_cl.apps.cli import reconstruct as command
     from zpnlos_cl.apps.cli.main import main
 
     calls = []
-    monkeypatch.setattr(command, "import_ahead", lambda: calls.append(True))
+    monkeypatch.setattr(command, "import_ahead", lambda: calls.append("import"))
+    monkeypatch.setattr(command, "open_ahead", lambda spec: calls.append(("open", spec)))
     capture = tmp_path / "point.h5"
     assert main(["synth", "point", "-o", str(capture), "--wall-points", "8", "--quiet"]) == 0
     assert main(["reconstruct", str(capture), "-o", str(tmp_path / "r.h5"), "--quiet",
                  *flags]) == 0
-    assert calls == ([True] if ahead else [])
+    assert calls == [("open", None)] * opened + ["import"] * imported

@@ -21,12 +21,14 @@ A device is named as pyopencl does: ``"P"`` or ``"P:D"`` (platform and device in
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import re
+import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
@@ -118,39 +120,51 @@ def default_candidates(devices) -> list[tuple[int, int, cl.Device, str]]:
     return gpus + pocl + rest
 
 
-PROBE_SOURCE = "__kernel void probe(__global float *a) { a[get_global_id(0)] = sqrt(2.0f); }"
+# The probe builds a program every reconstruction builds anyway: a process's first build pays
+# for setting PoCL's compiler up (most of a second), so none is spent on a throwaway kernel; the
+# chosen device takes the built program over with the probe's context.
+PROBE_PROGRAM = "accumulate"
 
 
 PROBES_NAME = "device-probes"  # the disk cache's records of the devices that compiled the probe
 
 
 def build_problem(device) -> str | None:
-    """None where ``device`` compiles a small kernel with our build options (now, or in an
+    """None where ``device`` compiles our PROBE_PROGRAM with our build options (now, or in an
     earlier process: the record on disk), else the first error line of its build log."""
     import pyopencl as cl
 
     key = f"{disk_cache.cl_device_key(device)} | {' '.join(BUILD_OPTIONS)}"
     if disk_cache.load(PROBES_NAME).get(key):
         return None
+    source = program_source((PROBE_PROGRAM,))
     try:
         context = cl.Context([device])
-        cl.Program(context, PROBE_SOURCE).build(options=BUILD_OPTIONS)
+        built = binaries.build(context, device, source, BUILD_OPTIONS)
     except cl.Error as error:
         return first_build_error(str(error))
     disk_cache.store(PROBES_NAME, key, True)
-    _probed[device] = context
+    _probed[device] = Probed(context, built, source)
     return None
 
 
-# The context each device's probe built in, kept for its Device (:func:`probe_context`): PoCL
-# sets its compiler up at a process's first build (about half a second) and tears it down with
-# the last context, so a probe whose context were dropped would have the next build pay again.
+@dataclass(frozen=True)
+class Probed:
+    """What a device's probe built, this process: its context and PROBE_PROGRAM's program."""
+    context: Any  # pyopencl.Context
+    program: Any  # pyopencl.Program
+    source: str
+
+
+# What each device's probe built, kept for its Device (:func:`probe_context`): PoCL sets its
+# compiler up at a process's first build (about half a second) and tears it down with the last
+# context, so a probe whose context were dropped would have the next build pay again.
 _probed: dict = {}
 
 
-def probe_context(device):
-    """The context ``device``'s probe built in, this process (None where it was not probed);
-    handed over once."""
+def probe_context(device) -> Probed | None:
+    """What ``device``'s probe built, this process (None where it was not probed); handed over
+    once."""
     return _probed.pop(device, None)
 
 
@@ -214,6 +228,12 @@ def _match(devices, spec: str, reason: str) -> DeviceChoice:
         f"no OpenCL device matches '{spec}' ({reason}); run 'zpnlos devices' to list them")
 
 
+def program_source(names, header: str = "") -> str:
+    """The source of the program made of ``header`` (generated ``#define`` lines) and the
+    ``kernels_cl/<name>.cl`` sources, in that order."""
+    return "\n".join([header] + [kernel_source(name) for name in names])
+
+
 def kernel_source(name: str, suffix: str = ".cl") -> str:
     """The text of device source ``kernels_cl/<name><suffix>`` (inside the installed package):
     OpenCL C (``.cl``) or a reikna transformation snippet (``.mako``)."""
@@ -235,12 +255,16 @@ class Device:
 
         self.choice = choice
         self.device = choice.device
+        probed = probe_context(choice.device)
         try:
-            self.context = probe_context(choice.device) or cl.Context([choice.device])
+            self.context = probed.context if probed else cl.Context([choice.device])
             self.queue = cl.CommandQueue(self.context)
         except cl.Error as error:
             raise DeviceError(f"cannot open OpenCL device {choice.name}: {error}") from error
         self._programs: dict[tuple[str, ...], object] = {}
+        if probed:  # the probe's build is this device's first program
+            self._programs[("", PROBE_PROGRAM)] = Program(self, probed.program,
+                                                          kernel_signatures(probed.source))
 
     @property
     def name(self) -> str:
@@ -273,7 +297,7 @@ class Device:
 
         key = (header,) + names
         if key not in self._programs:
-            source = "\n".join([header] + [kernel_source(name) for name in names])
+            source = program_source(names, header)
             try:
                 built = binaries.build(self.context, self.device, source, BUILD_OPTIONS)
             except cl.Error as error:
@@ -412,6 +436,24 @@ def _cached_device(spec: str | None, env: str) -> Device:
     return Device(choose_device(spec))
 
 
+_opening = threading.RLock()  # one device opened at a time: a caller waits for one opened ahead
+
+
 def get_device(spec: str | None = None) -> Device:
     """The process-wide :class:`Device` for ``spec`` (see the module docstring for the rule)."""
-    return _cached_device(spec, os.environ.get("PYOPENCL_CTX", ""))
+    with _opening:
+        return _cached_device(spec, os.environ.get("PYOPENCL_CTX", ""))
+
+
+def open_ahead(spec: str | None = None) -> None:
+    """Start opening the device for ``spec`` (:func:`get_device`) on a thread of its own and
+    return at once: for a command about to read a capture, so that loading the OpenCL platforms
+    and, with empty caches, the probe's build (the process's first, most of a second) overlap
+    the reading and the clean-up. The command's own :func:`get_device` then waits for it and
+    takes its Device; a failure is left for that call to raise."""
+    threading.Thread(target=_open_quietly, args=(spec,), name="zpnlos-open-ahead").start()
+
+
+def _open_quietly(spec: str | None) -> None:
+    with contextlib.suppress(Exception):  # the command's own get_device reports it
+        get_device(spec)
