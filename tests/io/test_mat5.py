@@ -114,6 +114,16 @@ def test_a_file_holding_anything_else_is_left_to_scipy(tmp_path, value):
     assert version == "v5" and np.array_equal(fields["numbers"], np.ones((2, 2)))
 
 
+def test_a_compressed_struct_is_told_before_it_is_inflated(tmp_path, monkeypatch):
+    """A file whose first variable is a struct (as Ahn et al.'s NLOSDATA) is handed to scipy.io
+    after reading its first bytes, not after inflating all of it."""
+    path = tmp_path / "struct.mat"
+    scipy.io.savemat(path, {"NLOSDATA": {"transient": np.ones((8, 8, 64))}}, do_compression=True)
+    inflated = []
+    monkeypatch.setattr(mat5.zlib, "decompress", lambda data: inflated.append(data))
+    assert mat5.read_numeric(path) is None and inflated == []
+
+
 def test_a_sparse_array_is_left_to_scipy(tmp_path):
     from scipy.sparse import csc_array
 

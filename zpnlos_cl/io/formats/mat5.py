@@ -39,6 +39,7 @@ MI_TYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 9: "f
 MI_NAMES = (1, 16)  # int8 (the standard) or utf8 (some writers): a name's element type
 MI_DIMS = (5, 6)  # int32 (the standard) or uint32
 NUMERIC_CLASSES = range(6, 16)  # mxDOUBLE_CLASS … mxUINT64_CLASS
+PEEK_BYTES = 24  # a variable's tag and array flags: all that tells its class
 COMPLEX = 1 << 11  # the array-flags bit of a complex array
 
 
@@ -68,12 +69,23 @@ def _variables(data: memoryview, order: str):
         body = _part(data, position + 8, count)
         position += 8 + count  # a top-level element is not padded
         if kind == MI_COMPRESSED:
+            _check_class(zlib.decompressobj().decompress(body, PEEK_BYTES), order)
             inner = memoryview(zlib.decompress(body))
             kind, count = struct.unpack_from(order + "II", inner, 0)
             body = _part(inner, 8, count)
         if kind != MI_MATRIX:
             raise NotNumeric(f"a top-level element of type {kind}")
         yield _matrix(body, order)
+
+
+def _check_class(head: bytes, order: str) -> None:
+    """NotNumeric unless ``head``, the first bytes of a variable's element (its tag and array
+    flags), is a numeric array's: a struct or cell is told before it is inflated whole."""
+    kind, _, flags_kind, flags_count, flags, _ = struct.unpack_from(order + "IIIIII", head, 0)
+    if kind != MI_MATRIX or flags_kind != MI_UINT32 or flags_count != 8:
+        raise NotNumeric("a variable that is not an array")
+    if flags & 0xFF not in NUMERIC_CLASSES:
+        raise NotNumeric(f"an array of class {flags & 0xFF}")
 
 
 def _part(data: memoryview, start: int, count: int) -> memoryview:
