@@ -60,6 +60,9 @@ CASES = {
     # frames, rows of a multiple of 8
     "confocal-pulse-quadrants-by-four": ({"confocal": True, "wall_points": 12},
                                          dict(lens="bzp", storage="fly", cycles=2, fft="scipy")),
+    # and eight (kernels_cl/quadrant_sum8.cl): a 16² wall's 32² frames, rows of a multiple of 16
+    "confocal-pulse-quadrants-by-eight": ({"confocal": True, "wall_points": 16},
+                                          dict(lens="bzp", storage="fly", cycles=2, fft="scipy")),
     "render": ({}, None),
     "lens-step": ({}, None),  # the stepped fly kernels (kernels_cl/lens_step.cl) on their own
 }

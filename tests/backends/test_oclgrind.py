@@ -51,6 +51,8 @@ EXPECTED = {
     "bzp-fly-quadrants": ({"lens_quadrant", "quadrant_product", "plane_magnitude"}, set()),
     "confocal-pulse-quadrants-by-four": ({"lens_quadrant", "quadrant_sum4", "plane_magnitude"},
                                          set()),
+    "confocal-pulse-quadrants-by-eight": ({"lens_quadrant", "quadrant_sum8", "plane_magnitude"},
+                                          set()),
     "render": ({"render_transient"}, set()),
     "lens-step": ({"lens_anchor", "lens_step"}, set()),
 }

@@ -98,22 +98,36 @@ def test_a_real_lenss_quadrant_sum_equals_the_paired_path_and_numpy(confocal_16,
     assert ours.allocated_bytes <= ours.planned_bytes
 
 
-@pytest.mark.parametrize("side, by_four", [(16, True), (17, False)], ids=["32", "36"])
-def test_the_spectral_sum_takes_four_samples_a_work_item_on_rows_of_a_multiple_of_8(
-        device, monkeypatch, side, by_four):
-    """Rows of a multiple of 8 samples (a 16-point wall: 32² frames) take the sum four samples
-    a work item, the volume of one sample a work item to float32 rounding; others (a 17-point
-    wall: 36², whose rows fold mid-quadruple) take one. Either is the paired path's."""
+@pytest.mark.parametrize("side, per_item", [(16, 8), (12, 4), (17, 1)], ids=["32", "24", "36"])
+def test_the_spectral_sum_takes_as_many_samples_a_work_item_as_its_rows_fold_whole(
+        device, monkeypatch, side, per_item):
+    """Rows of a multiple of 16 samples (a 16-point wall: 32² frames) take the sum eight
+    samples a work item, of a multiple of 8 (a 12-point wall: 24²) four, the volume of one
+    sample a work item to float32 rounding; others (a 17-point wall: 36², whose rows fold
+    mid-quadruple) take one. Each is the paired path's."""
     capture = point_capture([(0.05, -0.1, 0.3)], wall_points=side, confocal=True)
     options = dict(storage="fly", cycles=4, device=device, fft="scipy", **NATIVE)
-    assert quadrants.sums_by_four(setup(capture, "bzp", **options).geometry.fft_shape) is by_four
+    shape = setup(capture, "bzp", **options).geometry.fft_shape
+    assert quadrants.samples_per_item(shape) == per_item
     ours = reconstruct(capture, "bzp", **options)
     paired = reconstruct(capture, "bzp", **dict(options, fft="reikna"))
     assert max_error(ours.volume, paired.volume) <= TOLERANCE
-    if by_four:
-        monkeypatch.setattr(quadrants, "sums_by_four", lambda shape: False)
+    if per_item > 1:
+        monkeypatch.setattr(quadrants, "samples_per_item", lambda shape: 1)
         one_by_one = reconstruct(capture, "bzp", **options)
         assert max_error(ours.volume, one_by_one.volume) <= 1e-6
+
+
+def test_the_eight_sample_sum_equals_the_four_sample_sum(device, monkeypatch):
+    """On 32² frames the eight-sample kernel adds the same products in the same order as the
+    four-sample one: the same volume, bit for bit."""
+    capture = point_capture([(0.05, -0.1, 0.3), (-0.1, 0.05, 0.4)], wall_points=16,
+                            confocal=True)
+    options = dict(storage="fly", cycles=4, device=device, fft="scipy", **NATIVE)
+    eight = reconstruct(capture, "bzp", **options)
+    monkeypatch.setattr(quadrants, "samples_per_item", lambda shape: 4)
+    four = reconstruct(capture, "bzp", **options)
+    assert np.array_equal(eight.volume, four.volume)
 
 
 def test_quadrants_over_batches_groups_and_passes_with_a_remainder(confocal_16, device,

@@ -14,9 +14,11 @@ formula runs on a quarter of the frame (``kernels_cl/lens_quadrant.cl``) and the
 real DCT-I of a quarter of the samples instead of half a complex FFT (the paired planes). A
 confocal pulse's spectral sum (:meth:`QuadrantKernels.add_to_sum`,
 ``kernels_cl/quadrant_sum.cl``) adds several frequencies' products to the planes' spectra in one
-read and write of them (the paired path reads and writes the whole sum once per frequency), four
-samples of a row per work item where the frame's side is a multiple of 8
-(``kernels_cl/quadrant_sum4.cl``: about half the time on PoCL's CPU device);
+read and write of them (the paired path reads and writes the whole sum once per frequency), eight
+samples of a row per work item where the frame's side is a multiple of 16
+(``kernels_cl/quadrant_sum8.cl``), else four where it is a multiple of 8
+(``kernels_cl/quadrant_sum4.cl``: about half the time of one on PoCL's CPU device, and eight
+about half of four's: :func:`samples_per_item`);
 every other propagation (one frequency, a laser point's per-frequency sum) takes one
 frequency's products as the inverse FFT's input (:meth:`QuadrantKernels.product`,
 ``kernels_cl/quadrant_product.cl``). The quadrants are written into frames the propagation has
@@ -51,11 +53,16 @@ def takes_quadrants(storage_mode: str, fft: str, paired: bool,
             and all(n % 2 == 0 for n in fft_shape))
 
 
-def sums_by_four(fft_shape: tuple[int, int]) -> bool:
-    """Whether the spectral sum takes four samples of a row per work item
-    (``kernels_cl/quadrant_sum4.cl``): frames whose rows are a multiple of 8 samples, where
-    four neighbouring samples fold onto four neighbouring quadrant samples."""
-    return fft_shape[1] % 8 == 0
+SUM_KERNELS = {8: "quadrant_sum8", 4: "quadrant_sum4", 1: "quadrant_sum"}  # by samples an item
+
+
+def samples_per_item(fft_shape: tuple[int, int]) -> int:
+    """Frame samples of a row the spectral sum takes per work item: 8 on frames whose rows are
+    a multiple of 16 samples (``kernels_cl/quadrant_sum8.cl``), 4 on a multiple of 8
+    (``quadrant_sum4.cl``), else 1 (``quadrant_sum.cl``): where k neighbouring samples fold onto
+    k neighbouring quadrant samples, never across the fold."""
+    side = fft_shape[1]
+    return 8 if side % 16 == 0 else 4 if side % 8 == 0 else 1
 
 
 class QuadrantKernels:
@@ -79,16 +86,15 @@ class QuadrantKernels:
             FY=fy, FX=fx, QY=self.quadrant[0], QX=self.quadrant[1], RY=reach[0], RX=reach[1],
             SY=c_float(geometry.spacing[0]), SX=c_float(geometry.spacing[1]), LENS=lens.id,
             BATCH=batch, BITS=lens.device_bits)
-        by_four = sums_by_four(geometry.fft_shape)
+        per_item = samples_per_item(geometry.fft_shape)
+        wide = [SUM_KERNELS[per_item]] if per_item > 1 else []
         self.program = device.program("lens_values", "lens_quadrant", "quadrant_sum",
-                                      "quadrant_product", *(["quadrant_sum4"] if by_four else []),
-                                      header=header(**defines))
+                                      "quadrant_product", *wide, header=header(**defines))
         self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
         self.frame_size = fy * fx
-        # the spectral sum's kernel and work items, four frame samples an item where they can be
-        self.sum_kernel, self.sum_items = (
-            (self.program.quadrant_sum4, batch * self.frame_size // 4) if by_four
-            else (self.program.quadrant_sum, batch * self.frame_size))
+        # the spectral sum's kernel and work items, several frame samples an item where they can be
+        self.sum_kernel = getattr(self.program, SUM_KERNELS[per_item])
+        self.sum_items = batch * self.frame_size // per_item
         self.inv_lam = allocator.to_device(np.asarray(inv_lam, np.float32))
         self.shift_y = allocator.to_device(shift_table(geometry.centre[0], fy).astype(np.complex64))
         self.shift_x = allocator.to_device(shift_table(geometry.centre[1], fx).astype(np.complex64))
