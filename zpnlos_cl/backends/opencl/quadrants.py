@@ -18,7 +18,7 @@ read and write of them (the paired path reads and writes the whole sum once per 
 samples of a row per work item where the frame's side is a multiple of 16
 (``kernels_cl/quadrant_sum8.cl``), else four where it is a multiple of 8
 (``kernels_cl/quadrant_sum4.cl``: about half the time of one on PoCL's CPU device, and eight
-about half of four's: :func:`samples_per_item`);
+a third less than four's in a reconstruction: :func:`samples_per_item`);
 every other propagation (one frequency, a laser point's per-frequency sum) takes one
 frequency's products as the inverse FFT's input (:meth:`QuadrantKernels.product`,
 ``kernels_cl/quadrant_product.cl``). The quadrants are written into frames the propagation has
