@@ -6,6 +6,8 @@
 // == 0. Needs FY, FX, QY, QX, BATCH. Macros and pairs of float8 loads and stores, never a float16
 // passed to or returned from a function: clang warns that such a call changes the vector ABI on
 // CPUs without AVX-512 (PoCL's builtins vload16 and vstore16 are such calls).
+// Kept apart from quadrant_sum4.cl on purpose: one body for both widths (two float8 groups
+// per item) measured a third slower in either width on PoCL's CPU device.
 
 #define SIGNS16 (float16)(-1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1)
 // Eight complex numbers A (re, im pairs) times one, W.

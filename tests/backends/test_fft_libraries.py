@@ -444,7 +444,7 @@ print(before, "scipy.fft" in sys.modules)
 """
 
 
-def test_scipy_fft_is_imported_ahead_on_a_thread_of_its_own():
+def test_importing_ahead_leaves_scipy_fft_imported():
     done = subprocess.run([sys.executable, "-c", IMPORTS_AHEAD], capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0 and not done.stderr, done.stderr
@@ -459,12 +459,12 @@ def test_the_command_opens_its_device_and_imports_scipy_fft_ahead_where_it_may_n
     """Before reading the capture, ``zpnlos reconstruct`` starts opening the OpenCL device (the
     OpenCL backend only) and importing scipy.fft where it is the FFT a CPU device defaults to
     (or the one given); never for another library or backend."""
-    from zpnlos_cl.apps.cli import reconstruct as command
     from zpnlos_cl.apps.cli.main import main
+    from zpnlos_cl.backends import opencl
 
     calls = []
-    monkeypatch.setattr(command, "import_ahead", lambda: calls.append("import"))
-    monkeypatch.setattr(command, "open_ahead", lambda spec: calls.append(("open", spec)))
+    monkeypatch.setattr(opencl, "import_ahead", lambda: calls.append("import"))
+    monkeypatch.setattr(opencl, "open_ahead", lambda spec: calls.append(("open", spec)))
     capture = tmp_path / "point.h5"
     assert main(["synth", "point", "-o", str(capture), "--wall-points", "8", "--quiet"]) == 0
     assert main(["reconstruct", str(capture), "-o", str(tmp_path / "r.h5"), "--quiet",

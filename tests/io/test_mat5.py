@@ -133,7 +133,7 @@ def test_a_sparse_array_is_left_to_scipy(tmp_path):
 
 
 @pytest.mark.parametrize("damage", ["truncated", "bad stream", "no header"])
-def test_a_damaged_file_is_left_to_scipy_for_its_error(tmp_path, damage):
+def test_a_damaged_file_is_left_to_scipy(tmp_path, damage):
     path = tmp_path / "damaged.mat"
     scipy.io.savemat(path, NUMERIC, do_compression=True)
     data = path.read_bytes()

@@ -81,11 +81,21 @@ def _variables(data: memoryview, order: str):
 def _check_class(head: bytes, order: str) -> None:
     """NotNumeric unless ``head``, the first bytes of a variable's element (its tag and array
     flags), is a numeric array's: a struct or cell is told before it is inflated whole."""
-    kind, _, flags_kind, flags_count, flags, _ = struct.unpack_from(order + "IIIIII", head, 0)
-    if kind != MI_MATRIX or flags_kind != MI_UINT32 or flags_count != 8:
+    (kind,) = struct.unpack_from(order + "I", head, 0)
+    if kind != MI_MATRIX:
         raise NotNumeric("a variable that is not an array")
+    _numeric_flags(head, 8, order)
+
+
+def _numeric_flags(data, position: int, order: str) -> int:
+    """The array flags (an element of two uint32) at ``position``: NotNumeric unless they are a
+    numeric array's."""
+    kind, count, flags, _ = struct.unpack_from(order + "IIII", data, position)
+    if kind != MI_UINT32 or count != 8:
+        raise NotNumeric("array flags that are not two uint32")
     if flags & 0xFF not in NUMERIC_CLASSES:
         raise NotNumeric(f"an array of class {flags & 0xFF}")
+    return flags
 
 
 def _part(data: memoryview, start: int, count: int) -> memoryview:
@@ -108,11 +118,7 @@ def _element(data: memoryview, position: int, order: str) -> tuple[int, memoryvi
 
 def _matrix(body: memoryview, order: str) -> tuple[str, np.ndarray]:
     """The name and array of one ``miMATRIX`` element's contents."""
-    kind, count, flags, _ = struct.unpack_from(order + "IIII", body, 0)
-    if kind != MI_UINT32 or count != 8:
-        raise NotNumeric("array flags that are not two uint32")
-    if flags & 0xFF not in NUMERIC_CLASSES:
-        raise NotNumeric(f"an array of class {flags & 0xFF}")
+    flags = _numeric_flags(body, 0, order)
     kind, dims_data, position = _element(body, 16, order)
     if kind not in MI_DIMS:
         raise NotNumeric("dimensions that are not int32")
