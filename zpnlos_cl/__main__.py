@@ -1,7 +1,5 @@
 """``python -m zpnlos_cl`` runs the ``zpnlos`` command."""
 
-import sys
+from .apps.cli.process import run
 
-from .apps.cli.main import main
-
-sys.exit(main())
+run()

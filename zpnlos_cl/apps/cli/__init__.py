@@ -7,5 +7,6 @@ cleanly (status 130) without half-written files. Anything else is a bug: it show
 and asks for a report.
 
 One module per command (``demo``, ``devices``, ``synth``, ``reconstruct``, ``plan``, ``info``,
-``batch``, ``compare``, ``show``, ``bench``); ``main`` builds the parser and runs one.
+``batch``, ``compare``, ``show``, ``bench``); ``main`` builds the parser and runs one;
+``process`` starts and ends the process around it (the console script).
 """
