@@ -41,6 +41,7 @@ MI_DIMS = (5, 6)  # int32 (the standard) or uint32
 NUMERIC_CLASSES = range(6, 16)  # mxDOUBLE_CLASS … mxUINT64_CLASS
 PEEK_BYTES = 24  # a variable's tag and array flags: all that tells its class
 COMPLEX = 1 << 11  # the array-flags bit of a complex array
+MAX_RATIO = 1032  # deflate's largest inflated / compressed ratio: a damaged tag allocates no more
 
 
 class NotNumeric(Exception):
@@ -69,8 +70,9 @@ def _variables(data: memoryview, order: str):
         body = _part(data, position + 8, count)
         position += 8 + count  # a top-level element is not padded
         if kind == MI_COMPRESSED:
-            _check_class(zlib.decompressobj().decompress(body, PEEK_BYTES), order)
-            inner = memoryview(zlib.decompress(body))
+            inflated = _check_class(zlib.decompressobj().decompress(body, PEEK_BYTES), order)
+            # inflated into one buffer of the size its tag states (no growing and joining)
+            inner = memoryview(zlib.decompress(body, bufsize=min(inflated, MAX_RATIO * count)))
             kind, count = struct.unpack_from(order + "II", inner, 0)
             body = _part(inner, 8, count)
         if kind != MI_MATRIX:
@@ -78,13 +80,15 @@ def _variables(data: memoryview, order: str):
         yield _matrix(body, order)
 
 
-def _check_class(head: bytes, order: str) -> None:
+def _check_class(head: bytes, order: str) -> int:
     """NotNumeric unless ``head``, the first bytes of a variable's element (its tag and array
-    flags), is a numeric array's: a struct or cell is told before it is inflated whole."""
-    (kind,) = struct.unpack_from(order + "I", head, 0)
+    flags), is a numeric array's: a struct or cell is told before it is inflated whole. Returns
+    the element's size in bytes, its tag's included."""
+    kind, count = struct.unpack_from(order + "II", head, 0)
     if kind != MI_MATRIX:
         raise NotNumeric("a variable that is not an array")
     _numeric_flags(head, 8, order)
+    return 8 + count
 
 
 def _numeric_flags(data, position: int, order: str) -> int:

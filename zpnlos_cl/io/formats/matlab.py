@@ -159,7 +159,8 @@ def histograms(fields: dict, name: str, source: str, ndim: int, where: str = "")
     if len(value.shape) != ndim:
         raise CaptureError(f"{source}: '{where}{name}' has shape {value.shape}; it must have "
                            f"{ndim} axes")
-    if isinstance(value, np.ndarray) and not np.all(np.isfinite(value)):
+    if (isinstance(value, np.ndarray) and value.dtype.kind == "f"  # integers are finite
+            and not np.all(np.isfinite(value))):
         raise CaptureError(f"{source}: '{where}{name}' holds NaN or inf values; clean the "
                            "capture first")
     return value
