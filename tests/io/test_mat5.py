@@ -124,6 +124,46 @@ def test_a_compressed_struct_is_told_before_it_is_inflated(tmp_path, monkeypatch
     assert mat5.read_numeric(path) is None and inflated == []
 
 
+def test_a_compressed_variable_is_inflated_once_into_the_size_its_tag_states(tmp_path,
+                                                                            monkeypatch):
+    path = tmp_path / "matlab.mat"
+    matlab_style_file(path)
+    sizes = []
+    inflate = zlib.decompress
+    monkeypatch.setattr(mat5.zlib, "decompress", lambda data, bufsize: sizes.append(bufsize)
+                        or inflate(data, bufsize=bufsize))
+    arrays = mat5.read_numeric(path)
+    assert [len(inflate(c)) for c in compressed_bodies(path)] == sizes  # one buffer each
+    np.testing.assert_array_equal(arrays["rect"], scipy.io.loadmat(path)["rect"])
+
+
+def test_a_tag_that_overstates_its_size_allocates_no_more_than_deflate_can_inflate(
+        tmp_path, monkeypatch):
+    flags = element(6, struct.pack("<II", 6, 0))  # a double array's flags, then nothing
+    body = struct.pack("<II", 14, 0x7FFFFFF0) + flags + bytes(48)  # claims 2 GiB
+    packed = zlib.compress(body)
+    header = b"MATLAB 5.0 MAT-file".ljust(116) + b"\0" * 8 + struct.pack("<H", 0x0100) + b"IM"
+    path = tmp_path / "lying.mat"
+    path.write_bytes(header + struct.pack("<II", 15, len(packed)) + packed)
+    sizes = []
+    inflate = zlib.decompress
+    monkeypatch.setattr(mat5.zlib, "decompress", lambda data, bufsize: sizes.append(bufsize)
+                        or inflate(data, bufsize=bufsize))
+    assert mat5.read_numeric(path) is None
+    assert sizes and max(sizes) <= mat5.MAX_RATIO * len(packed)
+
+
+def compressed_bodies(path: Path) -> list[bytes]:
+    """The zlib streams of a v5 file's compressed top-level elements."""
+    data, position, bodies = path.read_bytes(), 128, []
+    while position < len(data):
+        kind, count = struct.unpack_from("<II", data, position)
+        if kind == 15:
+            bodies.append(data[position + 8:position + 8 + count])
+        position += 8 + count
+    return bodies
+
+
 def test_a_sparse_array_is_left_to_scipy(tmp_path):
     from scipy.sparse import csc_array
 
