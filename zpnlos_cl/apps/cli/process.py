@@ -46,7 +46,7 @@ def started() -> None:
     gc.enable()
 
 
-def finish(status: int) -> NoReturn:
+def finish(status: int | None) -> NoReturn:
     """End the process with ``status`` once the command has returned: exit handlers run,
     Python's and C's output flushed, then ``os._exit`` (no teardown), unless a non-daemon
     thread is still running (then ``sys.exit``, which waits for it)."""
@@ -64,7 +64,7 @@ def finish(status: int) -> NoReturn:
         except (OSError, ValueError):  # the reader went away, or the stream was closed
             pass
     _flush_c_streams()
-    os._exit(status)
+    os._exit(0 if status is None else status)
 
 
 def _flush_c_streams() -> None:
