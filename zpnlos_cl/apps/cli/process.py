@@ -12,10 +12,11 @@ that buy it nothing. Measured on ``zpnlos reconstruct`` of the light-cone-transf
   device is this CPU. :func:`start` sets ``OPENBLAS_THREAD_TIMEOUT`` to 4 (OpenBLAS's least,
   16 cycles) before numpy loads, unless the environment gives it. The threads still share each
   product (the host's DFT of H); between products they sleep.
-* **The garbage collector scans the modules as they import** (some 120 passes, 0.05 s, one of
-  them over every object). :func:`start` pauses it while the command line's modules import and
-  then freezes them (``gc.freeze``: later passes skip them) before turning it on again for the
-  command, which runs with it on (``zpnlos watch`` and ``batch`` run for hours).
+* **The garbage collector scans the modules as they import** (123 passes, 0.05 s, one of
+  them over every object). :func:`start` pauses it while the command line's own modules (numpy
+  among them) import and then freezes them (``gc.freeze``: later passes skip them) before
+  turning it on again for the command, which runs with it on (``zpnlos watch`` and ``batch`` run
+  for hours): 68 passes, 0.015 s, are left, over what the command imports and makes itself.
 * **The interpreter's teardown** (passes over every module's objects, the OpenCL drivers'
   destructors; 0.05–0.1 s). :func:`finish` runs Python's exit handlers, flushes the output and
   ends the process at once (``os._exit``). Where a thread that Python's exit would wait for is
