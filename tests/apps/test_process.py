@@ -60,7 +60,7 @@ def test_the_end_waits_for_a_thread_still_running():
     assert done.stdout.split("\n")[0] == "thread done"
 
 
-def test_the_console_script_and_python_m_run_the_process():
+def test_the_console_script_names_the_process_and_python_m_runs_the_command():
     text = (ROOT / "pyproject.toml").read_text()
     assert 'zpnlos = "zpnlos_cl.apps.cli.process:run"' in text
     done = subprocess.run([sys.executable, "-m", "zpnlos_cl", "--help"], capture_output=True,

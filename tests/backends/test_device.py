@@ -216,7 +216,7 @@ def test_the_default_device_opens_in_its_probes_context(monkeypatch, tmp_path):
     assert kept is not None
     opened = devices.Device(choice)
     assert opened.context is kept.context
-    assert devices.probe_context(choice.device) is None
+    assert devices.take_probed(choice.device) is None
     builds = []
     monkeypatch.setattr(devices.binaries, "build", lambda *a: builds.append(a))
     program = opened.program(devices.PROBE_PROGRAM)

@@ -36,8 +36,7 @@ BLAS_SPIN = ("OPENBLAS_THREAD_TIMEOUT", "4")  # 2^4 cycles of spinning before a 
 def start() -> None:
     """Before the command line's modules import (numpy among them): OpenBLAS's threads told to
     sleep when idle (unless the environment says otherwise), the collector paused."""
-    name, value = BLAS_SPIN
-    os.environ.setdefault(name, value)
+    os.environ.setdefault(*BLAS_SPIN)
     gc.disable()
 
 

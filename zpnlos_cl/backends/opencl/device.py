@@ -156,13 +156,13 @@ class Probed:
     source: str
 
 
-# What each device's probe built, kept for its Device (:func:`probe_context`): PoCL sets its
+# What each device's probe built, kept for its Device (:func:`take_probed`): PoCL sets its
 # compiler up at a process's first build (about half a second) and tears it down with the last
 # context, so a probe whose context were dropped would have the next build pay again.
 _probed: dict = {}
 
 
-def probe_context(device) -> Probed | None:
+def take_probed(device) -> Probed | None:
     """What ``device``'s probe built, this process (None where it was not probed); handed over
     once."""
     return _probed.pop(device, None)
@@ -255,7 +255,7 @@ class Device:
 
         self.choice = choice
         self.device = choice.device
-        probed = probe_context(choice.device)
+        probed = take_probed(choice.device)
         try:
             self.context = probed.context if probed else cl.Context([choice.device])
             self.queue = cl.CommandQueue(self.context)
