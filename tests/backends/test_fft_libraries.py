@@ -10,7 +10,6 @@ default is set up again with reikna and a given ``vkfft`` is refused in one line
 pyvkfft is missing.
 """
 
-import subprocess
 import sys
 
 import numpy as np
@@ -432,41 +431,19 @@ def test_the_host_fft_suits_cpu_devices_with_the_hosts_memory_only():
     assert not suits(Fake(cl.device_type.CPU, False))
 
 
-IMPORTS_AHEAD = """
-import sys, threading
-from zpnlos_cl.backends.opencl.fft import host
-before = "scipy.fft" in sys.modules
-host.import_ahead()
-for thread in threading.enumerate():
-    if thread.name == "zpnlos-import-ahead":
-        thread.join()
-print(before, "scipy.fft" in sys.modules)
-"""
-
-
-def test_importing_ahead_leaves_scipy_fft_imported():
-    done = subprocess.run([sys.executable, "-c", IMPORTS_AHEAD], capture_output=True, text=True,
-                          timeout=300)
-    assert done.returncode == 0 and not done.stderr, done.stderr
-    assert done.stdout.split() == ["False", "True"]
-
-
-@pytest.mark.parametrize("flags, opened, imported", [
-    ((), True, True), (("--fft", "scipy"), True, True), (("--fft", "reikna"), True, False),
-    (("--backend", "numpy"), False, False)])
-def test_the_command_opens_its_device_and_imports_scipy_fft_ahead_where_it_may_need_them(
-        tmp_path, monkeypatch, flags, opened, imported):
-    """Before reading the capture, ``zpnlos reconstruct`` starts opening the OpenCL device (the
-    OpenCL backend only) and importing scipy.fft where it is the FFT a CPU device defaults to
-    (or the one given); never for another library or backend."""
+@pytest.mark.parametrize("flags, opened", [
+    ((), True), (("--fft", "reikna"), True), (("--backend", "numpy"), False)])
+def test_the_command_opens_its_device_ahead_on_the_opencl_backend_only(
+        tmp_path, monkeypatch, flags, opened):
+    """Before reading the capture, ``zpnlos reconstruct`` starts opening the OpenCL device
+    (the OpenCL backend only)."""
+    from zpnlos_cl.apps.cli import reconstruct as command
     from zpnlos_cl.apps.cli.main import main
-    from zpnlos_cl.backends import opencl
 
     calls = []
-    monkeypatch.setattr(opencl, "import_ahead", lambda: calls.append("import"))
-    monkeypatch.setattr(opencl, "open_ahead", lambda spec: calls.append(("open", spec)))
+    monkeypatch.setattr(command, "open_ahead", lambda spec: calls.append(("open", spec)))
     capture = tmp_path / "point.h5"
     assert main(["synth", "point", "-o", str(capture), "--wall-points", "8", "--quiet"]) == 0
     assert main(["reconstruct", str(capture), "-o", str(tmp_path / "r.h5"), "--quiet",
                  *flags]) == 0
-    assert calls == [("open", None)] * opened + ["import"] * imported
+    assert calls == [("open", None)] * opened

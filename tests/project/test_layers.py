@@ -1,7 +1,7 @@
 """The package's layers (the README's "Layout"): a module imports only from its own layer or
-lower ones — errors, units, budget, version, interrupt → capture → io → volume → physics →
-backends → pipeline → synth, analysis → apps — imports inside functions included; and no
-module of the package or of bench/ is in an import circle."""
+lower ones — errors, units, budget, version, interrupt, host_fft → capture → io → volume →
+physics → backends → pipeline → synth, analysis → apps — imports inside functions included;
+and no module of the package or of bench/ is in an import circle."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-LAYERS = (("errors", "units", "budget", "version", "interrupt"), ("capture",), ("io",), ("volume",),
-          ("physics",), ("backends",), ("pipeline",), ("synth", "analysis"), ("apps",))
+LAYERS = (("errors", "units", "budget", "version", "interrupt", "host_fft"), ("capture",),
+          ("io",), ("volume",), ("physics",), ("backends",), ("pipeline",), ("synth", "analysis"),
+          ("apps",))
 RANK = {part: rank for rank, parts in enumerate(LAYERS) for part in parts}
 
 

@@ -42,3 +42,30 @@ def test_every_public_name_resolves_to_the_object_of_its_module():
         assert "no_such_name" in str(error)
     else:
         raise AssertionError("an unknown name resolved")
+
+
+RECONSTRUCTS = """
+import contextlib, io, json, sys
+from zpnlos_cl.apps.cli.main import main
+with contextlib.redirect_stdout(io.StringIO()) as printed:
+    status = main(["reconstruct", sys.argv[1], "-o", sys.argv[2], "--json"])
+print(status, json.loads(printed.getvalue())["fft"],
+      *sorted(m for m in sys.modules if m == "scipy" or m.startswith("scipy.")))
+"""
+
+
+def test_a_plain_reconstruction_on_the_cpu_device_imports_no_scipy_package(tmp_path):
+    """The default command on PoCL's CPU device takes its FFTs from scipy's pocketfft extension
+    (:mod:`zpnlos_cl.host_fft`) and reads a v5 MATLAB file of numeric arrays itself: none of
+    scipy's Python packages (scipy.fft's import alone costs a fresh process 0.3 s)."""
+    import os
+
+    from zpnlos_cl.apps.cli.main import main
+
+    capture = tmp_path / "point.h5"
+    assert main(["synth", "point", "-o", str(capture), "--wall-points", "16", "--quiet"]) == 0
+    done = subprocess.run([sys.executable, "-c", RECONSTRUCTS, str(capture),
+                           str(tmp_path / "r.h5")], capture_output=True, text=True, cwd=ROOT,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["0", "scipy"], done.stdout

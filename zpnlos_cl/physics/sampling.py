@@ -161,7 +161,7 @@ def choose_sampling(capture, lens: Lens, highest: float, depths, sampling="nativ
 def resample_axis(values: np.ndarray, count: int, axis: int) -> np.ndarray:
     """Band-limited resampling of ``values`` to ``count`` samples along ``axis`` over the same
     periodic extent, scaled by the spacing ratio (module notes): the inverse DFT of the cropped
-    or zero-padded spectrum, in the precision of ``values`` (complex64 through scipy.fft on
+    or zero-padded spectrum, in the precision of ``values`` (complex64 through pocketfft on
     every core, else complex128)."""
     n = values.shape[axis]
     if count == n:
@@ -186,16 +186,18 @@ def resample_axis(values: np.ndarray, count: int, axis: int) -> np.ndarray:
 
 
 def transforms(dtype):
-    """(fft, ifft, complex dtype) of one precision: scipy.fft on every core for complex64
-    (single precision, as the device works), NumPy's float64 FFT otherwise."""
+    """(fft, ifft, complex dtype) of one precision: pocketfft on every core for complex64
+    (single precision, as the device works: :mod:`zpnlos_cl.host_fft`), NumPy's float64 FFT
+    otherwise."""
     if np.dtype(dtype) == np.complex64:
         import os
 
-        from scipy import fft as sfft
+        from ..host_fft import pocketfft
 
-        workers = os.cpu_count() or 1
-        return (lambda a, axis: sfft.fft(a, axis=axis, workers=workers),
-                lambda a, axis: sfft.ifft(a, axis=axis, workers=workers), np.complex64)
+        host, workers = pocketfft(), os.cpu_count() or 1
+        return (lambda a, axis: host.fft(a, (axis,), workers=workers),
+                lambda a, axis: host.fft(a, (axis,), inverse=True, workers=workers),
+                np.complex64)
     return np.fft.fft, np.fft.ifft, np.complex128
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 
-from ...backends.opencl import start_ahead
+from ...backends.opencl.device import open_ahead
 from .common import (
     add_read_options,
     human_bytes,
@@ -31,8 +31,8 @@ def cmd_reconstruct(args) -> int:
     out = output_path(args.out, (".h5", ".hdf5"))
     png = output_path(args.png, (".png",)) if args.png else None
     options = command_options(args)  # refused in one line before the file is read
-    if options.backend == "opencl":  # the device and its FFT's import overlap the reading
-        start_ahead(args.device, options.fft)
+    if options.backend == "opencl":  # the device's opening overlaps the reading
+        open_ahead(args.device)
     _, capture = load_capture(args, source, sequence_ok=True)  # lazy: reads refuse NaN/inf
     if isinstance(capture, CaptureSequence):
         return reconstruct_sequence(args, options, capture, source, out, png)

@@ -22,8 +22,6 @@ from ...errors import DeviceError, first_line
 from ...physics.geometry import next_power_of_two, next_smooth
 from .. import Model, Plan
 from .fft import PASS_LIBRARIES, check_fft
-from .device import open_ahead
-from .fft.host import import_ahead
 from .fft.host import suits as suits_host
 from .fft.vkfft import can_import_pyvkfft, require_vkfft, verdict
 from .memory import Allocator, default_batch_bytes, plans
@@ -74,18 +72,6 @@ def choose_fft(device) -> tuple[str, str]:
     if failure is None:
         return "vkfft", "installed; each plan checked against NumPy before use"
     return "reikna", failure
-
-
-def start_ahead(device=None, fft: str | None = None) -> None:
-    """Start, on threads of their own, what :func:`open_backend` with ``device`` and ``fft``
-    will need first, and return at once (for a command about to read its capture): opening the
-    device (:func:`.device.open_ahead`) and, where scipy's FFT may be the library (given, or
-    ``None`` on the CPU device that :func:`choose_fft` gives it), importing scipy.fft
-    (:func:`.fft.host.import_ahead`; a guess made before the device is open: on a GPU the
-    import goes unused)."""
-    open_ahead(device)
-    if fft in (None, "scipy"):
-        import_ahead()
 
 
 class OpenCLBackend:

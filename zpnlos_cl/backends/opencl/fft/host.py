@@ -2,8 +2,9 @@
 
 On an OpenCL device that is this machine's CPU with the host's memory (PoCL's CPU device: a
 CPU device whose memory is the host's, ``CL_DEVICE_HOST_UNIFIED_MEMORY``), a batch of frames
-is mapped into the host's address space without a copy and transformed in place by scipy.fft
-(pocketfft) on as many threads as the device has compute units; our snippets run as passes of
+is mapped into the host's address space without a copy and transformed in place by scipy's
+pocketfft (:mod:`zpnlos_cl.host_fft`: loaded without scipy.fft's import) on as many threads as
+the device has compute units; our snippets run as passes of
 their own around it (:mod:`.passes`), as around VkFFT. It has no OpenCL program to build: no
 plan to compile with empty caches, none to build and check in a warm run. What it measured
 against VkFFT and reikna (per 512² frame, and whole commands) is in docs/benchmark.md.
@@ -15,12 +16,13 @@ slower; the default takes it on CPU devices alone (:func:`suits`).
 from __future__ import annotations
 
 import contextlib
-import sys
-import threading
 
 import numpy as np
 
+from ....host_fft import pocketfft
 from .graph import Computations
+
+LAST_TWO = (-2, -1)
 
 
 def suits(cl_device) -> bool:
@@ -33,7 +35,7 @@ def suits(cl_device) -> bool:
 
 class HostFFT:
     """2-D complex64 transforms over the last two axes of any batch of frames on ``queue``'s
-    device, by scipy.fft on ``workers`` threads (default: the device's compute units) on the
+    device, by pocketfft on ``workers`` threads (default: the device's compute units) on the
     mapped frames (the inverse normalised by 1/(Fy Fx), as NumPy's); nothing to build, so one
     serves every shape."""
 
@@ -60,11 +62,8 @@ class HostFFT:
     def dct1(self, array) -> None:
         """``array``'s real frames (float32) by the 2-D DCT-I over their last two axes, in
         place, unnormalised: the DFT of each frame's even extension (:mod:`..quadrants`)."""
-        import scipy.fft
-
         with self.mapped(array, "update") as frames:
-            written_back(frames, scipy.fft.dctn(frames, type=1, axes=(-2, -1),
-                                                workers=self.workers, overwrite_x=True))
+            pocketfft().dct1(frames, LAST_TWO, out=frames, workers=self.workers)
 
     def _transform(self, array, out, inverse: bool) -> None:
         """``array``'s frames transformed in place, or into ``out`` (copied there first, then
@@ -78,10 +77,7 @@ class HostFFT:
             self._in_place(frames, inverse)
 
     def _in_place(self, frames: np.ndarray, inverse: bool) -> None:
-        import scipy.fft
-
-        transform = scipy.fft.ifft2 if inverse else scipy.fft.fft2
-        written_back(frames, transform(frames, workers=self.workers, overwrite_x=True))
+        pocketfft().fft(frames, LAST_TWO, inverse=inverse, out=frames, workers=self.workers)
 
     @contextlib.contextmanager
     def mapped(self, array, access: str):
@@ -99,17 +95,10 @@ class HostFFT:
             frames.base.release(self.queue)
 
 
-def written_back(frames: np.ndarray, result: np.ndarray) -> None:
-    """``result`` of a transform of ``frames`` asked to overwrite them, into ``frames`` where
-    pocketfft did not already transform them in place (it does for contiguous frames)."""
-    if not np.shares_memory(result, frames):
-        frames[...] = result
-
-
 class ScipyLibrary:
-    """scipy.fft as a :class:`~.passes.PassLibrary`: plans cost nothing (any shape, in place or
-    not), so every transform has its own; the field spectra are padded on the host as they are
-    transformed (no padding pass to build)."""
+    """scipy's pocketfft as a :class:`~.passes.PassLibrary`: plans cost nothing (any shape, in
+    place or not), so every transform has its own; the field spectra are padded on the host as
+    they are transformed (no padding pass to build)."""
 
     plans_cost = False
     pads = True  # fft_padded: the fields written into zeroed frames where they lie
@@ -125,20 +114,3 @@ def compile_scipy_computations(thread, queue, lens, storage_mode: str, geometry,
     from .passes import PassComputations
 
     return PassComputations(thread, queue, ScipyLibrary(), lens, storage_mode, geometry, layout)
-
-
-def import_ahead() -> None:
-    """Start importing scipy.fft on a thread of its own and return at once: for a command about
-    to read a capture, whose reading (zlib's inflating, NumPy's copies) runs outside the GIL,
-    so that scipy.fft's imports (its array-API layer and scipy.special: 0.15 s on the benchmark
-    machine) overlap it; the first transform then finds the module loaded, or waits for the
-    thread on the import's lock. A guess, made before the device is opened (scipy is the FFT of
-    a CPU device): where another library is chosen, the thread's import goes unused. A failure
-    is left for the transform's own import to raise."""
-    if "scipy.fft" not in sys.modules:
-        threading.Thread(target=_import_scipy_fft, name="zpnlos-import-ahead").start()
-
-
-def _import_scipy_fft() -> None:
-    with contextlib.suppress(Exception):  # the transform's own import reports it
-        import scipy.fft  # noqa: F401
