@@ -165,17 +165,13 @@ def window(capture: Capture, t_range) -> tuple[int, int]:
     return k0, k1
 
 
-def _blocks(H, k0: int, k1: int, shape, check: bool = False, whole: bool = False):
+def _blocks(H, k0: int, k1: int, shape, whole: bool = False):
     """``(a, b, block)``: bins k0 + a … k0 + b − 1 of H as float32, SEARCH_BYTES at a time (a
     search that stops once it has found all it looks for), or BLOCK_BYTES (``whole``: a pass
-    over every bin); ``check`` refuses NaN and inf."""
+    over every bin)."""
     budget = lazy.BLOCK_BYTES if whole else SEARCH_BYTES
     for a, b in bin_ranges(k1 - k0, 4 * shape[0] * shape[1], budget):
-        block = np.asarray(H[k0 + a:k0 + b], dtype=np.float32)
-        if check and not np.all(np.isfinite(block)):
-            raise CaptureError(f"H holds NaN or inf values (bins {k0 + a} to {k0 + b - 1}); "
-                               "clean the capture before reconstructing")
-        yield a, b, block
+        yield a, b, np.asarray(H[k0 + a:k0 + b], dtype=np.float32)
 
 
 def float32_ceiling(values: np.ndarray) -> np.ndarray:
@@ -202,13 +198,17 @@ def first_starts(H, k0: int, k1: int, shape) -> dict:
     """Per wall point (arrays of ``shape``): ``peak`` and ``mean`` of bins k0..k1−1, ``lit``
     (peak above the mean) and ``start``, the first return's first bin within the window (k1 − k0
     where the point is not lit), from two block-wise passes over those bins of H (the first
-    refuses NaN and inf) — all that :func:`wall_return` needs."""
+    refuses NaN and inf, through the points' sums) — all that :func:`wall_return` needs."""
     n = k1 - k0
     peak = np.full(shape, -np.inf, np.float32)
     mean = np.zeros(shape)
-    for _, _, block in _blocks(H, k0, k1, shape, check=True, whole=True):
+    for a, b, block in _blocks(H, k0, k1, shape, whole=True):
         np.maximum(peak, block.max(axis=0), out=peak)
-        mean += block.sum(axis=0, dtype=np.float64) / n
+        sums = block.sum(axis=0, dtype=np.float64)  # finite float32 bins never overflow it
+        if not np.all(np.isfinite(sums)):  # so a NaN or inf bin is a point's sum that is not
+            raise CaptureError(f"H holds NaN or inf values (bins {k0 + a} to {k0 + b - 1}); "
+                               "clean the capture before reconstructing")
+        mean += sums / n
     lit = peak > mean
     rise = float32_ceiling(mean + LEVEL * (peak - mean))
     start = np.full(shape, n, np.int64)

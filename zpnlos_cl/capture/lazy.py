@@ -29,7 +29,7 @@ class LazyH:
 
     def __init__(self, shape: tuple[int, int, int], read, source: str = "", file=None):
         self.shape = tuple(int(s) for s in shape)
-        self._read = read  # (k0, k1) -> float32 array (k1 - k0, ny, nx)
+        self._read = read  # (k0, k1) -> real array (k1 - k0, ny, nx), any type and strides
         self.source = source
         self.file = file  # the open h5py.File the blocks come from (kept open while in use)
 
@@ -51,7 +51,8 @@ class LazyH:
         return block[rest] if rest else block
 
     def read(self, k0: int, k1: int) -> np.ndarray:
-        """Bins k0..k1−1 as float32 (k1 − k0, ny, nx); a damaged file gives a CaptureError."""
+        """Bins k0..k1−1 as float32 (k1 − k0, ny, nx), C-contiguous: the reader's block cast
+        and copied in one pass; a damaged file gives a CaptureError."""
         try:
             return np.ascontiguousarray(self._read(k0, k1), dtype=np.float32)
         except OSError as error:

@@ -28,7 +28,7 @@ import numpy as np
 from ...capture.plausibility import check_bin_width
 from ...errors import CaptureError
 from .build import Layout, build
-from .matlab import bins_first, field, histograms, numbers, points, scalar
+from .matlab import field, histograms, numbers, points, scalar, time_first
 
 WHERE = "NLOSDATA."
 WALL_TOLERANCE = 1e-6  # metres: how far a point may sit off the wall plane z = z_wall
@@ -85,7 +85,7 @@ def read_convnlos(fields: dict, source: str, handle=None):
         grid = flat(lasers).reshape(n1, n2, 3)  # [i, j] like transient
 
         def read(k0, k1):  # (k, i, j)
-            return bins_first(transient[:, :, k0:k1])
+            return time_first(transient[:, :, k0:k1])
 
         return build(Layout(source, grid, [read], nt, delta, t_start, lasers=None, file=handle,
                             info=info, conventions=conventions))

@@ -26,7 +26,7 @@ import numpy as np
 from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
-from .matlab import bins_first, scalar, square_scan
+from .matlab import scalar, square_scan, time_first
 
 RELEASE_BIN_S = 4e-12  # the release's bin_resolution
 RELEASE_TRIM_BINS = 600  # the release's z_trim
@@ -61,7 +61,7 @@ def read_lct(fields: dict, source: str, handle=None, *, bin_width: float | None 
         "direct_light": trim if nt > RELEASE_TRIM_BINS else f"{trim} (this file has {nt} bins)"}
 
     def read(k0, k1):  # (k, first axis, second axis)
-        return bins_first(data[:, :, k0:k1])
+        return time_first(data[:, :, k0:k1])
 
     return build(Layout(source, grid, [read], nt, delta_t, 0.0, lasers=None, file=handle,
                         info={"original_format": "MAT_LCT", "width_m": width},

@@ -42,7 +42,7 @@ import numpy as np
 from ...errors import CaptureError, ZpnlosWarning
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
-from .matlab import bins_first, histograms, numbers, points, scalar
+from .matlab import histograms, numbers, points, scalar, time_first
 
 
 def read_phasor_fields(fields: dict, source: str, handle=None):
@@ -131,7 +131,7 @@ def read_diffraction(fields: dict, source: str, handle=None):
         ZpnlosWarning, stacklevel=2)
 
     def read(k0, k1):  # (k, M, N)
-        return bins_first(data[:, :, k0:k1])
+        return time_first(data[:, :, k0:k1])
 
     return build(Layout(source, grid, [read], nt, bin_seconds * SPEED_OF_LIGHT, 0.0,
                         lasers=np.array([[x[j - 1], y[i - 1], 0.0]]), info=info, file=handle,

@@ -166,6 +166,15 @@ def histograms(fields: dict, name: str, source: str, ndim: int, where: str = "")
     return value
 
 
+def time_first(block) -> np.ndarray:
+    """``block`` (an array whose last axis is time, as MATLAB releases store histograms) with
+    time moved first, as a view in the stored type: :class:`~zpnlos_cl.capture.lazy.LazyH`
+    then casts and arranges it into ``[t, y, x]`` float32 in one pass (into the wall's order
+    directly; a float32 copy in this order first, then the arranging copy, took twice as long
+    on a 64² × 2048-bin scan)."""
+    return np.moveaxis(np.asarray(block), -1, 0)
+
+
 def bins_first(block) -> np.ndarray:
     """``block`` (an array whose last axis is time, as MATLAB releases store histograms) as
     float32 with time first, C-contiguous: moved and cast in one pass into a fresh array (a cast,

@@ -29,7 +29,7 @@ import numpy as np
 from ...errors import CaptureError
 from ...units import SPEED_OF_LIGHT
 from .build import Layout, build
-from .matlab import bins_first, square_scan
+from .matlab import square_scan, time_first
 
 RELEASE_BIN_S = 32e-12  # parameters.bin_len / c
 RELEASE_WALL_M = 0.82  # parameters.wall_size
@@ -69,7 +69,7 @@ def read_xiao(fields: dict, source: str, handle=None, *, wall_size: float | None
     }
 
     def read(k0, k1):  # (k, first axis, second axis)
-        return bins_first(data[:, :, k0:k1])
+        return time_first(data[:, :, k0:k1])
 
     return build(Layout(source, grid, [read], nt, delta_t, 0.0, lasers=None, file=handle,
                         info={"original_format": "MAT_XIAO18M", "wall_size_m": wall,
