@@ -668,3 +668,27 @@ def test_info_piped_into_a_reader_that_stops_early_is_not_a_bug(tmp_path):
                          shell=True, capture_output=True, text=True, env=env, timeout=120)
     assert run.stdout == str(path)[:1]  # info ran: its first line is the file's path
     assert "bug" not in run.stderr and "Traceback" not in run.stderr
+
+
+def test_an_hdf5_file_is_told_by_its_signature_as_the_hdf5_library_tells_it(tmp_path):
+    """:func:`zpnlos_cl.io.hdf5.is_hdf5` (read without importing h5py) agrees with h5py's: a
+    plain HDF5 file, one behind a user block (512 bytes, as MATLAB v7.3 writes, and 2048), a
+    v5 MATLAB file, a text file, an empty one and one holding the signature at an offset the
+    library never looks at."""
+    from zpnlos_cl.io.hdf5 import SIGNATURE, is_hdf5
+
+    files = {}
+    for block in (0, 512, 2048):
+        files[f"block{block}.h5"] = tmp_path / f"block{block}.h5"
+        with h5py.File(files[f"block{block}.h5"], "w", userblock_size=block) as f:
+            f["x"] = np.arange(3)
+    files["v5.mat"] = tmp_path / "v5.mat"
+    scipy.io.savemat(files["v5.mat"], {"x": np.arange(3)})
+    for name, data in (("text.txt", b"not hdf5"), ("empty", b""),
+                       ("odd", b"\0" * 100 + SIGNATURE + b"\0" * 600)):
+        files[name] = tmp_path / name
+        files[name].write_bytes(data)
+    told = {name: is_hdf5(path) for name, path in files.items()}
+    assert told == {name: h5py.is_hdf5(path) for name, path in files.items()}
+    assert told == {"block0.h5": True, "block512.h5": True, "block2048.h5": True,
+                    "v5.mat": False, "text.txt": False, "empty": False, "odd": False}

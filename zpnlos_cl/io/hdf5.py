@@ -22,6 +22,25 @@ H_FORMATS = {"UNKNOWN": 0, "T_Sx_Sy": 1, "T_Lx_Ly_Sx_Sy": 2, "T_Si": 3, "T_Li_Si
 GRID_FORMATS = {"UNKNOWN": 0, "N_3": 1, "X_Y_3": 2}
 
 
+SIGNATURE = b"\x89HDF\r\n\x1a\n"  # the superblock's first 8 bytes
+
+
+def is_hdf5(path) -> bool:
+    """Whether ``path`` holds an HDF5 file: its superblock signature at byte 0 or at 512, 1024,
+    2048, … (after a user block, as MATLAB v7.3 files have one of 512 bytes), where the HDF5
+    library looks for it; without importing h5py (a v5 MATLAB file never needs it). OSError
+    where the file cannot be read."""
+    with open(path, "rb") as stream:
+        size = stream.seek(0, 2)
+        offset = 0
+        while offset + len(SIGNATURE) <= size:
+            stream.seek(offset)
+            if stream.read(len(SIGNATURE)) == SIGNATURE:
+                return True
+            offset = 512 if offset == 0 else 2 * offset
+    return False
+
+
 def open_hdf5(path):
     """Open an HDF5 file for reading; CaptureError if missing, not HDF5, truncated or unreadable."""
     import h5py
@@ -31,7 +50,7 @@ def open_hdf5(path):
         raise CaptureError(f"capture file {path} does not exist; check the path")
     if not path.is_file():
         raise CaptureError(f"{path} is not a file; give the path of an .hdf5 capture")
-    if not h5py.is_hdf5(path):
+    if not is_hdf5(path):
         raise CaptureError(f"{path} is not an HDF5 file; give a tal or Z-NLOS .hdf5 capture")
     try:
         return h5py.File(path, "r")

@@ -78,8 +78,7 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
     light-cone transform release's 4 ps. Giving one to a file that stores its own is refused.
     One-line CaptureError for anything malformed.
     """
-    import h5py
-
+    from ..hdf5 import is_hdf5 as holds_hdf5
     from ..hdf5 import open_hdf5
     from . import matlab
 
@@ -88,7 +87,7 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
     given = {k: v for k, v in (("wall_size", wall_size), ("bin_width", bin_width), ("tof", tof),
                                ("rectified", rectified or None)) if v is not None}
     try:
-        is_matlab, is_hdf5 = matlab.is_matlab(path), h5py.is_hdf5(path)
+        is_matlab, is_hdf5 = matlab.is_matlab(path), holds_hdf5(path)
     except OSError as error:
         raise CaptureError(f"cannot read {path}: {first_line(error)}; check the file's "
                            "permissions") from error

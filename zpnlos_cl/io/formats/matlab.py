@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...errors import CaptureError
+from ..hdf5 import is_hdf5
 from . import mat5
 
 if TYPE_CHECKING:
@@ -75,9 +76,9 @@ def _v5(value):
 def load(path, source: str) -> tuple[dict, str, h5py.File | None]:
     """``(fields, version, handle)``: the file's variables (arrays in MATLAB order, structs as
     dicts), "v5" or "v7.3", and the open h5py file of a v7.3 file (None for v5)."""
-    import h5py
+    if is_hdf5(path):
+        import h5py
 
-    if h5py.is_hdf5(path):
         try:
             handle = h5py.File(path, "r")
         except OSError as error:
