@@ -46,6 +46,17 @@ inline float2 zone_value(int lens, int bits, float zone, float distance)
     return code_value(lens, bits, lens_code(lens, bits, zone));
 }
 
+// Eight values of a real lens (FZP, bZP, sZP) at once, for lens_quadrant.cl: the real part of
+// zone_value on float8, by the same float32 operations (the conversion to int truncates, as the
+// cast in lens_code does).
+inline float8 real_zone_value8(int lens, float8 zone)
+{
+    if (lens == LENS_SZP)
+        return cospi(zone);
+    float8 code = convert_float8(convert_int8(zone) & (int8)(1));
+    return lens == LENS_FZP ? code : 2.0f * code - 1.0f;
+}
+
 // Value of any lens at offset (dx, dy) metres on the plane at depth z.
 inline float2 lens_value(int lens, int bits, float dx, float dy, float z, float inv_lam)
 {

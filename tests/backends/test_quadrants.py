@@ -193,3 +193,44 @@ def test_the_planner_counts_quadrant_forward_passes_at_their_share_of_paired_fra
                              pulse_sum="spectral", quadrants=True)
     saved = frequencies * (planes // 2) * (1 - QUADRANT_FORWARD)
     assert 0 < QUADRANT_FORWARD < 1 and quadrants == pytest.approx(paired - saved)
+
+
+@pytest.mark.parametrize("lens", ["fzp", "bzp", "szp"])
+def test_the_quadrant_kernels_hold_the_lens_values_of_numpys_lens_table(confocal_16, device,
+                                                                        lens):
+    """``lens_quadrant.cl`` (eight samples an item) writes each plane's and frequency's lens
+    values at the quadrant's offsets as :func:`zpnlos_cl.physics.lenses.lens_values` forms them
+    — the same codes for a quantised lens, to float32 for sZP — and zero beyond the kernel's
+    reach, over a row whose last group of eight is partial."""
+    import pyopencl.array as cla
+
+    from zpnlos_cl.backends.opencl.sources import c_float
+    from zpnlos_cl.physics.lenses import lens_values
+
+    chosen = setup(confocal_16, lens, fft="scipy", storage="fly", cycles=4, device=device,
+                   **NATIVE)
+    kernels = chosen.engine.propagator(chosen.plan()).quadrants
+    qy, qx = kernels.quadrant
+    assert qx % 8 != 0  # a partial last group
+    inv_lam = kernels.inv_lam.get()
+    n = min(3, len(inv_lam))
+    out = cla.zeros(kernels.queue, (n * kernels.batch, qy, qx), np.float32)
+    kernels.program.lens_quadrant(kernels.lens_items, output=out, zs=kernels.zs,
+                                  inv_lam=kernels.inv_lam, f0=0, n=n, p0=0,
+                                  planes=kernels.planes)
+    values = out.get().reshape(n, kernels.batch, qy, qx)
+    spacing = [np.float32(float(c_float(s)[:-1])) for s in chosen.geometry.spacing]
+    dy = np.arange(qy, dtype=np.float32)[:, None] * spacing[0]
+    dx = np.arange(qx, dtype=np.float32)[None, :] * spacing[1]
+    reach_y, reach_x = chosen.geometry.centre
+    inside = (np.arange(qy)[:, None] <= reach_y) & (np.arange(qx)[None, :] <= reach_x)
+    assert not inside.all()
+    zs = kernels.zs.get()
+    for f in range(n):
+        for b in range(min(kernels.batch, kernels.planes)):
+            expected = np.where(inside, lens_values(chosen.lens, dy, dx, float(zs[b]),
+                                                    1.0 / float(inv_lam[f])), 0.0)
+            if chosen.lens.is_quantised:
+                assert np.array_equal(values[f, b], expected.astype(np.float32))
+            else:
+                assert np.abs(values[f, b] - expected).max() <= 1e-5

@@ -85,7 +85,7 @@ class QuadrantKernels:
         defines: dict[str, int | str] = dict(
             FY=fy, FX=fx, QY=self.quadrant[0], QX=self.quadrant[1], RY=reach[0], RX=reach[1],
             SY=c_float(geometry.spacing[0]), SX=c_float(geometry.spacing[1]), LENS=lens.id,
-            BATCH=batch, BITS=lens.device_bits)
+            BATCH=batch)
         per_item = samples_per_item(geometry.fft_shape)
         wide = [SUM_KERNELS[per_item]] if per_item > 1 else []
         self.program = device.program("lens_values", "lens_quadrant", "quadrant_sum",
@@ -95,6 +95,8 @@ class QuadrantKernels:
         # the spectral sum's kernel and work items, several frame samples an item where they can be
         self.sum_kernel = getattr(self.program, SUM_KERNELS[per_item])
         self.sum_items = batch * self.frame_size // per_item
+        # the kernels' work items: eight samples of a quadrant row each (lens_quadrant.cl)
+        self.lens_items = batch * self.quadrant[0] * -(-self.quadrant[1] // 8)
         self.inv_lam = allocator.to_device(np.asarray(inv_lam, np.float32))
         self.shift_y = allocator.to_device(shift_table(geometry.centre[0], fy).astype(np.complex64))
         self.shift_x = allocator.to_device(shift_table(geometry.centre[1], fx).astype(np.complex64))
@@ -108,7 +110,7 @@ class QuadrantKernels:
 
         quadrants = cla.Array(self.queue, (n * self.batch,) + self.quadrant, np.float32,
                               data=frames.data)
-        self.program.lens_quadrant(quadrants.size // n, output=quadrants, zs=self.zs,
+        self.program.lens_quadrant(self.lens_items, output=quadrants, zs=self.zs,
                                    inv_lam=self.inv_lam, f0=f0, n=n, p0=p0, planes=self.planes)
         self.transform.dct1(quadrants)
         return quadrants
