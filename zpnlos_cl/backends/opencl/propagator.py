@@ -98,7 +98,7 @@ class OpenCLPropagator:
             self.layout.half, self.frequencies.kernel_values, step)
         self.quadrants = QuadrantKernels(
             device, allocator, self.lens, self.geometry, self.zs, self.layout.planes, self.batch,
-            self.frequencies.kernel_values) if self.layout.quadrants else None
+            self.frequencies.kernel_values, spectral_sum) if self.layout.quadrants else None
 
     def _compile(self) -> Compiled:
         """Compile the computations on a reikna thread of their own (made only if one of them

@@ -68,10 +68,11 @@ def samples_per_item(fft_shape: tuple[int, int]) -> int:
 class QuadrantKernels:
     """The kernel spectra of one propagation from quadrants: ``lens`` on ``geometry``,
     ``planes`` planes at depths ``zs`` (device float32, m), batches of ``batch`` planes, kernel
-    frequencies ``inv_lam`` (1/m)."""
+    frequencies ``inv_lam`` (1/m); for a pulse's spectral sum (``spectral``: :meth:`add_to_sum`)
+    or one frequency's products at a time (:meth:`product`)."""
 
     def __init__(self, device, allocator, lens: Lens, geometry: PlaneGeometry, zs, planes: int,
-                 batch: int, inv_lam: np.ndarray):
+                 batch: int, inv_lam: np.ndarray, spectral: bool):
         fy, fx = geometry.fft_shape
         self.quadrant = (fy // 2 + 1, fx // 2 + 1)
         # a real lens keeps the whole lattice, symmetric where planes pair: it reaches as far
@@ -87,13 +88,17 @@ class QuadrantKernels:
             SY=c_float(geometry.spacing[0]), SX=c_float(geometry.spacing[1]), LENS=lens.id,
             BATCH=batch)
         per_item = samples_per_item(geometry.fft_shape)
-        wide = [SUM_KERNELS[per_item]] if per_item > 1 else []
-        self.program = device.program("lens_values", "lens_quadrant", "quadrant_sum",
-                                      "quadrant_product", *wide, header=header(**defines))
+        # the program holds the one kernel that uses the spectra (quadrant_sum.cl has the
+        # helpers of quadrant_product.cl): each kernel more costs PoCL a build of its own when
+        # the program's binary is kept (binaries.keep)
+        use = SUM_KERNELS[per_item] if spectral else "quadrant_product"
+        files = [use] if use in ("quadrant_sum4", "quadrant_sum8") else ["quadrant_sum", use]
+        self.program = device.program("lens_values", "lens_quadrant", *dict.fromkeys(files),
+                                      header=header(**defines))
         self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
         self.frame_size = fy * fx
         # the spectral sum's kernel and work items, several frame samples an item where they can be
-        self.sum_kernel = getattr(self.program, SUM_KERNELS[per_item])
+        self.sum_kernel = getattr(self.program, use) if spectral else None
         self.sum_items = batch * self.frame_size // per_item
         # the kernels' work items: eight samples of a quadrant row each (lens_quadrant.cl)
         self.lens_items = batch * self.quadrant[0] * -(-self.quadrant[1] // 8)
@@ -131,6 +136,7 @@ class QuadrantKernels:
         of the batch from plane ``p0`` made in ``frames`` (a batch of frames free meanwhile);
         ``carriers``: the sum's weights and plane carriers, (frequencies, planes)."""
         g0, g1 = group
+        assert self.sum_kernel is not None, "QuadrantKernels made for a spectral sum"
         for f0 in range(g0, g1, self.per_pass):
             n = min(self.per_pass, g1 - f0)
             quadrants = self.quadrants(frames, f0, n, p0)
