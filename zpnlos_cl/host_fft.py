@@ -115,15 +115,14 @@ def agrees(transforms: Pocketfft) -> bool:
     """Whether ``transforms`` computes NumPy's forward and inverse DFT of a small complex64
     batch in place and the DCT-I of a small float32 one (through the DFT of its even
     extension), each to float32 precision, keeping the precision."""
-    rng = np.random.default_rng(0)
-    frames = (rng.standard_normal((2, 6, 5)) + 1j * rng.standard_normal((2, 6, 5))).astype(
-        np.complex64)
+    values = np.sin(np.arange(60.0) * 1.7)  # varied numbers, without numpy.random's import
+    frames = (values + 1j * values[::-1]).reshape(2, 6, 5).astype(np.complex64)
     done = frames.copy()
     forward = transforms.fft(done, (1, 2), out=done)
     fine = forward is done and done.dtype == np.complex64 and _close(done, np.fft.fft2(frames))
     transforms.fft(done, (1, 2), inverse=True, out=done)
     fine = fine and _close(done, frames)
-    real = rng.standard_normal((2, 5, 4)).astype(np.float32)
+    real = np.cos(np.arange(40.0) * 2.3).reshape(2, 5, 4).astype(np.float32)
     even = np.concatenate([real, real[:, -2:0:-1]], axis=1)
     even = np.concatenate([even, even[:, :, -2:0:-1]], axis=2)
     cosine = transforms.dct1(real.copy(), (1, 2))

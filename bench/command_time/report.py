@@ -36,6 +36,12 @@ def table(record: dict) -> list[str]:
                   f"{cell(m.get('warm_over_fk_command'))}; median again in one process / f-k "
                   f"{cell(m.get('again_over_fk'))}; largest empty / warm "
                   f"{cell(m['empty_over_warm_max'])}."]
+    imports = record.get("imports")
+    if imports:
+        lines += ["", "A fresh interpreter's `import scipy.fft` "
+                      f"{cell(imports['scipy_fft_s'], 3)} s; the host FFT's load "
+                      f"(`zpnlos_cl.host_fft.pocketfft()`) {cell(imports.get('host_fft_s'), 3)} s "
+                      "(after NumPy and the package)."]
     return lines
 
 

@@ -27,6 +27,11 @@ as a subprocess, wall clock, from the interpreter's start to its exit:
   imports, reads the file, prepares it, migrates and writes the volume), timed as our command is:
   the median of ``repeats`` runs after one. ``warm_over_fk_command`` is the like-for-like ratio
   beside ``warm_over_fk``, the issue's (whole command against f-k's arithmetic alone);
+* ``imports``: once per run, a fresh interpreter's seconds (after NumPy's and the package's
+  imports, the median of 5 runs each) for ``import scipy.fft`` (``scipy_fft_s``) and for the
+  host FFT the CPU device's transforms use, :func:`zpnlos_cl.host_fft.pocketfft`
+  (``host_fft_s``: scipy's pocketfft extension loaded by its file; None for code without that
+  module);
 * ``again_s``: the command run again in one process (:mod:`.again`: its entry point called once,
   then ``repeats`` times more, the median of those, on the warm caches): what a notebook,
   ``zpnlos watch`` or a batch worker pays per capture once the interpreter has started.
@@ -135,6 +140,35 @@ def again_time(code: Path, scene: Path, caches: Path, repeats: int) -> tuple[flo
             *BASE, *EXTRA]
     times = json.loads(timed(argv, environment(code, caches))[1])
     return statistics.median(times), times
+
+
+IMPORT_REPEATS = 5
+SCIPY_FFT = "import scipy.fft"
+HOST_FFT = "from zpnlos_cl.host_fft import pocketfft; pocketfft()"
+
+
+def import_seconds(code: Path, statement: str) -> float:
+    """The median seconds (IMPORT_REPEATS fresh interpreters) of ``statement`` after NumPy's
+    and the package's imports, run with ``code`` first on the path; a failure is raised."""
+    script = ("import time, numpy, zpnlos_cl; start = time.perf_counter(); "
+              f"{statement}; print(time.perf_counter() - start)")
+    env = dict(os.environ, PYTHONPATH=str(code))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    times = []
+    for _ in range(IMPORT_REPEATS):
+        done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                              text=True, cwd=str(code))
+        if done.returncode != 0:
+            raise RuntimeError(f"{statement} failed: {done.stderr.strip()[-800:]}")
+        times.append(float(done.stdout))
+    return statistics.median(times)
+
+
+def import_costs(code: Path) -> dict:
+    """``scipy_fft_s`` and ``host_fft_s`` (module notes)."""
+    has_host_fft = (code / "zpnlos_cl" / "host_fft.py").is_file()
+    return {"scipy_fft_s": import_seconds(code, SCIPY_FFT),
+            "host_fft_s": import_seconds(code, HOST_FFT) if has_host_fft else None}
 
 
 def startup_time(code: Path, caches: Path, repeats: int) -> float:
@@ -246,7 +280,7 @@ def run(ctx: dict) -> dict:
     scenes = [scene_record(code, Path(s), ctx["repeats"], Path(s).stem in ctx["empty"])
               for s in ctx["scenes"]]
     return {"flags": BASE + EXTRA, "plain": bool(ctx.get("plain")), "repeats": ctx["repeats"],
-            "code": str(code),
+            "code": str(code), "imports": import_costs(code),
             "code_commit": ctx.get("code_commit") or code_commit(code),
             "scenes": scenes, "medians": medians(scenes)}
 

@@ -97,3 +97,23 @@ def test_the_command_again_in_one_process_gives_its_ratio_to_f_k():
     problems = check_command_time(wrong)
     assert any("a: again_s is not the median" in p for p in problems)
     assert any("c: again_over_fk is not" in p for p in problems)
+
+
+def test_the_import_costs_time_fresh_interpreters_and_know_code_without_the_host_fft(tmp_path):
+    """``imports``: scipy.fft's import and the host FFT's load timed in fresh interpreters of
+    this checkout (positive seconds); a checkout without ``zpnlos_cl/host_fft.py`` (the code
+    before it) has no host FFT to time; a statement that fails is raised, not timed."""
+    from pathlib import Path
+
+    import pytest
+
+    from bench.command_time.run import import_costs, import_seconds
+
+    checkout = Path(__file__).resolve().parents[2]
+    costs = import_costs(checkout)
+    assert costs["scipy_fft_s"] > 0 and costs["host_fft_s"] > 0
+    (tmp_path / "zpnlos_cl").mkdir()
+    (tmp_path / "zpnlos_cl" / "__init__.py").write_text("")
+    assert import_costs(tmp_path)["host_fft_s"] is None
+    with pytest.raises(RuntimeError, match="no_such_module"):
+        import_seconds(checkout, "import no_such_module")
