@@ -4,10 +4,10 @@ On an OpenCL device that is this machine's CPU with the host's memory (PoCL's CP
 CPU device whose memory is the host's, ``CL_DEVICE_HOST_UNIFIED_MEMORY``), a batch of frames
 is mapped into the host's address space without a copy and transformed in place by scipy's
 pocketfft (:mod:`zpnlos_cl.host_fft`: loaded without scipy.fft's import) on as many threads as
-the device has compute units; our snippets run as passes of
-their own around it (:mod:`.passes`), as around VkFFT. It has no OpenCL program to build: no
-plan to compile with empty caches, none to build and check in a warm run. What it measured
-against VkFFT and reikna (per 512² frame, and whole commands) is in docs/benchmark.md.
+the device has compute units; our snippets run as passes of their own around it
+(:mod:`.passes`), as around VkFFT. It has no OpenCL program to build: no plan to compile with
+empty caches, none to build and check in a warm run. What it measured against VkFFT and reikna
+(per 512² frame, and whole commands) is in docs/benchmark.md.
 
 On any other device it is still correct (mapping copies the frames to the host and back), only
 slower; the default takes it on CPU devices alone (:func:`suits`).
