@@ -3,7 +3,7 @@
 // 8 the four fold onto four neighbouring quadrant samples, in order (4k + 3 <= FX/2) or in
 // reverse (4k >= FX/2: qx = FX - mx), so each frequency costs one load of four quadrant values
 // and one of four field spectra. The same sum in another float32 rounding; FX % 8 == 0.
-// Needs FY, FX, QY, QX, BATCH.
+// Needs FY, FX, QY, QX (the batch an argument).
 
 // Four complex numbers (re, im pairs) times one.
 inline float8 times4(float8 a, float2 w)
@@ -21,10 +21,11 @@ inline float8 times_pairs(float8 a, float8 b)
 __kernel void quadrant_sum4(__global float2 *acc, __global const float *quadrants,
                             __global const float2 *phat, __global const float2 *carrier,
                             __global const float2 *shift_y, __global const float2 *shift_x,
-                            int g, int f0, int n, int p0, int planes, int accumulate)
+                            int g, int f0, int n, int p0, int planes, int accumulate,
+                            int batch)
 {
     int i = get_global_id(0);
-    if (i >= BATCH * FY * (FX / 4))
+    if (i >= batch * FY * (FX / 4))
         return;
     int mx = 4 * (i % (FX / 4)), my = (i / (FX / 4)) % FY, b = i / ((FX / 4) * FY);
     int in_order = mx + 3 < QX;
@@ -33,7 +34,7 @@ __kernel void quadrant_sum4(__global float2 *acc, __global const float *quadrant
     int plane = min(p0 + b, planes - 1);
     float8 sum = (float8)(0.0f);
     for (int f = 0; f < n; f++) {
-        float4 c = vload4(0, quadrants + f * (BATCH * QY * QX) + q);
+        float4 c = vload4(0, quadrants + f * (batch * QY * QX) + q);
         c = in_order ? c : c.wzyx;
         float8 field = vload8(0, (__global const float *)(phat + (g + f) * (FY * FX) + m));
         sum += (float8)(c.x, c.x, c.y, c.y, c.z, c.z, c.w, c.w)

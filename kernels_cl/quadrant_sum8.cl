@@ -3,7 +3,7 @@
 // 16 the eight fold onto eight neighbouring quadrant samples, in order (8k + 7 <= FX/2) or in
 // reverse (8k >= FX/2: qx = FX - mx), so each frequency costs one load of eight quadrant values
 // and two of four field spectra. The same sums as quadrant_sum4.cl, in the same order; FX % 16
-// == 0. Needs FY, FX, QY, QX, BATCH. Macros and pairs of float8 loads and stores, never a float16
+// == 0. Needs FY, FX, QY, QX (the batch an argument). Macros and pairs of float8 loads and stores, never a float16
 // passed to or returned from a function: clang warns that such a call changes the vector ABI on
 // CPUs without AVX-512 (PoCL's builtins vload16 and vstore16 are such calls).
 // Kept apart from quadrant_sum4.cl on purpose: one body for both widths (two float8 groups
@@ -19,10 +19,11 @@
 __kernel void quadrant_sum8(__global float2 *acc, __global const float *quadrants,
                             __global const float2 *phat, __global const float2 *carrier,
                             __global const float2 *shift_y, __global const float2 *shift_x,
-                            int g, int f0, int n, int p0, int planes, int accumulate)
+                            int g, int f0, int n, int p0, int planes, int accumulate,
+                            int batch)
 {
     int i = get_global_id(0);
-    if (i >= BATCH * FY * (FX / 8))
+    if (i >= batch * FY * (FX / 8))
         return;
     int mx = 8 * (i % (FX / 8)), my = (i / (FX / 8)) % FY, b = i / ((FX / 8) * FY);
     int in_order = mx + 7 < QX;
@@ -31,7 +32,7 @@ __kernel void quadrant_sum8(__global float2 *acc, __global const float *quadrant
     int plane = min(p0 + b, planes - 1);
     float16 sum = (float16)(0.0f);
     for (int f = 0; f < n; f++) {
-        float8 c = vload8(0, quadrants + f * (BATCH * QY * QX) + q);
+        float8 c = vload8(0, quadrants + f * (batch * QY * QX) + q);
         c = in_order ? c : c.s76543210;
         __global const float *spectrum = (__global const float *)(phat + (g + f) * (FY * FX) + m);
         float16 field = (float16)(vload8(0, spectrum), vload8(1, spectrum));

@@ -204,7 +204,6 @@ def test_the_quadrant_kernels_hold_the_lens_values_of_numpys_lens_table(confocal
     reach, over a row whose last group of eight is partial."""
     import pyopencl.array as cla
 
-    from zpnlos_cl.backends.opencl.sources import c_float
     from zpnlos_cl.physics.lenses import lens_values
 
     chosen = setup(confocal_16, lens, fft="scipy", storage="fly", cycles=4, device=device,
@@ -217,9 +216,9 @@ def test_the_quadrant_kernels_hold_the_lens_values_of_numpys_lens_table(confocal
     out = cla.zeros(kernels.queue, (n * kernels.batch, qy, qx), np.float32)
     kernels.program.lens_quadrant(kernels.lens_items, output=out, zs=kernels.zs,
                                   inv_lam=kernels.inv_lam, f0=0, n=n, p0=0,
-                                  planes=kernels.planes)
+                                  planes=kernels.planes, batch=kernels.batch, **kernels.lattice)
     values = out.get().reshape(n, kernels.batch, qy, qx)
-    spacing = [np.float32(float(c_float(s)[:-1])) for s in chosen.geometry.spacing]
+    spacing = [np.float32(s) for s in chosen.geometry.spacing]  # as NumPy's kernels form them
     dy = np.arange(qy, dtype=np.float32)[:, None] * spacing[0]
     dx = np.arange(qx, dtype=np.float32)[None, :] * spacing[1]
     reach_y, reach_x = chosen.geometry.centre
@@ -234,3 +233,25 @@ def test_the_quadrant_kernels_hold_the_lens_values_of_numpys_lens_table(confocal
                 assert np.array_equal(values[f, b], expected.astype(np.float32))
             else:
                 assert np.abs(values[f, b] - expected).max() <= 1e-5
+
+
+def test_one_quadrant_program_serves_every_lattice_and_batch_of_a_frame_shape(device):
+    """The lattice's spacing and reach and the batch are the kernels' arguments, not the
+    program's: two captures of one frame shape on walls of other sizes (other spacings, other
+    plane counts) share one program, and each still equals NumPy's volume."""
+    built = []
+    for side in (0.8, 1.2):
+        capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16, wall_size=side,
+                                confocal=True)
+        chosen = setup(capture, "bzp", fft="scipy", storage="fly", cycles=4, device=device,
+                       **NATIVE)
+        kernels = chosen.engine.propagator(chosen.plan()).quadrants
+        built.append((kernels.program, chosen.geometry.spacing, kernels.batch))
+        ours = reconstruct(capture, "bzp", fft="scipy", storage="fly", cycles=4, device=device,
+                           **NATIVE)
+        numpy = reconstruct(capture, "bzp", storage="fly", cycles=4, backend="numpy",
+                            pulse_sum="per-frequency", **NATIVE).volume
+        assert max_error(ours.volume, numpy) <= NUMPY_TOLERANCE
+    (first, spacing_a, batch_a), (second, spacing_b, batch_b) = built
+    assert spacing_a != spacing_b
+    assert first is second  # the device built the program once

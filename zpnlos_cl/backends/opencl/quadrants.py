@@ -37,7 +37,7 @@ import numpy as np
 from ...physics.geometry import PlaneGeometry
 from ...physics.lenses import Lens
 from .fft.host import HostFFT
-from .sources import c_float, header, shift_table
+from .sources import header, shift_table
 
 # frequencies per pass over a spectral sum, at most; also bounded by the frames the quadrants
 # are made in (a batch of complex64 frames holds 7 frequencies' float32 quadrants at 128²)
@@ -83,10 +83,12 @@ class QuadrantKernels:
         quadrant_size = self.quadrant[0] * self.quadrant[1]
         # the quadrants (float32) of per_pass frequencies fit in a batch of complex64 frames
         self.per_pass = max(1, min(MAX_FREQUENCIES, 2 * fy * fx // quadrant_size))
-        defines: dict[str, int | str] = dict(
-            FY=fy, FX=fx, QY=self.quadrant[0], QX=self.quadrant[1], RY=reach[0], RX=reach[1],
-            SY=c_float(geometry.spacing[0]), SX=c_float(geometry.spacing[1]), LENS=lens.id,
-            BATCH=batch)
+        # the frame and the lens are the program's; the lattice and the batch its kernels'
+        # arguments: one program (and one binary kept) for every capture of a frame shape
+        defines: dict[str, int | str] = dict(FY=fy, FX=fx, QY=self.quadrant[0],
+                                             QX=self.quadrant[1], LENS=lens.id)
+        self.lattice = dict(sy=np.float32(geometry.spacing[0]), sx=np.float32(geometry.spacing[1]),
+                            ry=reach[0], rx=reach[1])
         per_item = samples_per_item(geometry.fft_shape)
         # the program holds the one kernel that uses the spectra (quadrant_sum.cl has the
         # helpers of quadrant_product.cl): each kernel more costs PoCL a build of its own when
@@ -116,7 +118,8 @@ class QuadrantKernels:
         quadrants = cla.Array(self.queue, (n * self.batch,) + self.quadrant, np.float32,
                               data=frames.data)
         self.program.lens_quadrant(self.lens_items, output=quadrants, zs=self.zs,
-                                   inv_lam=self.inv_lam, f0=f0, n=n, p0=p0, planes=self.planes)
+                                   inv_lam=self.inv_lam, f0=f0, n=n, p0=p0, planes=self.planes,
+                                   batch=self.batch, **self.lattice)
         self.transform.dct1(quadrants)
         return quadrants
 
@@ -127,7 +130,7 @@ class QuadrantKernels:
         quadrants = self.quadrants(frames, f_index, 1, p0)
         self.program.quadrant_product(self.batch * self.frame_size, spectra=spectra,
                                       quadrants=quadrants, phat=phat, shift_y=self.shift_y,
-                                      shift_x=self.shift_x, g=in_group)
+                                      shift_x=self.shift_x, g=in_group, batch=self.batch)
 
     def add_to_sum(self, total, frames, phat, carriers, p0: int, group: tuple[int, int],
                    first: bool) -> None:
@@ -143,4 +146,4 @@ class QuadrantKernels:
             self.sum_kernel(self.sum_items, acc=total, quadrants=quadrants, phat=phat,
                             carrier=carriers, shift_y=self.shift_y, shift_x=self.shift_x,
                             g=f0 - g0, f0=f0, n=n, p0=p0, planes=self.planes,
-                            accumulate=int(not (first and f0 == g0)))
+                            accumulate=int(not (first and f0 == g0)), batch=self.batch)
