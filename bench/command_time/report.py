@@ -36,6 +36,13 @@ def table(record: dict) -> list[str]:
                   f"{cell(m.get('warm_over_fk_command'))}; median again in one process / f-k "
                   f"{cell(m.get('again_over_fk'))}; largest empty / warm "
                   f"{cell(m['empty_over_warm_max'])}."]
+    known = record.get("known_shape")
+    if known:
+        shapes = {s["scene"]: s.get("fft_shape") for s in record["scenes"]}
+        runs = "; ".join(f"{scene} {cell(seconds)} s (frame {shapes.get(scene)})"
+                         for scene, seconds in known["first_run_s"].items())
+        lines += ["", f"Each scene's first run after `{known['after']}` (frame "
+                      f"{shapes.get(known['after'])}) filled the caches: {runs}."]
     imports = record.get("imports")
     if imports:
         lines += ["", "A fresh interpreter's `import scipy.fft` "

@@ -32,6 +32,11 @@ as a subprocess, wall clock, from the interpreter's start to its exit:
   host FFT the CPU device's transforms use, :func:`zpnlos_cl.host_fft.pocketfft`
   (``host_fft_s``: scipy's pocketfft extension loaded by its file; None for code without that
   module);
+* ``known_shape``: once per run, in one cache folder, the first scene's command run FILL_RUNS +
+  1 times, then every other scene's command once (``first_run_s``): what a user's next capture
+  costs, its caches warm for the first one (a new capture of a frame shape built before needs no
+  build where its programs take the lattice as arguments; a scene of another frame shape builds
+  its own);
 * ``again_s``: the command run again in one process (:mod:`.again`: its entry point called once,
   then ``repeats`` times more, the median of those, on the warm caches): what a notebook,
   ``zpnlos watch`` or a batch worker pays per capture once the interpreter has started.
@@ -145,6 +150,20 @@ def again_time(code: Path, scene: Path, caches: Path, repeats: int) -> tuple[flo
 IMPORT_REPEATS = 5
 SCIPY_FFT = "import scipy.fft"
 HOST_FFT = "from zpnlos_cl.host_fft import pocketfft; pocketfft()"
+
+
+def known_shape_runs(code: Path, scenes: list[Path]) -> dict:
+    """``known_shape`` (module notes): the first scene, and each other scene's first run's wall
+    seconds after it."""
+    with tempfile.TemporaryDirectory(prefix="zpnlos-known-") as folder:
+        caches = Path(folder)
+        env, out = environment(code, caches), caches / "out.h5"
+        for _ in range(FILL_RUNS + 1):
+            timed(command(code, scenes[0], out), env)
+        log(f"after {scenes[0].name}: each other scene's first run")
+        return {"after": scenes[0].stem,
+                "first_run_s": {scene.stem: timed(command(code, scene, out), env)[0]
+                                for scene in scenes[1:]}}
 
 
 def import_seconds(code: Path, statement: str) -> float:
@@ -279,8 +298,10 @@ def run(ctx: dict) -> dict:
     BASE[:] = [] if ctx.get("plain") else list(FLAGS)
     scenes = [scene_record(code, Path(s), ctx["repeats"], Path(s).stem in ctx["empty"])
               for s in ctx["scenes"]]
+    known = known_shape_runs(code, [Path(s) for s in ctx["scenes"]]) \
+        if len(ctx["scenes"]) > 1 else None
     return {"flags": BASE + EXTRA, "plain": bool(ctx.get("plain")), "repeats": ctx["repeats"],
-            "code": str(code), "imports": import_costs(code),
+            "code": str(code), "imports": import_costs(code), "known_shape": known,
             "code_commit": ctx.get("code_commit") or code_commit(code),
             "scenes": scenes, "medians": medians(scenes)}
 

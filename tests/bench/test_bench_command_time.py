@@ -117,3 +117,23 @@ def test_the_import_costs_time_fresh_interpreters_and_know_code_without_the_host
     assert import_costs(tmp_path)["host_fft_s"] is None
     with pytest.raises(RuntimeError, match="no_such_module"):
         import_seconds(checkout, "import no_such_module")
+
+
+def test_the_known_shape_runs_time_each_next_capture_once_after_the_first(tmp_path):
+    """``known_shape``: the first capture's command fills one cache folder, then each other
+    capture's command runs once in it: one positive time per other capture, named by its file."""
+    from pathlib import Path
+
+    from bench.command_time.run import known_shape_runs
+    from zpnlos_cl.apps.cli.main import main
+
+    files = []
+    for name, side in (("a", "1.0"), ("b", "1.5")):
+        path = tmp_path / f"{name}.h5"
+        assert main(["synth", "point", "-o", str(path), "--wall-points", "8", "--wall-size",
+                     side, "--quiet"]) == 0
+        files.append(path)
+    checkout = Path(__file__).resolve().parents[2]
+    known = known_shape_runs(checkout, files)
+    assert known["after"] == "a"
+    assert list(known["first_run_s"]) == ["b"] and known["first_run_s"]["b"] > 0
