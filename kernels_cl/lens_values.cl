@@ -9,9 +9,14 @@
 
 // LENS_RSD, LENS_TRIMMED, ... (the lens numbers) are generated from zpnlos_cl.lenses.LENS_KINDS.
 
+// The zone number's two parts, for a float or a float8 alike (lens_quadrant.cl forms eight at
+// once, the denominator once for all frequencies): the same operations either way.
+#define ZONE_DENOMINATOR(distance, z) fmax((distance) + (z), FLT_MIN)
+#define ZONE_NUMBER(r2, inv_lam, denominator) (2.0f * (r2) * (inv_lam) / (denominator))
+
 inline float zone_number(float r2, float z, float inv_lam, float distance)
 {
-    return 2.0f * r2 * inv_lam / fmax(distance + z, FLT_MIN);
+    return ZONE_NUMBER(r2, inv_lam, ZONE_DENOMINATOR(distance, z));
 }
 
 // Integer code of a quantised lens: ring parity (FZP, bZP) or phase level (b-bit PZP).

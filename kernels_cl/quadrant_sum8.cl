@@ -3,9 +3,10 @@
 // 16 the eight fold onto eight neighbouring quadrant samples, in order (8k + 7 <= FX/2) or in
 // reverse (8k >= FX/2: qx = FX - mx), so each frequency costs one load of eight quadrant values
 // and two of four field spectra. The same sums as quadrant_sum4.cl, in the same order; FX % 16
-// == 0. Needs FY, FX, QY, QX (the batch an argument). Macros and pairs of float8 loads and stores, never a float16
-// passed to or returned from a function: clang warns that such a call changes the vector ABI on
-// CPUs without AVX-512 (PoCL's builtins vload16 and vstore16 are such calls).
+// == 0. Needs FY, FX, QY, QX (the batch an argument). Macros and pairs of float8 loads and
+// stores, never a float16 passed to or returned from a function: clang warns that such a call
+// changes the vector ABI on CPUs without AVX-512 (PoCL's builtins vload16 and vstore16 are such
+// calls).
 // Kept apart from quadrant_sum4.cl on purpose: one body for both widths (two float8 groups
 // per item) measured a third slower in either width on PoCL's CPU device.
 

@@ -2,15 +2,16 @@
 without scipy.fft's import.
 
 scipy.fft's transforms are one compiled extension, ``scipy.fft._pocketfft.pypocketfft``, that
-loads in about a millisecond; importing the package around it (``import scipy.fft``) costs
-0.28 s of one core on the benchmark machine (its array-API layer clones NumPy's namespace,
-importing ``numpy.f2py``, ``numpy.testing``, ``numpy.ma`` …, and its FFTLog imports
-``scipy.special``): more than the FFTs of a 64² capture take. :func:`pocketfft` loads that
-extension from scipy's installed files, checks it on small transforms against NumPy's, and
-where it is missing or behaves otherwise (a scipy release may move or change it) falls back to
-scipy.fft's public functions: the same transforms, only the import's time lost
-(:attr:`Pocketfft.source` says which). Both write their results into the array given
-(``out``), so a transform of the frames mapped from a device's memory lands where they lie.
+loads in about a millisecond; importing the package around it (``import scipy.fft``) cost a
+fresh interpreter 0.16–0.27 s of one core in the benchmark (docs/benchmark.md: its array-API
+layer clones NumPy's namespace, importing ``numpy.f2py``, ``numpy.testing``, ``numpy.ma`` …,
+and its FFTLog imports ``scipy.special``): more than the FFTs of a 64² capture take.
+:func:`pocketfft` loads that extension from scipy's installed files, checks it on small
+transforms against NumPy's, and where it is missing or behaves otherwise (a scipy release may
+move or change it) falls back to scipy.fft's public functions: the same transforms, only the
+import's time lost (:attr:`Pocketfft.source` says which). Both write their results into the
+array given (``out``), so a transform of the frames mapped from a device's memory lands where
+they lie.
 
 All transforms are unnormalised forward and ``1/n``-normalised inverse (NumPy's convention).
 """

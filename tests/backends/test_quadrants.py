@@ -235,10 +235,10 @@ def test_the_quadrant_kernels_hold_the_lens_values_of_numpys_lens_table(confocal
                 assert np.abs(values[f, b] - expected).max() <= 1e-5
 
 
-def test_one_quadrant_program_serves_every_lattice_and_batch_of_a_frame_shape(device):
-    """The lattice's spacing and reach and the batch are the kernels' arguments, not the
-    program's: two captures of one frame shape on walls of other sizes (other spacings, other
-    plane counts) share one program, and each still equals NumPy's volume."""
+def test_one_quadrant_program_serves_walls_of_other_sizes_with_one_frame_shape(device):
+    """The lattice's spacing and reach (and the batch) are the kernels' arguments, not the
+    program's: two captures of one frame shape on walls of other sizes (other spacings) share
+    one program, and each still equals NumPy's volume."""
     built = []
     for side in (0.8, 1.2):
         capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16, wall_size=side,
@@ -246,12 +246,12 @@ def test_one_quadrant_program_serves_every_lattice_and_batch_of_a_frame_shape(de
         chosen = setup(capture, "bzp", fft="scipy", storage="fly", cycles=4, device=device,
                        **NATIVE)
         kernels = chosen.engine.propagator(chosen.plan()).quadrants
-        built.append((kernels.program, chosen.geometry.spacing, kernels.batch))
+        built.append((kernels.program, chosen.geometry.spacing))
         ours = reconstruct(capture, "bzp", fft="scipy", storage="fly", cycles=4, device=device,
                            **NATIVE)
         numpy = reconstruct(capture, "bzp", storage="fly", cycles=4, backend="numpy",
                             pulse_sum="per-frequency", **NATIVE).volume
         assert max_error(ours.volume, numpy) <= NUMPY_TOLERANCE
-    (first, spacing_a, batch_a), (second, spacing_b, batch_b) = built
+    (first, spacing_a), (second, spacing_b) = built
     assert spacing_a != spacing_b
     assert first is second  # the device built the program once

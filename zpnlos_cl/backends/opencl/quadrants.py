@@ -54,6 +54,7 @@ def takes_quadrants(storage_mode: str, fft: str, paired: bool,
 
 
 SUM_KERNELS = {8: "quadrant_sum8", 4: "quadrant_sum4", 1: "quadrant_sum"}  # by samples an item
+LENS_LANES = 8  # quadrant samples a work item of lens_quadrant.cl writes (its float8)
 
 
 def samples_per_item(fft_shape: tuple[int, int]) -> int:
@@ -94,16 +95,16 @@ class QuadrantKernels:
         # helpers of quadrant_product.cl): each kernel more costs PoCL a build of its own when
         # the program's binary is kept (binaries.keep)
         use = SUM_KERNELS[per_item] if spectral else "quadrant_product"
-        files = [use] if use in ("quadrant_sum4", "quadrant_sum8") else ["quadrant_sum", use]
-        self.program = device.program("lens_values", "lens_quadrant", *dict.fromkeys(files),
+        files = ("quadrant_sum", use) if use == "quadrant_product" else (use,)
+        self.program = device.program("lens_values", "lens_quadrant", *files,
                                       header=header(**defines))
         self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
         self.frame_size = fy * fx
         # the spectral sum's kernel and work items, several frame samples an item where they can be
         self.sum_kernel = getattr(self.program, use) if spectral else None
         self.sum_items = batch * self.frame_size // per_item
-        # the kernels' work items: eight samples of a quadrant row each (lens_quadrant.cl)
-        self.lens_items = batch * self.quadrant[0] * -(-self.quadrant[1] // 8)
+        # the kernels' work items: LENS_LANES samples of a quadrant row each (lens_quadrant.cl)
+        self.lens_items = batch * self.quadrant[0] * -(-self.quadrant[1] // LENS_LANES)
         self.inv_lam = allocator.to_device(np.asarray(inv_lam, np.float32))
         self.shift_y = allocator.to_device(shift_table(geometry.centre[0], fy).astype(np.complex64))
         self.shift_x = allocator.to_device(shift_table(geometry.centre[1], fx).astype(np.complex64))

@@ -78,8 +78,7 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
     light-cone transform release's 4 ps. Giving one to a file that stores its own is refused.
     One-line CaptureError for anything malformed.
     """
-    from ..hdf5 import is_hdf5 as holds_hdf5
-    from ..hdf5 import open_hdf5
+    from ..hdf5 import is_hdf5, open_hdf5
     from . import matlab
 
     path = _check_path(path)
@@ -87,7 +86,7 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
     given = {k: v for k, v in (("wall_size", wall_size), ("bin_width", bin_width), ("tof", tof),
                                ("rectified", rectified or None)) if v is not None}
     try:
-        is_matlab, is_hdf5 = matlab.is_matlab(path), holds_hdf5(path)
+        is_matlab, hdf5 = matlab.is_matlab(path), is_hdf5(path)
     except OSError as error:
         raise CaptureError(f"cannot read {path}: {first_line(error)}; check the file's "
                            "permissions") from error
@@ -103,7 +102,7 @@ def open_capture(path, *, wall_size: float | None = None, bin_width: float | Non
             if handle is not None:
                 handle.close()
             raise
-    if not is_hdf5:
+    if not hdf5:
         raise CaptureError(f"{path} is not an HDF5 file (nor a MATLAB file); give a tal or "
                            "Z-NLOS .hdf5 capture or a MATLAB .mat capture")
     f = open_hdf5(path)
