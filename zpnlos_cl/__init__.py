@@ -52,8 +52,6 @@ _SOURCES = {
 }
 _WHERE = {name: module for module, names in _SOURCES.items() for name in names.split()}
 
-__version__ = package_version()
-
 __all__ = [
     "BACKENDS", "BatchRow", "BatchSummary", "Capture", "CaptureError", "CaptureFile",
     "CaptureGeometry", "CaptureSequence", "Options", "Reconstructor",
@@ -69,6 +67,8 @@ __all__ = [
 
 def __getattr__(name: str):
     """A public name, imported from its module on first use (``_SOURCES``)."""
+    if name == "__version__":  # read from the metadata when first asked for (zpnlos_cl.version)
+        return package_version()
     module = _WHERE.get(name)
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
@@ -78,4 +78,4 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(globals()) | set(__all__) | {"__version__"})

@@ -8,7 +8,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("zpnlos_cl.synth.rendering", "zpnlos_cl.apps.batch.run", "zpnlos_cl.analysis.metrics",
          "zpnlos_cl.io.formats.tal", "zpnlos_cl.pipeline.reconstructor", "scipy", "h5py",
-         "pyopencl", "reikna")
+         "pyopencl", "reikna", "importlib.metadata")
 
 
 def imported_after(statement: str) -> set[str]:
@@ -23,6 +23,13 @@ def imported_after(statement: str) -> set[str]:
 def test_importing_the_package_or_the_command_line_imports_no_heavy_module():
     for statement in ("import zpnlos_cl", "import zpnlos_cl.apps.cli.main"):
         assert not set(HEAVY) & imported_after(statement), statement
+
+
+def test_the_version_is_read_from_the_metadata_when_first_asked_for():
+    import zpnlos_cl
+
+    assert "__version__" in dir(zpnlos_cl)
+    assert "importlib.metadata" in imported_after("import zpnlos_cl; zpnlos_cl.__version__")
 
 
 def test_every_public_name_resolves_to_the_object_of_its_module():
