@@ -1,18 +1,8 @@
-// From the inverse FFT's frame to the volume. The voxel (y, x) of a plane is frame sample
-// (y + oy, x + ox). Planes b of a batch are volume planes p0 + b; only `valid` planes are kept.
-// Volume [z, y, x] float32; frame [b, fy, fx] complex (x real, y imaginary).
-
-// Single frequency: I = |Phi|.
-__kernel void plane_magnitude(__global float *volume, __global const float2 *frame, int p0,
-                              int valid, int ny, int nx, int fy, int fx, int oy, int ox)
-{
-    int gid = get_global_id(0);
-    if (gid >= valid * ny * nx)
-        return;
-    int x = gid % nx, y = (gid / nx) % ny, b = gid / (nx * ny);
-    float2 v = frame[((size_t)b * fy + y + oy) * fx + x + ox];
-    volume[(size_t)(p0 + b) * ny * nx + (size_t)y * nx + x] = hypot(v.x, v.y);
-}
+// A coherent sum of frequencies (a pulse, several lasers) over the inverse FFT's frames, then its
+// magnitude into the volume. The voxel (y, x) of a plane is frame sample (y + oy, x + ox).
+// Planes b of a batch are volume planes p0 + b; only `valid` planes are kept. Volume [z, y, x]
+// float32; frame [b, fy, fx] complex (x real, y imaginary). A sum made in the spectra (one
+// inverse FFT per plane) takes plane_magnitude.cl instead.
 
 // Coherent sum (virtual pulse, several lasers): acc[b] += carrier[b] * exp(2 pi i f e) * Phi_f,
 // where carrier[f, p] = W(f) exp(2 pi i f 2 z_p) holds the weight, the plane carrier and the z

@@ -1,9 +1,9 @@
 // quadrant_sum (quadrant_sum.cl) eight frame samples of a row at a time, as float16 vectors: work
-// item i = (b, my, k) sums samples mx = 8k .. 8k + 7. On a frame whose side FX is a multiple of
-// 16 the eight fold onto eight neighbouring quadrant samples, in order (8k + 7 <= FX/2) or in
-// reverse (8k >= FX/2: qx = FX - mx), so each frequency costs one load of eight quadrant values
-// and two of four field spectra. The same sums as quadrant_sum4.cl, in the same order; FX % 16
-// == 0. Needs FY, FX, QY, QX (the batch an argument). Macros and pairs of float8 loads and
+// item i = (b, my, k) sums samples mx = 8k .. 8k + 7. On a frame whose side fx is a multiple of
+// 16 the eight fold onto eight neighbouring quadrant samples, in order (8k + 7 <= fx/2) or in
+// reverse (8k >= fx/2: qx = fx - mx), so each frequency costs one load of eight quadrant values
+// and two of four field spectra. The same sums as quadrant_sum4.cl, in the same order; fx % 16
+// == 0. The frame (fy, fx) and the batch are arguments. Macros and pairs of float8 loads and
 // stores, never a float16 passed to or returned from a function: clang warns that such a call
 // changes the vector ABI on CPUs without AVX-512 (PoCL's builtins vload16 and vstore16 are such
 // calls).
@@ -21,21 +21,24 @@ __kernel void quadrant_sum8(__global float2 *acc, __global const float *quadrant
                             __global const float2 *phat, __global const float2 *carrier,
                             __global const float2 *shift_y, __global const float2 *shift_x,
                             int g, int f0, int n, int p0, int planes, int accumulate,
-                            int batch)
+                            int batch, int fy, int fx)
 {
     int i = get_global_id(0);
-    if (i >= batch * FY * (FX / 8))
+    int quad_y = fy / 2 + 1, quad_x = fx / 2 + 1;
+    if (i >= batch * fy * (fx / 8))
         return;
-    int mx = 8 * (i % (FX / 8)), my = (i / (FX / 8)) % FY, b = i / ((FX / 8) * FY);
-    int in_order = mx + 7 < QX;
-    int q = b * (QY * QX) + (my < QY ? my : FY - my) * QX + (in_order ? mx : FX - mx - 7);
-    int m = my * FX + mx;
+    int mx = 8 * (i % (fx / 8)), my = (i / (fx / 8)) % fy, b = i / ((fx / 8) * fy);
+    int in_order = mx + 7 < quad_x;
+    int q = b * (quad_y * quad_x) + (my < quad_y ? my : fy - my) * quad_x
+            + (in_order ? mx : fx - mx - 7);
+    int m = my * fx + mx;
     int plane = min(p0 + b, planes - 1);
     float16 sum = (float16)(0.0f);
     for (int f = 0; f < n; f++) {
-        float8 c = vload8(0, quadrants + f * (batch * QY * QX) + q);
+        float8 c = vload8(0, quadrants + f * (batch * quad_y * quad_x) + q);
         c = in_order ? c : c.s76543210;
-        __global const float *spectrum = (__global const float *)(phat + (g + f) * (FY * FX) + m);
+        __global const float *spectrum =
+            (__global const float *)(phat + (g + f) * (fy * fx) + m);
         float16 field = (float16)(vload8(0, spectrum), vload8(1, spectrum));
         float2 w = carrier[(f0 + f) * planes + plane];
         sum += c.s0011223344556677 * TIMES8(field, w);
@@ -44,7 +47,7 @@ __kernel void quadrant_sum8(__global float2 *acc, __global const float *quadrant
     __global const float *row = (__global const float *)(shift_x + mx);
     float16 shift = (float16)(vload8(0, row), vload8(1, row));
     shift = TIMES8(shift, sy);
-    __global float *out = (__global float *)(acc + b * (FY * FX) + m);
+    __global float *out = (__global float *)(acc + b * (fy * fx) + m);
     float16 value = TIMES_PAIRS8(sum, shift);
     if (accumulate)
         value += (float16)(vload8(0, out), vload8(1, out));

@@ -84,12 +84,12 @@ def record_snippets() -> list[str]:
 
 
 def plant_out_of_bounds() -> None:
-    """Prepend to ``accumulate.cl`` a copy of ``plane_magnitude`` that writes one past the end."""
-    original = devices.kernel_source
+    """Replace ``plane_magnitude.cl``'s kernel with a copy that writes one past the end."""
+    original = devices.sources.kernel_source
 
     def planted(name: str, suffix: str = ".cl") -> str:
         text = original(name, suffix)
-        if name == "accumulate" and suffix == ".cl":
+        if name == "plane_magnitude" and suffix == ".cl":
             text = text.replace("__kernel void plane_magnitude(",
                                 "__kernel void plane_magnitude_ok(")
             text = (text + "\n__kernel void plane_magnitude(__global float *volume, "
@@ -98,7 +98,7 @@ def plant_out_of_bounds() -> None:
                     "    if (i < valid * ny * nx) volume[i + 1] = length(frame[0]);\n}\n")
         return text
 
-    devices.kernel_source = planted
+    devices.sources.kernel_source = planted
 
 
 def stepped_kernels() -> tuple[np.ndarray, np.ndarray]:

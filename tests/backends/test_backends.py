@@ -15,7 +15,8 @@ from zpnlos_cl.backends import BACKENDS, Model, open_backend, open_renderer
 from zpnlos_cl.backends.opencl import memory
 from zpnlos_cl.capture.model import laser_points
 from zpnlos_cl.backends.opencl.sources import header
-from zpnlos_cl.backends.opencl.device import Device, kernel_signatures, kernel_source
+from zpnlos_cl.backends.opencl.device import Device, kernel_signatures
+from zpnlos_cl.backends.opencl.sources import kernel_source
 from zpnlos_cl.physics.geometry import plane_geometry
 from zpnlos_cl.physics.lenses import LENS_IDS
 from zpnlos_cl.physics.phasor_field import virtual_pulse

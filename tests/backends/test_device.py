@@ -173,7 +173,7 @@ def test_no_device_at_all_is_a_clear_error(monkeypatch):
 
 
 def test_a_kernel_that_fails_to_build_names_the_device_and_first_error(device, monkeypatch):
-    monkeypatch.setattr(devices, "kernel_source",
+    monkeypatch.setattr(devices.sources, "kernel_source",
                         lambda name, suffix=".cl":
                         "__kernel void k(__global float *a) { a[0] = b; }")
     with pytest.raises(DeviceError) as error:
@@ -201,26 +201,54 @@ def test_first_build_error_skips_pyopencls_framing_whatever_the_cache_path():
 
 def test_missing_kernel_source_is_a_clear_error():
     with pytest.raises(DeviceError, match="missing; reinstall"):
-        devices.kernel_source("no_such_kernel")
+        devices.sources.kernel_source("no_such_kernel")
 
 
 def test_the_default_device_opens_in_its_probes_context(monkeypatch, tmp_path):
     """PoCL sets its compiler up at a process's first build and tears it down with the last
     context, so the context the probe built in is the chosen device's (handed over once): its
-    programs do not pay that set-up again. The probe's build is a program every reconstruction
-    builds, which the device then holds: built once."""
+    programs do not pay that set-up again. The probe's build is the device's base program, the
+    kernels its default reconstruction runs, which the device then holds: built once."""
+    from zpnlos_cl.backends.opencl.base_program import base_sources
+
     monkeypatch.setenv("ZPNLOS_CACHE_DIR", str(tmp_path))  # no record: the probe builds
     monkeypatch.delenv("PYOPENCL_CTX", raising=False)
     choice = devices.choose_device()
     kept = devices._probed.get(choice.device)
     assert kept is not None
+    assert kept.source == devices.base_program_source(choice.device)
     opened = devices.Device(choice)
     assert opened.context is kept.context
     assert devices.take_probed(choice.device) is None
     builds = []
     monkeypatch.setattr(devices.binaries, "build", lambda *a: builds.append(a))
-    program = opened.program(devices.PROBE_PROGRAM)
-    assert builds == [] and program.accumulate_frequency is not None  # the probe's own build
+    assert opened.base == base_sources(devices.is_host_cpu(choice.device))
+    program = opened.program("plane_magnitude")
+    assert builds == [] and program.plane_magnitude is not None  # the probe's own build
+    assert opened.program(*opened.base) is program
+
+
+def test_every_request_among_the_base_programs_sources_is_served_by_it(device, monkeypatch):
+    """One program build costs PoCL about 0.2 s beyond its sources: the kernels a default
+    reconstruction runs are one program (on the CPU device: the lens quadrants, the spectral sum
+    and the magnitude), and every request for some of them, with no header or the common one,
+    gets it; another header or a source outside it builds its own."""
+    from zpnlos_cl.backends.opencl import base_program
+    from zpnlos_cl.backends.opencl.sources import header
+
+    assert device.base == base_program.CPU_SOURCES  # the tests' device: PoCL's CPU device
+    base = device.program(*device.base)
+    assert device.program("plane_magnitude") is base
+    assert device.program("lens_values", "lens_quadrant", "quadrant_sum8", header=header()) is base
+    assert base.lens_quadrant is not None and base.quadrant_sum8 is not None
+    assert device.program("plane_magnitude", header=header(FY=128)) is not base
+    other = device.program("lens_values", "lens_quadrant", "quadrant_sum", "quadrant_product",
+                           header=header())
+    assert other is not base and other.quadrant_product is not None
+    with pytest.raises(AttributeError):
+        other.plane_magnitude
+    assert base_program.serving_sources(("a", "b"), ("b",), "") == ("a", "b")
+    assert base_program.serving_sources(("a", "b"), ("b", "c"), "") == ("b", "c")
 
 
 def test_a_device_that_compiled_its_probe_is_not_probed_again(device, monkeypatch, tmp_path):
@@ -266,6 +294,23 @@ def test_a_device_opened_ahead_is_the_one_get_device_gives_opened_once(monkeypat
     for thread in ahead_threads():
         thread.join()
     assert calls == [spec] and devices.get_device(spec) is device
+
+
+def test_the_modules_a_command_needs_later_are_imported_ahead_once_the_device_is_open(
+        device, monkeypatch, tmp_path):
+    """``then``: modules imported on the opening thread after the device (the command's writer's
+    h5py): their import overlaps the command's clean-up; one that cannot be imported is left
+    for the command's own import to report."""
+    import sys
+
+    (tmp_path / "zpnlos_ahead_probe.py").write_text("LOADED = True\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "zpnlos_ahead_probe", raising=False)
+    devices.open_ahead(None, then=("zpnlos_no_such_module", "zpnlos_ahead_probe"))
+    for thread in ahead_threads():
+        thread.join()
+    assert sys.modules["zpnlos_ahead_probe"].LOADED
+    assert "zpnlos_no_such_module" not in sys.modules
 
 
 def test_a_device_that_cannot_be_opened_ahead_is_refused_by_get_device(capsys):

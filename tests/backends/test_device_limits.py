@@ -13,7 +13,8 @@ import pytest
 
 from device_buffers import counted_buffers
 from zpnlos_cl import point_capture, reconstruct, setup
-from zpnlos_cl.backends.opencl.device import KERNEL_DIRS, Device
+from zpnlos_cl.backends.opencl.device import Device
+from zpnlos_cl.backends.opencl.sources import KERNEL_DIRS
 from zpnlos_cl.capture.model import CaptureGeometry, wall_axis
 from zpnlos_cl.physics import storage as storages
 from zpnlos_cl.physics.lenses import LENS_NAMES, Lens
@@ -119,7 +120,7 @@ def test_no_kernel_needs_double_precision_or_local_memory():
 def test_launches_stay_within_the_kernels_work_group_limit(monkeypatch, device):
     import pyopencl as cl
 
-    program = device.program("accumulate")
+    program = device.program("plane_magnitude")
     kernel = program.plane_magnitude.kernel
     # a device whose kernels allow groups of 48 at most and prefer multiples of 32
     real = kernel.get_work_group_info

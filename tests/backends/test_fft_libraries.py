@@ -441,9 +441,10 @@ def test_the_command_opens_its_device_ahead_on_the_opencl_backend_only(
     from zpnlos_cl.apps.cli.main import main
 
     calls = []
-    monkeypatch.setattr(command, "open_ahead", lambda spec: calls.append(("open", spec)))
+    monkeypatch.setattr(command, "open_ahead",
+                        lambda spec, then=(): calls.append(("open", spec, then)))
     capture = tmp_path / "point.h5"
     assert main(["synth", "point", "-o", str(capture), "--wall-points", "8", "--quiet"]) == 0
     assert main(["reconstruct", str(capture), "-o", str(tmp_path / "r.h5"), "--quiet",
                  *flags]) == 0
-    assert calls == [("open", None)] * opened
+    assert calls == [("open", None, ("h5py",))] * opened

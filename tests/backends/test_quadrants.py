@@ -216,7 +216,8 @@ def test_the_quadrant_kernels_hold_the_lens_values_of_numpys_lens_table(confocal
     out = cla.zeros(kernels.queue, (n * kernels.batch, qy, qx), np.float32)
     kernels.program.lens_quadrant(kernels.lens_items, output=out, zs=kernels.zs,
                                   inv_lam=kernels.inv_lam, f0=0, n=n, p0=0,
-                                  planes=kernels.planes, batch=kernels.batch, **kernels.lattice)
+                                  planes=kernels.planes, batch=kernels.batch, **kernels.lattice,
+                                  **kernels.frame)
     values = out.get().reshape(n, kernels.batch, qy, qx)
     spacing = [np.float32(s) for s in chosen.geometry.spacing]  # as NumPy's kernels form them
     dy = np.arange(qy, dtype=np.float32)[:, None] * spacing[0]
@@ -235,23 +236,24 @@ def test_the_quadrant_kernels_hold_the_lens_values_of_numpys_lens_table(confocal
                 assert np.abs(values[f, b] - expected).max() <= 1e-5
 
 
-def test_one_quadrant_program_serves_walls_of_other_sizes_with_one_frame_shape(device):
-    """The lattice's spacing and reach (and the batch) are the kernels' arguments, not the
-    program's: two captures of one frame shape on walls of other sizes (other spacings) share
-    one program, and each still equals NumPy's volume."""
+def test_one_quadrant_program_serves_every_frame_shape_and_real_lens(device):
+    """The frame, the lattice's spacing and reach, the lens and the batch are the kernels'
+    arguments, not the program's: captures of other frame shapes and walls (other spacings),
+    with other real lenses, share one program — the device's base program, which its probe
+    builds — and each still equals NumPy's volume."""
     built = []
-    for side in (0.8, 1.2):
-        capture = point_capture([(0.05, -0.1, 0.3)], wall_points=16, wall_size=side,
+    for points, side, lens in ((16, 0.8, "bzp"), (24, 1.2, "fzp")):
+        capture = point_capture([(0.05, -0.1, 0.3)], wall_points=points, wall_size=side,
                                 confocal=True)
-        chosen = setup(capture, "bzp", fft="scipy", storage="fly", cycles=4, device=device,
+        chosen = setup(capture, lens, fft="scipy", storage="fly", cycles=4, device=device,
                        **NATIVE)
         kernels = chosen.engine.propagator(chosen.plan()).quadrants
-        built.append((kernels.program, chosen.geometry.spacing))
-        ours = reconstruct(capture, "bzp", fft="scipy", storage="fly", cycles=4, device=device,
+        built.append((kernels.program, chosen.geometry.fft_shape))
+        ours = reconstruct(capture, lens, fft="scipy", storage="fly", cycles=4, device=device,
                            **NATIVE)
-        numpy = reconstruct(capture, "bzp", storage="fly", cycles=4, backend="numpy",
+        numpy = reconstruct(capture, lens, storage="fly", cycles=4, backend="numpy",
                             pulse_sum="per-frequency", **NATIVE).volume
         assert max_error(ours.volume, numpy) <= NUMPY_TOLERANCE
-    (first, spacing_a), (second, spacing_b) = built
-    assert spacing_a != spacing_b
-    assert first is second  # the device built the program once
+    (first, frame_a), (second, frame_b) = built
+    assert frame_a != frame_b
+    assert first is second is device.program(*device.base)  # built once, as the base program

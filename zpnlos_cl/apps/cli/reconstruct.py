@@ -31,8 +31,8 @@ def cmd_reconstruct(args) -> int:
     out = output_path(args.out, (".h5", ".hdf5"))
     png = output_path(args.png, (".png",)) if args.png else None
     options = command_options(args)  # refused in one line before the file is read
-    if options.backend == "opencl":  # the device's opening overlaps the reading
-        open_ahead(args.device)
+    if options.backend == "opencl":  # the device's opening (and the writer's h5py) overlap
+        open_ahead(args.device, then=("h5py",))  # the reading
     _, capture = load_capture(args, source, sequence_ok=True)  # lazy: reads refuse NaN/inf
     if isinstance(capture, CaptureSequence):
         return reconstruct_sequence(args, options, capture, source, out, png)

@@ -27,13 +27,13 @@ import os
 import re
 import threading
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from ...errors import DeviceError
-from . import binaries, disk_cache
+from . import binaries, disk_cache, sources
+from .base_program import base_sources, serving_sources
 
 if TYPE_CHECKING:
     import pyopencl as cl
@@ -42,9 +42,6 @@ if TYPE_CHECKING:
 # rings of quantised lenses) are the same on PoCL, GPUs and the NumPy reference.
 BUILD_OPTIONS = ["-cl-std=CL1.2", "-cl-fp32-correctly-rounded-divide-sqrt"]
 
-PACKAGE = Path(__file__).resolve().parents[2]  # zpnlos_cl/
-# installed: zpnlos_cl/kernels_cl (pyproject's package-dir); in a checkout: kernels_cl/ beside it
-KERNEL_DIRS = (PACKAGE / "kernels_cl", PACKAGE.parent / "kernels_cl")
 
 
 @dataclass(frozen=True)
@@ -120,24 +117,25 @@ def default_candidates(devices) -> list[tuple[int, int, cl.Device, str]]:
     return gpus + pocl + rest
 
 
-# The probe builds a program every reconstruction builds anyway: a process's first build pays
-# for setting PoCL's compiler up (most of a second), so none is spent on a throwaway kernel; the
-# chosen device takes the built program over with the probe's context.
-PROBE_PROGRAM = "accumulate"
+# The probe builds the device's base program (.base_program: the kernels its default
+# reconstruction runs): a process's first build pays for setting PoCL's compiler up (most of a
+# second), so none is spent on a throwaway kernel; the chosen device takes the built program over
+# with the probe's context.
 
 
 PROBES_NAME = "device-probes"  # the disk cache's records of the devices that compiled the probe
 
 
 def build_problem(device) -> str | None:
-    """None where ``device`` compiles our PROBE_PROGRAM with our build options (now, or in an
-    earlier process: the record on disk), else the first error line of its build log."""
+    """None where ``device`` compiles its base program (:mod:`.base_program`) with our build
+    options (now, or in an earlier process: the record on disk), else the first error line of
+    its build log."""
     import pyopencl as cl
 
     key = f"{disk_cache.cl_device_key(device)} | {' '.join(BUILD_OPTIONS)}"
     if disk_cache.load(PROBES_NAME).get(key):
         return None
-    source = program_source((PROBE_PROGRAM,))
+    source = base_program_source(device)
     try:
         context = cl.Context([device])
         built = binaries.build(context, device, source, BUILD_OPTIONS)
@@ -150,7 +148,7 @@ def build_problem(device) -> str | None:
 
 @dataclass(frozen=True)
 class Probed:
-    """What a device's probe built, this process: its context and PROBE_PROGRAM's program."""
+    """What a device's probe built, this process: its context and its base program."""
     context: Any  # pyopencl.Context
     program: Any  # pyopencl.Program
     source: str
@@ -228,20 +226,19 @@ def _match(devices, spec: str, reason: str) -> DeviceChoice:
         f"no OpenCL device matches '{spec}' ({reason}); run 'zpnlos devices' to list them")
 
 
-def program_source(names, header: str = "") -> str:
-    """The source of the program made of ``header`` (generated ``#define`` lines) and the
-    ``kernels_cl/<name>.cl`` sources, in that order."""
-    return "\n".join([header] + [kernel_source(name) for name in names])
+def base_program_source(cl_device) -> str:
+    """The source of ``cl_device``'s base program (:mod:`.base_program`), with the header of the
+    lens and format numbers."""
+    return sources.program_source(base_sources(is_host_cpu(cl_device)), sources.header())
 
 
-def kernel_source(name: str, suffix: str = ".cl") -> str:
-    """The text of device source ``kernels_cl/<name><suffix>`` (inside the installed package):
-    OpenCL C (``.cl``) or a reikna transformation snippet (``.mako``)."""
-    for folder in KERNEL_DIRS:
-        path = folder / f"{name}{suffix}"
-        if path.is_file():
-            return path.read_text()
-    raise DeviceError(f"device source {name}{suffix} is missing; reinstall zpnlos-cl")
+def is_host_cpu(cl_device) -> bool:
+    """Whether ``cl_device`` (a pyopencl device) is the host's CPU with the host's memory
+    (PoCL's CPU device), where the host's FFT transforms its buffers in place without a copy
+    (:mod:`.fft.host`) and its base program holds the lens quadrants (:mod:`.base_program`)."""
+    import pyopencl as cl
+
+    return bool(cl_device.type & cl.device_type.CPU) and bool(cl_device.host_unified_memory)
 
 
 class Device:
@@ -261,10 +258,11 @@ class Device:
             self.queue = cl.CommandQueue(self.context)
         except cl.Error as error:
             raise DeviceError(f"cannot open OpenCL device {choice.name}: {error}") from error
+        self.base = base_sources(is_host_cpu(self.device))  # the sources of its base program
         self._programs: dict[tuple[str, ...], object] = {}
-        if probed:  # the probe's build is this device's first program
-            self._programs[("", PROBE_PROGRAM)] = Program(self, probed.program,
-                                                          kernel_signatures(probed.source))
+        if probed:  # the probe's build is this device's first program: its base program
+            self._programs[self._key(self.base)] = Program(self, probed.program,
+                                                           kernel_signatures(probed.source))
 
     @property
     def name(self) -> str:
@@ -292,12 +290,15 @@ class Device:
 
     def program(self, *names: str, header: str = ""):
         """Build (once) the program made of ``header`` (generated ``#define`` lines) and the
-        ``kernels_cl/<name>.cl`` sources, in that order."""
+        ``kernels_cl/<name>.cl`` sources, in that order; the device's base program where these
+        are among its sources (:func:`.base_program.serving_sources`)."""
         import pyopencl as cl
 
-        key = (header,) + names
+        names = serving_sources(self.base, names, header)
+        key = self._key(names) if names == self.base else (header,) + names
         if key not in self._programs:
-            source = program_source(names, header)
+            header = key[0]
+            source = sources.program_source(names, header)
             try:
                 built = binaries.build(self.context, self.device, source, BUILD_OPTIONS)
             except cl.Error as error:
@@ -306,6 +307,11 @@ class Device:
                     f"{self.name}: {build_failure(str(error))}") from error
             self._programs[key] = Program(self, built, kernel_signatures(source))
         return self._programs[key]
+
+    @staticmethod
+    def _key(base: tuple[str, ...]) -> tuple[str, ...]:
+        """The program cache's key of a base program of sources ``base``."""
+        return (sources.header(),) + base
 
     def work_size(self, kernel, global_size: int) -> tuple[int, int]:
         """``(padded global size, work-group size)`` of a 1-D launch over ``global_size`` items."""
@@ -445,15 +451,22 @@ def get_device(spec: str | None = None) -> Device:
         return _cached_device(spec, os.environ.get("PYOPENCL_CTX", ""))
 
 
-def open_ahead(spec: str | None = None) -> None:
+def open_ahead(spec: str | None = None, then: tuple[str, ...] = ()) -> None:
     """Start opening the device for ``spec`` (:func:`get_device`) on a thread of its own and
     return at once: for a command about to read a capture, so that loading the OpenCL platforms
     and, with empty caches, the probe's build (the process's first, most of a second) overlap
     the reading and the clean-up. The command's own :func:`get_device` then waits for it and
-    takes its Device; a failure is left for that call to raise."""
-    threading.Thread(target=_open_quietly, args=(spec,), name="zpnlos-open-ahead").start()
+    takes its Device; a failure is left for that call to raise. The modules ``then`` are
+    imported on the same thread once the device is open (what the command needs later, such as
+    its writer's h5py: its import overlaps the clean-up instead of delaying the writer)."""
+    threading.Thread(target=_open_quietly, args=(spec, then), name="zpnlos-open-ahead").start()
 
 
-def _open_quietly(spec: str | None) -> None:
+def _open_quietly(spec: str | None, then: tuple[str, ...]) -> None:
+    import importlib
+
     with contextlib.suppress(Exception):  # the command's own get_device reports it
         get_device(spec)
+    for name in then:
+        with contextlib.suppress(ImportError):  # the command's own import reports it
+            importlib.import_module(name)

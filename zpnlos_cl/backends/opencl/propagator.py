@@ -86,7 +86,7 @@ class OpenCLPropagator:
         allocator.use_thread(compiled.thread)
         allocator.pack_temporaries()
         self.report.compile_s = compiled.compile_s if cache.misses > misses else 0.0
-        self.program = device.program("accumulate")
+        self.magnitude = device.program("plane_magnitude")
         self.zs = allocator.to_device(self.grid.z.astype(np.float32))
         self.asm = AsmSum(device, allocator, self.geometry, self.grid.z, self.zs,
                           self.frequencies.kernel_values) if self.storage == "asm" else None
@@ -173,8 +173,8 @@ class OpenCLPropagator:
         for p0, p1 in self.batches:
             phat = spectra.group(0)
             frame = self._frame(frames, phat, p0, 0, 0)
-            self.program.plane_magnitude((p1 - p0) * ny * nx, volume=planes, frame=frame, p0=0,
-                                         valid=p1 - p0, **self._crop())
+            self.magnitude.plane_magnitude((p1 - p0) * ny * nx, volume=planes, frame=frame,
+                                           p0=0, valid=p1 - p0, **self._crop())
             yield p0, p1
 
     def _coherent(self, planes, frames, spectra):
@@ -182,6 +182,7 @@ class OpenCLPropagator:
         |Σ_f W(f) e^{2πi 2f z} Φ_f|) into ``planes``."""
         ny, nx = self.geometry.voxel_shape
         nf = len(self.frequencies)
+        program = self.device.program("accumulate")
         total = self.allocator.empty((self.batch, ny, nx), np.complex64)
         carriers = self.allocator.to_device(
             pulse_carriers(self.frequencies, self.grid.z).astype(np.complex64))
@@ -196,14 +197,14 @@ class OpenCLPropagator:
                 for j in range(g0, g1):
                     f_index = j % nf
                     frame = self._frame(frames, phat, p0, f_index, j - g0)
-                    self.program.accumulate_frequency(
+                    program.accumulate_frequency(
                         self.batch * ny, acc=total, frame=frame, carrier=carriers,
                         excess=excess, laser=j // nf, f_index=f_index, p0=p0,
                         planes=self.layout.planes, freq=self.frequencies.values[f_index],
                         illuminate=int(self.lasers is not None), batch=self.batch,
                         **self._crop())
-            self.program.batch_magnitude((p1 - p0) * ny * nx, volume=planes, acc=total, p0=0,
-                                         valid=p1 - p0, ny=ny, nx=nx)
+            program.batch_magnitude((p1 - p0) * ny * nx, volume=planes, acc=total, p0=0,
+                                    valid=p1 - p0, ny=ny, nx=nx)
             yield p0, p1
 
     def _excess(self, lasers: np.ndarray, p0: int) -> np.ndarray:

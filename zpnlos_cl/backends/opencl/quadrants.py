@@ -84,20 +84,19 @@ class QuadrantKernels:
         quadrant_size = self.quadrant[0] * self.quadrant[1]
         # the quadrants (float32) of per_pass frequencies fit in a batch of complex64 frames
         self.per_pass = max(1, min(MAX_FREQUENCIES, 2 * fy * fx // quadrant_size))
-        # the frame and the lens are the program's; the lattice and the batch its kernels'
-        # arguments: one program (and one binary kept) for every capture of a frame shape
-        defines: dict[str, int | str] = dict(FY=fy, FX=fx, QY=self.quadrant[0],
-                                             QX=self.quadrant[1], LENS=lens.id)
+        # the frame, the lattice, the lens and the batch are the kernels' arguments: one program
+        # (and one binary kept) for every capture and real lens, the spectral sum's the device's
+        # base program (.base_program)
+        self.frame = dict(fy=fy, fx=fx)
         self.lattice = dict(sy=np.float32(geometry.spacing[0]), sx=np.float32(geometry.spacing[1]),
-                            ry=reach[0], rx=reach[1])
+                            ry=reach[0], rx=reach[1], lens=lens.id)
         per_item = samples_per_item(geometry.fft_shape)
         # the program holds the one kernel that uses the spectra (quadrant_sum.cl has the
         # helpers of quadrant_product.cl): each kernel more costs PoCL a build of its own when
         # the program's binary is kept (binaries.keep)
         use = SUM_KERNELS[per_item] if spectral else "quadrant_product"
         files = ("quadrant_sum", use) if use == "quadrant_product" else (use,)
-        self.program = device.program("lens_values", "lens_quadrant", *files,
-                                      header=header(**defines))
+        self.program = device.program("lens_values", "lens_quadrant", *files, header=header())
         self.queue, self.zs, self.planes, self.batch = device.queue, zs, planes, batch
         self.frame_size = fy * fx
         # the spectral sum's kernel and work items, several frame samples an item where they can be
@@ -120,7 +119,7 @@ class QuadrantKernels:
                               data=frames.data)
         self.program.lens_quadrant(self.lens_items, output=quadrants, zs=self.zs,
                                    inv_lam=self.inv_lam, f0=f0, n=n, p0=p0, planes=self.planes,
-                                   batch=self.batch, **self.lattice)
+                                   batch=self.batch, **self.lattice, **self.frame)
         self.transform.dct1(quadrants)
         return quadrants
 
@@ -131,7 +130,8 @@ class QuadrantKernels:
         quadrants = self.quadrants(frames, f_index, 1, p0)
         self.program.quadrant_product(self.batch * self.frame_size, spectra=spectra,
                                       quadrants=quadrants, phat=phat, shift_y=self.shift_y,
-                                      shift_x=self.shift_x, g=in_group, batch=self.batch)
+                                      shift_x=self.shift_x, g=in_group, batch=self.batch,
+                                      **self.frame)
 
     def add_to_sum(self, total, frames, phat, carriers, p0: int, group: tuple[int, int],
                    first: bool) -> None:
@@ -147,4 +147,5 @@ class QuadrantKernels:
             self.sum_kernel(self.sum_items, acc=total, quadrants=quadrants, phat=phat,
                             carrier=carriers, shift_y=self.shift_y, shift_x=self.shift_x,
                             g=f0 - g0, f0=f0, n=n, p0=p0, planes=self.planes,
-                            accumulate=int(not (first and f0 == g0)), batch=self.batch)
+                            accumulate=int(not (first and f0 == g0)), batch=self.batch,
+                            **self.frame)

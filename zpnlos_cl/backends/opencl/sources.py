@@ -3,16 +3,40 @@
 The numbers that name lenses and bank formats in OpenCL C (``LENS_<NAME>``, ``FORMAT_<NAME>``)
 are generated from the Python tables (:data:`zpnlos_cl.physics.lenses.LENS_KINDS`,
 :data:`zpnlos_cl.physics.storage.FORMATS`) into a header put before every source, so the two
-sides cannot drift apart. Reikna transformations are the ``kernels_cl/*.mako`` snippets.
+sides cannot drift apart. Reikna transformations are the ``kernels_cl/*.mako`` snippets. The
+files are found here (:func:`kernel_source`) and made into programs' sources
+(:func:`program_source`).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from ...errors import DeviceError
 from ...physics import storage
 from ...physics.lenses import LENS_IDS
-from .device import kernel_source
+
+PACKAGE = Path(__file__).resolve().parents[2]  # zpnlos_cl/
+# installed: zpnlos_cl/kernels_cl (pyproject's package-dir); in a checkout: kernels_cl/ beside it
+KERNEL_DIRS = (PACKAGE / "kernels_cl", PACKAGE.parent / "kernels_cl")
+
+
+def kernel_source(name: str, suffix: str = ".cl") -> str:
+    """The text of device source ``kernels_cl/<name><suffix>`` (inside the installed package):
+    OpenCL C (``.cl``) or a reikna transformation snippet (``.mako``)."""
+    for folder in KERNEL_DIRS:
+        path = folder / f"{name}{suffix}"
+        if path.is_file():
+            return path.read_text()
+    raise DeviceError(f"device source {name}{suffix} is missing; reinstall zpnlos-cl")
+
+
+def program_source(names, header: str = "") -> str:
+    """The source of the program made of ``header`` (generated ``#define`` lines) and the
+    ``kernels_cl/<name>.cl`` sources, in that order."""
+    return "\n".join([header] + [kernel_source(name) for name in names])
 
 
 def header(**defines: int | str) -> str:

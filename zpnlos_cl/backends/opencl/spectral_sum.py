@@ -55,6 +55,6 @@ def spectral_batches(propagator, planes, frames, spectra):
                         c.forward(scratch=frame, inverse=0, **summed, **p.kernel_source(j, p0))
         c.inverse(output=frame, input=total, inverse=1)
         p.report.inverse_ffts += p1 - p0
-        p.program.plane_magnitude((p1 - p0) * ny * nx, volume=planes, frame=frame, p0=0,
-                                  valid=p1 - p0, **p._crop())
+        p.magnitude.plane_magnitude((p1 - p0) * ny * nx, volume=planes, frame=frame, p0=0,
+                                    valid=p1 - p0, **p._crop())
         yield p0, p1

@@ -20,17 +20,17 @@ import contextlib
 import numpy as np
 
 from ....host_fft import pocketfft
+from ..device import is_host_cpu
 from .graph import Computations
 
 LAST_TWO = (-2, -1)
 
 
 def suits(cl_device) -> bool:
-    """Whether ``cl_device`` (a pyopencl device) is the host's CPU with the host's memory, where
-    scipy's FFT transforms its buffers in place without a copy."""
-    import pyopencl as cl
-
-    return bool(cl_device.type & cl.device_type.CPU) and bool(cl_device.host_unified_memory)
+    """Whether the host FFT serves ``cl_device`` (a pyopencl device): where it is the host's CPU
+    with the host's memory (:func:`..device.is_host_cpu`), whose buffers scipy's FFT transforms
+    in place without a copy."""
+    return is_host_cpu(cl_device)
 
 
 class HostFFT:
