@@ -247,8 +247,11 @@ def test_every_request_among_the_base_programs_sources_is_served_by_it(device, m
     assert other is not base and other.quadrant_product is not None
     with pytest.raises(AttributeError):
         other.plane_magnitude
-    assert base_program.serving_sources(("a", "b"), ("b",), "") == ("a", "b")
-    assert base_program.serving_sources(("a", "b"), ("b", "c"), "") == ("b", "c")
+    assert base_program.serving_program(("a", "b"), ("b",), "") == (("a", "b"), header())
+    assert base_program.serving_program(("a", "b"), ("b", "c"), "") == (("b", "c"), "")
+    own = header(FY=128)
+    assert base_program.serving_program(("a", "b"), ("a", "b"), own) == (("a", "b"), own)
+    assert device.program(*device.base, header=own) is not base  # its own header kept
 
 
 def test_a_device_that_compiled_its_probe_is_not_probed_again(device, monkeypatch, tmp_path):

@@ -36,11 +36,12 @@ def base_sources(host_cpu: bool) -> tuple[str, ...]:
     return CPU_SOURCES if host_cpu else OTHER_SOURCES
 
 
-def serving_sources(base: tuple[str, ...], names: tuple[str, ...],
-                    program_header: str) -> tuple[str, ...]:
-    """The sources of the program that serves a request for ``names`` with ``program_header``:
-    ``base`` where every name is one of its sources and the header is none or the common one
-    (the base program is built with it), else ``names`` themselves."""
-    if program_header in ("", header()) and set(names) <= set(base):
-        return base
-    return names
+def serving_program(base: tuple[str, ...], names: tuple[str, ...],
+                    program_header: str) -> tuple[tuple[str, ...], str]:
+    """The sources and header of the program that serves a request for ``names`` with
+    ``program_header``: the base program's (``base`` with the common header) where every name
+    is one of its sources and the header is none or the common one, else the request's own."""
+    common = header()
+    if program_header in ("", common) and set(names) <= set(base):
+        return base, common
+    return names, program_header

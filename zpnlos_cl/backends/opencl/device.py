@@ -33,7 +33,7 @@ import numpy as np
 
 from ...errors import DeviceError
 from . import binaries, disk_cache, sources
-from .base_program import base_sources, serving_sources
+from .base_program import base_sources, serving_program
 
 if TYPE_CHECKING:
     import pyopencl as cl
@@ -261,8 +261,8 @@ class Device:
         self.base = base_sources(is_host_cpu(self.device))  # the sources of its base program
         self._programs: dict[tuple[str, ...], object] = {}
         if probed:  # the probe's build is this device's first program: its base program
-            self._programs[self._key(self.base)] = Program(self, probed.program,
-                                                           kernel_signatures(probed.source))
+            self._programs[(sources.header(),) + self.base] = Program(
+                self, probed.program, kernel_signatures(probed.source))
 
     @property
     def name(self) -> str:
@@ -291,13 +291,12 @@ class Device:
     def program(self, *names: str, header: str = ""):
         """Build (once) the program made of ``header`` (generated ``#define`` lines) and the
         ``kernels_cl/<name>.cl`` sources, in that order; the device's base program where these
-        are among its sources (:func:`.base_program.serving_sources`)."""
+        are among its sources (:func:`.base_program.serving_program`)."""
         import pyopencl as cl
 
-        names = serving_sources(self.base, names, header)
-        key = self._key(names) if names == self.base else (header,) + names
+        names, header = serving_program(self.base, names, header)
+        key = (header,) + names
         if key not in self._programs:
-            header = key[0]
             source = sources.program_source(names, header)
             try:
                 built = binaries.build(self.context, self.device, source, BUILD_OPTIONS)
@@ -307,11 +306,6 @@ class Device:
                     f"{self.name}: {build_failure(str(error))}") from error
             self._programs[key] = Program(self, built, kernel_signatures(source))
         return self._programs[key]
-
-    @staticmethod
-    def _key(base: tuple[str, ...]) -> tuple[str, ...]:
-        """The program cache's key of a base program of sources ``base``."""
-        return (sources.header(),) + base
 
     def work_size(self, kernel, global_size: int) -> tuple[int, int]:
         """``(padded global size, work-group size)`` of a 1-D launch over ``global_size`` items."""
