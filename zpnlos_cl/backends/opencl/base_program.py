@@ -40,7 +40,8 @@ def serving_program(base: tuple[str, ...], names: tuple[str, ...],
                     program_header: str) -> tuple[tuple[str, ...], str]:
     """The sources and header of the program that serves a request for ``names`` with
     ``program_header``: the base program's (``base`` with the common header) where every name
-    is one of its sources and the header is none or the common one, else the request's own."""
+    is one of its sources and the header is none or the common one (the base program itself is
+    the request for none), else the request's own."""
     common = header()
     if program_header in ("", common) and set(names) <= set(base):
         return base, common

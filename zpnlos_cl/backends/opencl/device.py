@@ -43,7 +43,6 @@ if TYPE_CHECKING:
 BUILD_OPTIONS = ["-cl-std=CL1.2", "-cl-fp32-correctly-rounded-divide-sqrt"]
 
 
-
 @dataclass(frozen=True)
 class DeviceChoice:
     """A device and why it was chosen (``"--device 0:1"``, ``"PYOPENCL_CTX"``,
@@ -227,9 +226,9 @@ def _match(devices, spec: str, reason: str) -> DeviceChoice:
 
 
 def base_program_source(cl_device) -> str:
-    """The source of ``cl_device``'s base program (:mod:`.base_program`), with the header of the
-    lens and format numbers."""
-    return sources.program_source(base_sources(is_host_cpu(cl_device)), sources.header())
+    """The source of ``cl_device``'s base program (:mod:`.base_program`)."""
+    names, header = serving_program(base_sources(is_host_cpu(cl_device)), (), "")
+    return sources.program_source(names, header)
 
 
 def is_host_cpu(cl_device) -> bool:
@@ -261,8 +260,9 @@ class Device:
         self.base = base_sources(is_host_cpu(self.device))  # the sources of its base program
         self._programs: dict[tuple[str, ...], object] = {}
         if probed:  # the probe's build is this device's first program: its base program
-            self._programs[(sources.header(),) + self.base] = Program(
-                self, probed.program, kernel_signatures(probed.source))
+            names, header = serving_program(self.base, (), "")
+            self._programs[(header,) + names] = Program(self, probed.program,
+                                                       kernel_signatures(probed.source))
 
     @property
     def name(self) -> str:
