@@ -34,9 +34,9 @@ as a subprocess, wall clock, from the interpreter's start to its exit:
   module);
 * ``known_shape``: once per run, in one cache folder, the first scene's command run FILL_RUNS +
   1 times, then every other scene's command once (``first_run_s``): what a user's next capture
-  costs, its caches warm for the first one (a new capture of a frame shape built before needs no
-  build where its programs take the lattice as arguments; a scene of another frame shape builds
-  its own);
+  costs, its caches warm for the first one (a new capture needs no build where its programs
+  take the frame and the lattice as arguments; code whose programs hold them as constants builds
+  them again);
 * ``again_s``: the command run again in one process (:mod:`.again`: its entry point called once,
   then ``repeats`` times more, the median of those, on the warm caches): what a notebook,
   ``zpnlos watch`` or a batch worker pays per capture once the interpreter has started.

@@ -37,7 +37,7 @@ def not_the_host(monkeypatch):
     and reikna, as on a GPU."""
     import zpnlos_cl.backends.opencl as backend
 
-    monkeypatch.setattr(backend, "suits_host", lambda cl_device: False)
+    monkeypatch.setattr(backend, "is_host_cpu", lambda cl_device: False)
 
 
 def test_unknown_fft_library_is_refused(point_32):
@@ -55,10 +55,10 @@ def test_the_default_on_the_hosts_cpu_is_scipy(point_32, device):
     """PoCL's CPU device holds its buffers in the host's memory: the default transforms them
     there with scipy, on as many threads as the device has compute units (the reason names no
     count: a batch's workers, one thread each, give the same summary)."""
-    from zpnlos_cl.backends.opencl.fft.host import suits
+    from zpnlos_cl.backends.opencl.device import is_host_cpu
 
     recon = reconstruct(point_32, "bzp", device=device, sampling="native")
-    assert suits(device.device)  # the tests' device: PoCL's CPU device
+    assert is_host_cpu(device.device)  # the tests' device: PoCL's CPU device
     assert recon.fft == "scipy"
     why = recon.choices["fft"]["why"]
     assert "the device is this machine's CPU: scipy.fft on its cores" in why
@@ -419,16 +419,16 @@ def test_the_host_fft_pads_the_fields_at_the_origin_of_its_frames(device):
 def test_the_host_fft_suits_cpu_devices_with_the_hosts_memory_only():
     import pyopencl as cl
 
-    from zpnlos_cl.backends.opencl.fft.host import suits
+    from zpnlos_cl.backends.opencl.device import is_host_cpu
 
     class Fake:
         def __init__(self, kind, unified):
             self.type, self.host_unified_memory = kind, unified
 
-    assert suits(Fake(cl.device_type.CPU, True))
-    assert not suits(Fake(cl.device_type.GPU, False))
-    assert not suits(Fake(cl.device_type.GPU, True))  # an integrated GPU: not the host's cores
-    assert not suits(Fake(cl.device_type.CPU, False))
+    assert is_host_cpu(Fake(cl.device_type.CPU, True))
+    assert not is_host_cpu(Fake(cl.device_type.GPU, False))
+    assert not is_host_cpu(Fake(cl.device_type.GPU, True))  # an integrated GPU: not the host
+    assert not is_host_cpu(Fake(cl.device_type.CPU, False))
 
 
 @pytest.mark.parametrize("flags, opened", [

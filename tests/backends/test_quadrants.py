@@ -216,7 +216,7 @@ def test_the_quadrant_kernels_hold_the_lens_values_of_numpys_lens_table(confocal
     out = cla.zeros(kernels.queue, (n * kernels.batch, qy, qx), np.float32)
     kernels.program.lens_quadrant(kernels.lens_items, output=out, zs=kernels.zs,
                                   inv_lam=kernels.inv_lam, f0=0, n=n, p0=0,
-                                  planes=kernels.planes, batch=kernels.batch, **kernels.lattice,
+                                  planes=kernels.planes, batch=kernels.batch, **kernels.lens_args,
                                   **kernels.frame)
     values = out.get().reshape(n, kernels.batch, qy, qx)
     spacing = [np.float32(s) for s in chosen.geometry.spacing]  # as NumPy's kernels form them

@@ -21,8 +21,8 @@ from ...budget import choose
 from ...errors import DeviceError, first_line
 from ...physics.geometry import next_power_of_two, next_smooth
 from .. import Model, Plan
+from .device import is_host_cpu
 from .fft import PASS_LIBRARIES, check_fft
-from .fft.host import suits as suits_host
 from .fft.vkfft import can_import_pyvkfft, require_vkfft, verdict
 from .memory import Allocator, default_batch_bytes, plans
 from .phasor_field import phasor_field
@@ -63,7 +63,7 @@ def choose_fft(device) -> tuple[str, str]:
     OpenCL FFT to build; measured in docs/benchmark.md); elsewhere VkFFT where pyvkfft is
     installed and no check of its plans failed there (:func:`~.fft.vkfft.verdict`; each plan is
     checked on its own frames before use), else reikna."""
-    if suits_host(device.device):
+    if is_host_cpu(device.device):
         return "scipy", ("the device is this machine's CPU: scipy.fft on its cores, in the "
                          "device's memory")
     if not can_import_pyvkfft():

@@ -36,13 +36,17 @@ def base_sources(host_cpu: bool) -> tuple[str, ...]:
     return CPU_SOURCES if host_cpu else OTHER_SOURCES
 
 
+def base_program(base: tuple[str, ...]) -> tuple[tuple[str, ...], str]:
+    """The sources and header of the base program of sources ``base``: the common header, the
+    lens and format numbers."""
+    return base, header()
+
+
 def serving_program(base: tuple[str, ...], names: tuple[str, ...],
                     program_header: str) -> tuple[tuple[str, ...], str]:
     """The sources and header of the program that serves a request for ``names`` with
-    ``program_header``: the base program's (``base`` with the common header) where every name
-    is one of its sources and the header is none or the common one (the base program itself is
-    the request for none), else the request's own."""
-    common = header()
-    if program_header in ("", common) and set(names) <= set(base):
-        return base, common
+    ``program_header``: the base program's (:func:`base_program`) where every name is one of its
+    sources and the header is none or the common one, else the request's own."""
+    if program_header in ("", header()) and set(names) <= set(base):
+        return base_program(base)
     return names, program_header

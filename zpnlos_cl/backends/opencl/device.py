@@ -33,7 +33,7 @@ import numpy as np
 
 from ...errors import DeviceError
 from . import binaries, disk_cache, sources
-from .base_program import base_sources, serving_program
+from .base_program import base_program, base_sources, serving_program
 
 if TYPE_CHECKING:
     import pyopencl as cl
@@ -227,8 +227,7 @@ def _match(devices, spec: str, reason: str) -> DeviceChoice:
 
 def base_program_source(cl_device) -> str:
     """The source of ``cl_device``'s base program (:mod:`.base_program`)."""
-    names, header = serving_program(base_sources(is_host_cpu(cl_device)), (), "")
-    return sources.program_source(names, header)
+    return sources.program_source(*base_program(base_sources(is_host_cpu(cl_device))))
 
 
 def is_host_cpu(cl_device) -> bool:
@@ -260,7 +259,7 @@ class Device:
         self.base = base_sources(is_host_cpu(self.device))  # the sources of its base program
         self._programs: dict[tuple[str, ...], object] = {}
         if probed:  # the probe's build is this device's first program: its base program
-            names, header = serving_program(self.base, (), "")
+            names, header = base_program(self.base)
             self._programs[(header,) + names] = Program(self, probed.program,
                                                        kernel_signatures(probed.source))
 

@@ -88,12 +88,14 @@ class QuadrantKernels:
         # (and one binary kept) for every capture and real lens, the spectral sum's the device's
         # base program (.base_program)
         self.frame = dict(fy=fy, fx=fx)
-        self.lattice = dict(sy=np.float32(geometry.spacing[0]), sx=np.float32(geometry.spacing[1]),
-                            ry=reach[0], rx=reach[1], lens=lens.id)
+        self.lens_args = dict(sy=np.float32(geometry.spacing[0]),
+                              sx=np.float32(geometry.spacing[1]), ry=reach[0], rx=reach[1],
+                              lens=lens.id)
         per_item = samples_per_item(geometry.fft_shape)
         # the program holds the one kernel that uses the spectra (quadrant_sum.cl has the
-        # helpers of quadrant_product.cl): each kernel more costs PoCL a build of its own when
-        # the program's binary is kept (binaries.keep)
+        # helpers of quadrant_product.cl) beside lens_quadrant: each kernel more costs PoCL a
+        # build of its own when the program's binary is kept (binaries.keep); the eight-sample
+        # spectral sum's is the device's base program
         use = SUM_KERNELS[per_item] if spectral else "quadrant_product"
         files = ("quadrant_sum", use) if use == "quadrant_product" else (use,)
         self.program = device.program("lens_values", "lens_quadrant", *files, header=header())
@@ -119,7 +121,7 @@ class QuadrantKernels:
                               data=frames.data)
         self.program.lens_quadrant(self.lens_items, output=quadrants, zs=self.zs,
                                    inv_lam=self.inv_lam, f0=f0, n=n, p0=p0, planes=self.planes,
-                                   batch=self.batch, **self.lattice, **self.frame)
+                                   batch=self.batch, **self.lens_args, **self.frame)
         self.transform.dct1(quadrants)
         return quadrants
 

@@ -10,7 +10,7 @@ empty caches, none to build and check in a warm run. What it measured against Vk
 (per 512² frame, and whole commands) is in docs/benchmark.md.
 
 On any other device it is still correct (mapping copies the frames to the host and back), only
-slower; the default takes it on CPU devices alone (:func:`suits`).
+slower; the default takes it on CPU devices alone (:func:`..device.is_host_cpu`).
 """
 
 from __future__ import annotations
@@ -20,17 +20,9 @@ import contextlib
 import numpy as np
 
 from ....host_fft import pocketfft
-from ..device import is_host_cpu
 from .graph import Computations
 
 LAST_TWO = (-2, -1)
-
-
-def suits(cl_device) -> bool:
-    """Whether the host FFT serves ``cl_device`` (a pyopencl device): where it is the host's CPU
-    with the host's memory (:func:`..device.is_host_cpu`), whose buffers scipy's FFT transforms
-    in place without a copy."""
-    return is_host_cpu(cl_device)
 
 
 class HostFFT:
