@@ -316,3 +316,27 @@ def test_bins_are_compared_to_float64_levels_exactly():
     assert [bool(x >= c) for c in ceilings[:3]] == [bool(3.0 >= v) for v in levels[:3]]
     assert np.all(ceilings >= levels) and np.all(
         np.nextafter(ceilings, np.float32(-np.inf)) < levels)
+
+
+def test_holding_every_bin_of_a_clean_up_lets_go_of_the_bins_it_read(bounced):
+    """A clean-up's bins held in memory, every one of them, are read once through the clean-up
+    and kept; the clean-up's view and the bins it read (held raw bins, say) are no longer
+    needed and are not kept alive by the held ones. Held in part, the rest still comes from the
+    view."""
+    import gc
+    import weakref
+
+    raw = np.array(bounced.H, copy=True)
+    lazy_h = lazy.LazyH(raw.shape, lambda a, b: raw[a:b].copy())
+    source = lazy.hold_bins(dataclasses.replace(bounced, H=lazy_h), None, 2**30)
+    cleaned = clean(source, remove_first_bounce=True)
+    expected = np.array(cleaned.H[0:cleaned.n_bins], copy=True)
+    held = lazy.hold_bins(cleaned, None, 2**30)
+    assert np.shares_memory(held.H[0:4], held.H[2:8])  # views of one array: no gating again
+    assert np.array_equal(held.H[0:held.n_bins], expected)
+    view = weakref.ref(cleaned.H)
+    del source, cleaned
+    gc.collect()
+    assert view() is None
+    part = lazy.hold_bins(clean(bounced, remove_first_bounce=True), (10, 30), 2**30)
+    assert np.array_equal(part.H[0:part.n_bins], expected)  # bins outside 10..29 from the view

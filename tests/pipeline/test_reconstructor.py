@@ -271,3 +271,29 @@ def test_the_set_up_is_a_frozen_record_and_compiles_its_propagator_with_its_plan
     assert (model.lens, model.storage, model.fft, model.pulse_sum) == (
         chosen.lens, chosen.storage, chosen.engine.fft, chosen.pulse_sum)
     assert model.grid is chosen.grid and model.frequencies is chosen.frequencies
+
+
+def test_a_gated_file_capture_is_gated_once_and_its_gated_bins_held(tmp_path, device):
+    """The default set-up of a file's capture that holds the wall's return reads the file
+    once and gates each bin once: the signal's scan and the phasor field read the gated bins
+    it holds (views of one array), and the reconstruction is the one of the capture gated
+    lazily."""
+    from zpnlos_cl import read_capture, setup, write_capture
+    from zpnlos_cl.capture.cleanup import clean
+
+    from test_defaults import with_wall_return
+
+    wall = with_wall_return(point_capture([(0.05, 0.0, 0.4)], wall_points=16, confocal=True,
+                                          n_bins=220))
+    capture = read_capture(write_capture(tmp_path / "c.h5", wall))
+    chosen = setup(capture, "bzp", device=device)
+    assert chosen.choices["first_bounce"].value == "gated"
+    held = chosen.cleaned[1].H
+    assert np.shares_memory(held[0:4], held[2:9])
+    lazily = clean(wall, remove_first_bounce=True).H
+    assert np.array_equal(held[0:len(held)], lazily[0:len(lazily)])
+    recon = reconstruct(capture, "bzp", device=device)
+    gated = reconstruct(dataclasses.replace(wall, H=np.asarray(lazily)), "bzp", device=device,
+                        first_bounce="keep", z_min=float(recon.z[0]), z_max=float(recon.z[-1]),
+                        planes=len(recon.z))
+    assert np.array_equal(recon.volume, gated.volume)

@@ -88,8 +88,9 @@ def hold_bins(capture, span: tuple[int, int] | None, limit: int):
 
 def held_view(source, k0: int, k1: int) -> LazyH:
     """``source`` (an H) as a :class:`LazyH` whose bins k0 … k1 − 1 are read now, once, and
-    kept in memory; any other bin is read from ``source`` when asked for. The file handle, if
-    any, stays ``source``'s."""
+    kept in memory; any other bin is read from ``source`` when asked for (when every bin is
+    kept, ``source`` itself is not kept: a clean-up's view and the bins it read from can go).
+    The file handle, if any, stays ``source``'s."""
     ny, nx = (int(n) for n in source.shape[1:])
     blocks = list(bin_blocks(k1 - k0, 4 * ny * nx))
     if len(blocks) == 1:  # one read: its block is kept as it is, if it is one of its own
@@ -104,5 +105,9 @@ def held_view(source, k0: int, k1: int) -> LazyH:
             return kept[a - k0:b - k0]
         return np.asarray(source[a:b], dtype=np.float32)
 
-    return LazyH(source.shape, read, source=getattr(source, "source", ""),
+    def read_kept(a: int, b: int) -> np.ndarray:  # every bin kept: ``source`` is let go
+        return kept[a:b]
+
+    whole = (k0, k1) == (0, int(source.shape[0]))
+    return LazyH(source.shape, read_kept if whole else read, source=getattr(source, "source", ""),
                  file=getattr(source, "file", None))

@@ -25,7 +25,7 @@ import numpy as np
 from ..backends import Backend, Model, Propagator, open_backend
 from ..capture.lazy import hold_bins
 from ..capture.model import (MultiLaserCapture, WallGeometry, geometry_of, holds_histograms,
-                             laser_points)
+                             laser_captures, laser_points)
 from ..errors import OptionError, ZpnlosWarning
 from ..physics import limits
 from ..physics import phasor_field as pf
@@ -179,8 +179,9 @@ def setup(capture, lens: str | Lens = "bzp", *, device=None, options: Options | 
     and the set-up's ``cleaned`` capture, made from it, holds it while the set-up lives."""
     options = build_options(lens, options, kwargs)
     given = capture
-    capture = hold_once(capture, options)  # the file read once where scans pass over H first
-    capture, bounce = clean_capture(capture, options)  # the wall's return gated, t_range...
+    held = hold_once(capture, options)  # the file read once where scans pass over H first
+    capture, bounce = clean_capture(held, options)  # the wall's return gated, t_range...
+    capture = hold_cleaned(capture, held, given)
     chosen = choose_laser(capture, options.laser)
     wavelength(chosen, options)  # a wavelength the capture cannot hold is refused first
     depths, where = signal_depths(chosen, options)
@@ -203,6 +204,19 @@ def hold_once(capture, options: Options):
     from_signal = options.depths is None and (options.z_min is None or options.z_auto)
     scanned = options.first_bounce != "keep" or options.subtract_background
     return hold_bins(capture, None, HOLD_BYTES) if from_signal or scanned else capture
+
+
+def hold_cleaned(cleaned, held, given):
+    """``cleaned`` (the clean-up of ``held``) with its bins held in memory too, read once
+    through the clean-up, where :func:`hold_once` read ``given``'s file into memory (``held``):
+    the signal's scan and the phasor field then read the gated bins as they are, instead of
+    gating a copy each, and the raw bins are let go. Otherwise (nothing was held, or the
+    clean-up changed no bin) ``cleaned`` as it is."""
+    if held is given:
+        return cleaned
+    if all(one.H is raw.H for one, raw in zip(laser_captures(cleaned), laser_captures(held))):
+        return cleaned
+    return hold_bins(cleaned, None, HOLD_BYTES)
 
 
 def prepare(origin, options: Options, device=None, depths=None,
