@@ -323,3 +323,29 @@ def test_a_device_that_cannot_be_opened_ahead_is_refused_by_get_device(capsys):
     assert capsys.readouterr().err == ""  # nothing printed from the thread
     with pytest.raises(DeviceError, match="no OpenCL device 97:97"):
         devices.get_device("97:97")
+
+
+def test_a_host_cpu_devices_arrays_are_host_memory_used_in_place(device):
+    """On the host's CPU device (PoCL's) a device array is a buffer over host memory of NumPy's
+    that starts on a page (PoCL's kernels run on it in place; NumPy asks for huge pages for its
+    large arrays): mapping it gives that very memory, what a kernel writes is read back, and a
+    copy to the device holds the array copied."""
+    import numpy as np
+    import pyopencl as cl
+
+    if not device.host_cpu:
+        pytest.skip("the default device is not the host's CPU")
+    frames = device.empty((3, 1000), np.complex64)
+    host = frames.base_data.hostbuf
+    assert frames.base_data.flags & cl.mem_flags.USE_HOST_PTR
+    assert host.ctypes.data % devices.HOST_PAGE == 0 and host.nbytes == frames.nbytes
+    frames.fill(np.complex64(1 + 2j))
+    mapped, _ = cl.enqueue_map_buffer(device.queue, frames.base_data, cl.map_flags.READ, 0,
+                                      frames.shape, frames.dtype)
+    assert mapped.ctypes.data == host.ctypes.data and np.all(mapped == 1 + 2j)
+    del mapped
+    values = np.arange(12, dtype=np.float32).reshape(3, 4)
+    copied = device.to_device(values)
+    assert copied.base_data.flags & cl.mem_flags.USE_HOST_PTR
+    assert np.array_equal(copied.get(), values)
+    assert device.empty((0, 4), np.float32).size == 0  # no buffer of no bytes

@@ -239,6 +239,24 @@ def is_host_cpu(cl_device) -> bool:
     return bool(cl_device.type & cl.device_type.CPU) and bool(cl_device.host_unified_memory)
 
 
+HOST_PAGE = 4096  # bytes: where host memory that a CPU device uses in place starts
+
+
+def host_memory(shape, dtype) -> np.ndarray:
+    """An uninitialised NumPy array of ``shape`` and ``dtype`` that starts on a page boundary,
+    for a buffer of the host's CPU device to use in place (``CL_MEM_USE_HOST_PTR``: PoCL runs its
+    kernels on that memory). Why not PoCL's own allocation: NumPy asks Linux for huge pages for
+    its large arrays (``madvise``), PoCL's buffers get 4 KiB pages, and a reconstruction's
+    frames are written for the first time by its kernels — one page fault per 4 KiB, measured
+    at 0.079 s for the first fill of a 64 MiB PoCL buffer against 0.013 s for the second, a
+    tenth of the default command's propagation on a 64² capture (docs/benchmark.md)."""
+    dtype = np.dtype(dtype)
+    size = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    raw = np.empty(size + HOST_PAGE, np.uint8)
+    start = -raw.ctypes.data % HOST_PAGE
+    return raw[start:start + size].view(dtype).reshape(shape)
+
+
 class Device:
     """An OpenCL context and queue on one device, with a program cache.
 
@@ -256,7 +274,8 @@ class Device:
             self.queue = cl.CommandQueue(self.context)
         except cl.Error as error:
             raise DeviceError(f"cannot open OpenCL device {choice.name}: {error}") from error
-        self.base = base_sources(is_host_cpu(self.device))  # the sources of its base program
+        self.host_cpu = is_host_cpu(self.device)
+        self.base = base_sources(self.host_cpu)  # the sources of its base program
         self._programs: dict[tuple[str, ...], object] = {}
         if probed:  # the probe's build is this device's first program: its base program
             names, header = base_program(self.base)
@@ -318,16 +337,36 @@ class Device:
         return binaries.reikna_thread(self.queue)
 
     def empty(self, shape, dtype):
-        """A pyopencl device array of ``shape`` and ``dtype``."""
+        """A pyopencl device array of ``shape`` and ``dtype``; on the host's CPU device
+        (:func:`is_host_cpu`) in memory of the host's own (:func:`host_memory`)."""
         import pyopencl.array as cl_array
 
-        return cl_array.empty(self.queue, shape, np.dtype(dtype))
+        dtype = np.dtype(dtype)
+        if self.host_cpu:
+            host = host_memory(shape, dtype)
+            if host.size:
+                return cl_array.Array(self.queue, shape, dtype, data=self._host_buffer(host))
+        return cl_array.empty(self.queue, shape, dtype)
 
     def to_device(self, array: np.ndarray):
-        """Copy a host array to a new device array."""
+        """Copy a host array to a new device array (on the host's CPU device, in memory of the
+        host's own, as :meth:`empty`)."""
         import pyopencl.array as cl_array
 
-        return cl_array.to_device(self.queue, np.ascontiguousarray(array))
+        array = np.ascontiguousarray(array)
+        if self.host_cpu and array.size:
+            host = host_memory(array.shape, array.dtype)
+            host[...] = array
+            return cl_array.Array(self.queue, array.shape, array.dtype,
+                                  data=self._host_buffer(host))
+        return cl_array.to_device(self.queue, array)
+
+    def _host_buffer(self, host: np.ndarray):
+        """An OpenCL buffer that uses ``host``'s memory (and keeps ``host`` alive)."""
+        import pyopencl as cl
+
+        flags = cl.mem_flags.READ_WRITE | cl.mem_flags.USE_HOST_PTR
+        return cl.Buffer(self.context, flags, hostbuf=host)
 
 
 # OpenCL C scalar types of kernel arguments and the NumPy type each is passed as.
