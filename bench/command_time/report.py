@@ -16,12 +16,17 @@ def cell(value, digits: int = 2) -> str:
     return "–" if value is None else f"{value:.{digits}f}"
 
 
+def faults(value) -> str:
+    return "–" if value is None else f"{value:.0f}"
+
+
 def table(record: dict) -> list[str]:
     """One row per scene: the whole command warm and empty, f-k, the ratios, the breakdown."""
     lines = ["| scene | storage | warm s | empty s | f-k s | warm / f-k | f-k command s | "
              "warm / f-k command | again s | again / f-k | empty / warm | start-up s | "
+             "warm CPU s | warm faults | "
              + " | ".join(k.removesuffix("_s") + " s" for k in KEYS) + " |",
-             "|" + "---|" * (12 + len(KEYS))]
+             "|" + "---|" * (14 + len(KEYS))]
     for s in record["scenes"]:
         b = s["breakdown"]
         lines.append(f"| {s['scene']} | {s['storage']} | {cell(s['warm_s'])} | "
@@ -29,6 +34,7 @@ def table(record: dict) -> list[str]:
                      f"{cell(s.get('fk_command_s'))} | {cell(s.get('warm_over_fk_command'))} | "
                      f"{cell(s.get('again_s'))} | {cell(s.get('again_over_fk'))} | "
                      f"{cell(s.get('empty_over_warm'))} | {cell(s['startup_s'])} | "
+                     f"{cell(s.get('warm_cpu_s'))} | {faults(s.get('warm_faults'))} | "
                      + " | ".join(cell(timing(b, k)) for k in KEYS) + " |")
     m = record["medians"]
     lines += ["", f"Median warm / f-k {cell(m['warm_over_fk'])} (largest "

@@ -15,6 +15,10 @@ as a subprocess, wall clock, from the interpreter's start to its exit:
   so the second run pays for fetching the binaries, once);
 * ``empty_s`` (``--empty``, the scenes named there; default the first two): one run with fresh,
   empty cache folders — what a first run in a new shape costs;
+* ``warm_cpu_s`` and ``warm_faults``: the warm runs' medians of the CPU seconds the command
+  used (user and system, every thread) and of its minor page faults (memory it touched for the
+  first time): counts of its work that the noise of a shared machine moves far less than the
+  wall time;
 * ``breakdown``: what the warm command reports (``timings_s``: compile, preparation, phasor field,
   propagation; the rest of the wall time — start-up imports, reading and cleaning the file,
   writing the reconstruction — as ``outside_s``) and ``startup_s``, the interpreter importing the
@@ -56,6 +60,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -102,31 +107,46 @@ def environment(code: Path, caches: Path) -> dict:
 
 
 def timed(argv: list[str], env: dict) -> tuple[float, str]:
-    """Wall seconds of ``argv`` run to its end, and its stdout; a failure is raised. It runs in
-    the checkout on ``env``'s path: ``python -m`` puts the working folder first on the path,
-    before PYTHONPATH, so run from another folder it would time that folder's code."""
+    """Wall seconds of ``argv`` run to its end, and its stdout (:func:`timed_usage`)."""
+    seconds, stdout, _ = timed_usage(argv, env)
+    return seconds, stdout
+
+
+def timed_usage(argv: list[str], env: dict) -> tuple[float, str, dict]:
+    """Wall seconds of ``argv`` run to its end, its stdout and what it used: ``cpu_s`` (user and
+    system seconds over all its threads) and ``faults`` (minor page faults: memory touched for
+    the first time), from the process's resource usage — counts of work that this shared
+    machine's noise moves far less than the wall time. A failure is raised. It runs in the
+    checkout on ``env``'s path: ``python -m`` puts the working folder first on the path, before
+    PYTHONPATH, so run from another folder it would time that folder's code."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(argv, env=env, capture_output=True, text=True, cwd=env["PYTHONPATH"])
     seconds = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(argv)} failed ({done.returncode}): "
                            f"{done.stderr.strip()[-800:]}")
-    return seconds, done.stdout
+    usage = {"cpu_s": (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime),
+             "faults": after.ru_minflt - before.ru_minflt}
+    return seconds, done.stdout, usage
 
 
 def command_runs(code: Path, scene: Path, caches: Path,
-                 repeats: int) -> tuple[list, dict, list]:
+                 repeats: int) -> tuple[list, dict, list, list]:
     """``repeats`` warm wall times of the command (after FILL_RUNS that fill ``caches``), the
-    last run's JSON summary and the fill runs' wall times."""
+    last run's JSON summary, the fill runs' wall times and each warm run's usage
+    (:func:`timed_usage`)."""
     env = environment(code, caches)
     out = caches / "out.h5"
     fills = [timed(command(code, scene, out), env)[0] for _ in range(FILL_RUNS)]
-    times, summary = [], {}
+    times, summary, usages = [], {}, []
     for _ in range(repeats):
-        seconds, stdout = timed(command(code, scene, out), env)
+        seconds, stdout, usage = timed_usage(command(code, scene, out), env)
         times.append(seconds)
+        usages.append(usage)
         summary = json.loads(stdout)
-    return times, summary, fills
+    return times, summary, fills, usages
 
 
 def empty_run(code: Path, scene: Path) -> tuple[float, dict]:
@@ -243,7 +263,7 @@ def scene_record(code: Path, scene: Path, repeats: int, empty: bool) -> dict:
     with tempfile.TemporaryDirectory(prefix="zpnlos-warm-") as folder:
         caches = Path(folder)
         log(f"{scene.name}: the command, warm")
-        warm, summary, fills = command_runs(code, scene, caches, repeats)
+        warm, summary, fills, usages = command_runs(code, scene, caches, repeats)
         startup = startup_time(code, caches, repeats)
         log(f"{scene.name}: the command again in one process")
         again, again_runs = again_time(code, scene, caches, repeats)
@@ -251,6 +271,8 @@ def scene_record(code: Path, scene: Path, repeats: int, empty: bool) -> dict:
     warm_s = statistics.median(warm)
     record = {"scene": scene.stem, "volume_shape": summary.get("shape"),
               "fill_runs_s": fills, "warm_runs_s": warm, "warm_s": warm_s, "startup_s": startup,
+              "warm_cpu_s": statistics.median(u["cpu_s"] for u in usages),
+              "warm_faults": statistics.median(u["faults"] for u in usages),
               "again_runs_s": again_runs, "again_s": again,
               "breakdown": {**timings, "outside_s": warm_s - float(timings.get("total", 0.0))},
               "storage": summary.get("storage"), "fft": summary.get("fft"),

@@ -137,3 +137,23 @@ def test_the_known_shape_runs_time_each_next_capture_once_after_the_first(tmp_pa
     known = known_shape_runs(checkout, files)
     assert known["after"] == "a"
     assert list(known["first_run_s"]) == ["b"] and known["first_run_s"]["b"] > 0
+
+
+def test_a_timed_command_reports_the_cpu_time_and_page_faults_it_used(tmp_path):
+    """``timed_usage``: the command's own CPU seconds and minor page faults (what a shared
+    machine's noise moves least), from its resource usage: a child that spins for 0.3 s of CPU
+    and writes 64 MiB of fresh memory is seen to have done both; the table shows them."""
+    import sys
+
+    from bench.command_time.run import timed_usage
+
+    spin = ("import time; t = time.process_time()\n"
+            "while time.process_time() - t < 0.3: pass\n"
+            "block = b'a' * (64 << 20); print(len(block))")
+    seconds, stdout, usage = timed_usage([sys.executable, "-c", spin],
+                                         {"PYTHONPATH": str(tmp_path)})
+    assert stdout.strip() == str(64 << 20)
+    assert 0.3 <= usage["cpu_s"] <= seconds + 0.05
+    assert usage["faults"] >= 0.9 * (64 << 20) / 4096  # one per 4 KiB page touched
+    row = scene("a", [2.0, 2.0], 1.0) | {"warm_cpu_s": 2.75, "warm_faults": 30123.0}
+    assert any("| 2.75 | 30123 |" in line for line in table(record_of(row)))
