@@ -1,8 +1,7 @@
-// A coherent sum of frequencies (a pulse, several lasers) over the inverse FFT's frames, then its
-// magnitude into the volume. The voxel (y, x) of a plane is frame sample (y + oy, x + ox).
-// Planes b of a batch are volume planes p0 + b; only `valid` planes are kept. Volume [z, y, x]
-// float32; frame [b, fy, fx] complex (x real, y imaginary). A sum made in the spectra (one
-// inverse FFT per plane) takes plane_magnitude.cl instead.
+// A coherent sum of frequencies (a pulse, several lasers) over the inverse FFT's frames, into a
+// batch of the voxels' shape (its magnitude is plane_magnitude.cl's, or NumPy's on the host's
+// CPU: zpnlos_cl/backends/opencl/magnitude.py). The voxel (y, x) of a plane is frame sample
+// (y + oy, x + ox). Frame [b, fy, fx] complex (x real, y imaginary).
 
 // Coherent sum (virtual pulse, several lasers): acc[b] += carrier[b] * exp(2 pi i f e) * Phi_f,
 // where carrier[f, p] = W(f) exp(2 pi i f 2 z_p) holds the weight, the plane carrier and the z
@@ -36,14 +35,4 @@ __kernel void accumulate_frequency(__global float2 *acc, __global const float2 *
         float2 v = values[x];
         row[x] += (float2)(e.x * v.x - e.y * v.y, e.x * v.y + e.y * v.x);
     }
-}
-
-__kernel void batch_magnitude(__global float *volume, __global const float2 *acc, int p0,
-                              int valid, int ny, int nx)
-{
-    int gid = get_global_id(0);
-    if (gid >= valid * ny * nx)
-        return;
-    float2 v = acc[gid];
-    volume[(size_t)p0 * ny * nx + gid] = hypot(v.x, v.y);
 }

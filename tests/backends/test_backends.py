@@ -68,17 +68,19 @@ def test_generated_header_numbers_every_lens_as_the_python_table():
 
 
 def test_kernel_arguments_are_named_and_checked(device):
-    signatures = kernel_signatures(kernel_source("accumulate"))
-    assert [name for name, _ in signatures["batch_magnitude"]] == [
-        "volume", "acc", "p0", "valid", "ny", "nx"]
-    program = device.program("accumulate")
+    signatures = kernel_signatures(kernel_source("plane_magnitude"))
+    assert [name for name, _ in signatures["plane_magnitude"]] == [
+        "volume", "frame", "p0", "valid", "ny", "nx", "fy", "fx", "oy", "ox"]
+    program = device.program("plane_magnitude")
     volume = device.empty((4,), np.float32)
-    acc = device.to_device(np.full(4, 3 + 4j, np.complex64))
+    frame = device.to_device(np.full(4, 3 + 4j, np.complex64))
+    whole = dict(fy=2, fx=2, oy=0, ox=0)
     with pytest.raises(TypeError, match="missing \\['nx'\\]"):
-        program.batch_magnitude(4, volume=volume, acc=acc, p0=0, valid=1, ny=2)
+        program.plane_magnitude(4, volume=volume, frame=frame, p0=0, valid=1, ny=2, **whole)
     with pytest.raises(TypeError, match="'ny' is a int"):
-        program.batch_magnitude(4, volume=volume, acc=acc, p0=0, valid=1, ny=volume, nx=2)
-    program.batch_magnitude(4, volume=volume, acc=acc, p0=0, valid=1, ny=2, nx=2)
+        program.plane_magnitude(4, volume=volume, frame=frame, p0=0, valid=1, ny=volume, nx=2,
+                                **whole)
+    program.plane_magnitude(4, volume=volume, frame=frame, p0=0, valid=1, ny=2, nx=2, **whole)
     np.testing.assert_allclose(volume.get(), 5.0)
 
 

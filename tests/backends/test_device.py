@@ -223,30 +223,31 @@ def test_the_default_device_opens_in_its_probes_context(monkeypatch, tmp_path):
     builds = []
     monkeypatch.setattr(devices.binaries, "build", lambda *a: builds.append(a))
     assert opened.base == base_sources(devices.is_host_cpu(choice.device))
-    program = opened.program("plane_magnitude")
-    assert builds == [] and program.plane_magnitude is not None  # the probe's own build
+    program = opened.program(*opened.base[-1:])
+    assert builds == [] and getattr(program, opened.base[-1]) is not None  # the probe's build
     assert opened.program(*opened.base) is program
 
 
 def test_every_request_among_the_base_programs_sources_is_served_by_it(device, monkeypatch):
     """One program build costs PoCL about 0.2 s beyond its sources: the kernels a default
-    reconstruction runs are one program (on the CPU device: the lens quadrants, the spectral sum
-    and the magnitude), and every request for some of them, with no header or the common one,
-    gets it; another header or a source outside it builds its own."""
+    reconstruction runs are one program (on the CPU device: the lens quadrants and the spectral
+    sum; the magnitude is NumPy's there), and every request for some of them, with no header or
+    the common one, gets it; another header or a source outside it builds its own."""
     from zpnlos_cl.backends.opencl import base_program
     from zpnlos_cl.backends.opencl.sources import header
 
     assert device.base == base_program.CPU_SOURCES  # the tests' device: PoCL's CPU device
     base = device.program(*device.base)
-    assert device.program("plane_magnitude") is base
+    assert device.program("quadrant_sum8") is base
     assert device.program("lens_values", "lens_quadrant", "quadrant_sum8", header=header()) is base
     assert base.lens_quadrant is not None and base.quadrant_sum8 is not None
-    assert device.program("plane_magnitude", header=header(FY=128)) is not base
+    assert device.program("quadrant_sum8", header=header(FY=128)) is not base
     other = device.program("lens_values", "lens_quadrant", "quadrant_sum", "quadrant_product",
                            header=header())
     assert other is not base and other.quadrant_product is not None
     with pytest.raises(AttributeError):
-        other.plane_magnitude
+        other.quadrant_sum8
+    assert device.program("plane_magnitude") is not base  # a source outside it
     assert base_program.serving_program(("a", "b"), ("b",), "") == (("a", "b"), header())
     assert base_program.serving_program(("a", "b"), ("b", "c"), "") == (("b", "c"), "")
     own = header(FY=128)

@@ -40,7 +40,7 @@ EXPECTED = {
     "pzp2-spatial": ({"write_bank", "kernel_fft", "plane_magnitude"},
                      {"field_pad", "lens_unpack", "spectrum_multiply"}),
     "pulse-device-dft": ({"accumulate_phasor", "apply_sensor_phase", "kernel_fft",
-                          "accumulate_frequency", "batch_magnitude"},
+                          "accumulate_frequency", "plane_magnitude"},
                          {"field_pad", "lens_fly", "spectrum_multiply"}),
     "confocal-pulse": ({"kernel_fft", "plane_magnitude"},
                        {"field_pad", "lens_fly", "spectrum_accumulate"}),

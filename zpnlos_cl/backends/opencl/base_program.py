@@ -9,9 +9,11 @@ device runs are one program, and every request for some of them is served by it:
 * on a CPU device whose memory is the host's (:func:`.device.is_host_cpu`: the FFT is scipy's on
   the host, :mod:`.fft.host`, and a real lens's fly kernels come from quadrants, :mod:`.quadrants`)
   the lens quadrants
-  (``lens_values.cl``, ``lens_quadrant.cl``), the pulse's spectral sum eight samples an item
-  (``quadrant_sum8.cl``) and the magnitude (``plane_magnitude.cl``);
-* elsewhere the magnitude alone (the FFT libraries build their own programs).
+  (``lens_values.cl``, ``lens_quadrant.cl``) and the pulse's spectral sum eight samples an item
+  (``quadrant_sum8.cl``); the magnitude is NumPy's there, on the mapped frames (:mod:`.magnitude`:
+  a kernel fewer to build, and to make a work-group function for at its first launch);
+* elsewhere the magnitude alone (``plane_magnitude.cl``; the FFT libraries build their own
+  programs).
 
 The kernels take the frame, the lattice, the lens and the batch as arguments, so the base
 program is the same for every capture and real lens: a capture of a new shape builds no
@@ -26,7 +28,7 @@ from __future__ import annotations
 
 from .sources import header
 
-CPU_SOURCES = ("lens_values", "lens_quadrant", "quadrant_sum8", "plane_magnitude")
+CPU_SOURCES = ("lens_values", "lens_quadrant", "quadrant_sum8")
 OTHER_SOURCES = ("plane_magnitude",)
 
 

@@ -2,13 +2,14 @@
 
 The same pipeline as the NumPy backend, per batch of planes and per frequency: the kernels'
 spectra times the field's (``forward``, the stored spectra in ``inverse``, or the ``asm`` pass,
-:mod:`.asm`), an inverse FFT, then ``kernels_cl/accumulate.cl``: the crop to the voxels and |Φ|
-(one frequency, one laser or confocal), or the weighted, phase-shifted sum over frequencies
-(pulse) and lasers (multi-laser) and its magnitude. A confocal pulse's spectral sum sums the
-frequencies on the spectra before one inverse FFT per plane (:mod:`.spectral_sum`). Fields are
-laser-major: field j is laser j // F at frequency j % F; the lenses work at the kernel
-frequencies (2f for a confocal capture, :mod:`zpnlos_cl.physics.phasor_field`). Real lenses (FZP,
-bZP, sZP) have real, even kernels, so one forward FFT carries two planes.
+:mod:`.asm`), an inverse FFT, then the crop to the voxels and |Φ| (:mod:`.magnitude`: one
+frequency, one laser or confocal), or the weighted, phase-shifted sum over frequencies (pulse)
+and lasers (multi-laser, ``kernels_cl/accumulate.cl``) and its magnitude. A confocal pulse's
+spectral sum sums the frequencies on the spectra before one inverse FFT per plane
+(:mod:`.spectral_sum`). Fields are laser-major: field j is laser j // F at frequency j % F; the
+lenses work at the kernel frequencies (2f for a confocal capture,
+:mod:`zpnlos_cl.physics.phasor_field`). Real lenses (FZP, bZP, sZP) have real, even kernels, so
+one forward FFT carries two planes.
 
 It runs a :class:`~zpnlos_cl.backends.Plan` chosen before anything was allocated: ``batch`` planes
 at a time, the field spectra of ``group`` frequencies at a time (plane-outer order: for each plane
@@ -39,6 +40,7 @@ from .device import Device, build_failure
 from .fft import compile_computations
 from .fft.graph import Layout
 from .fly_step import FlyStepper, stepped_fly
+from .magnitude import magnitude_for
 from .memory import Allocator, pairs_planes
 from .quadrants import QuadrantKernels, takes_quadrants
 from .spectral_sum import spectral_batches
@@ -86,7 +88,6 @@ class OpenCLPropagator:
         allocator.use_thread(compiled.thread)
         allocator.pack_temporaries()
         self.report.compile_s = compiled.compile_s if cache.misses > misses else 0.0
-        self.magnitude = device.program("plane_magnitude")
         self.zs = allocator.to_device(self.grid.z.astype(np.float32))
         self.asm = AsmSum(device, allocator, self.geometry, self.grid.z, self.zs,
                           self.frequencies.kernel_values) if self.storage == "asm" else None
@@ -150,16 +151,13 @@ class OpenCLPropagator:
         frames = (self.allocator.empty((self.batch, fy, fx), np.complex64),
                   self.allocator.empty((self.batch, fy, fx), np.complex64))
         spectra = FieldSpectra(self, fields, phat, scratch=frames[1])
-        planes = self.allocator.empty((self.batch, ny, nx), np.float32)
-        host = np.empty((self.batch, ny, nx), np.float32)
+        magnitude = magnitude_for(self.device, self.allocator, self.batch, (ny, nx))
         if self.pulse_sum == "spectral":
-            loop = spectral_batches(self, planes, frames, spectra)
+            loop = spectral_batches(self, magnitude, out, frames, spectra)
         else:
             loop = (self._coherent if self.coherent else self._single_frequency)(
-                planes, frames, spectra)
+                magnitude, out, frames, spectra)
         for p0, p1 in loop:
-            planes.get(ary=host)
-            out[p0:p1] = host[:p1 - p0]
             interrupt.check()
             if progress is not None:
                 progress(p1 - p0)
@@ -167,19 +165,19 @@ class OpenCLPropagator:
         self.report.allocated_bytes = self.allocator.peak
         return out
 
-    def _single_frequency(self, planes, frames, spectra):
-        """Each batch's |Φ| into ``planes``; yields the batch's plane range when done."""
-        ny, nx = self.geometry.voxel_shape
+    def _single_frequency(self, magnitude, out, frames, spectra):
+        """Each batch's |Φ| into ``out`` (by ``magnitude``, :mod:`.magnitude`); yields the
+        batch's plane range when done."""
         for p0, p1 in self.batches:
             phat = spectra.group(0)
             frame = self._frame(frames, phat, p0, 0, 0)
-            self.magnitude.plane_magnitude((p1 - p0) * ny * nx, volume=planes, frame=frame,
-                                           p0=0, valid=p1 - p0, **self._crop())
+            magnitude(frame, p0, p1, out, self._crop())
             yield p0, p1
 
-    def _coherent(self, planes, frames, spectra):
+    def _coherent(self, magnitude, out, frames, spectra):
         """Each batch's |Σ_l Σ_f W(f) e^{2πi f (z + |x_l − x_v|)} Φ_{l,f}| (confocal:
-        |Σ_f W(f) e^{2πi 2f z} Φ_f|) into ``planes``."""
+        |Σ_f W(f) e^{2πi 2f z} Φ_f|) into ``out`` (by ``magnitude``; the sum is a batch of
+        frames of the voxels' shape)."""
         ny, nx = self.geometry.voxel_shape
         nf = len(self.frequencies)
         program = self.device.program("accumulate")
@@ -203,8 +201,7 @@ class OpenCLPropagator:
                         planes=self.layout.planes, freq=self.frequencies.values[f_index],
                         illuminate=int(self.lasers is not None), batch=self.batch,
                         **self._crop())
-            program.batch_magnitude((p1 - p0) * ny * nx, volume=planes, acc=total, p0=0,
-                                    valid=p1 - p0, ny=ny, nx=nx)
+            magnitude(total, p0, p1, out, dict(ny=ny, nx=nx, fy=ny, fx=nx, oy=0, ox=0))
             yield p0, p1
 
     def _excess(self, lasers: np.ndarray, p0: int) -> np.ndarray:

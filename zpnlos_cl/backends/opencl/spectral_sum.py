@@ -22,12 +22,12 @@ import numpy as np
 from ...physics.phasor_field import pulse_carriers
 
 
-def spectral_batches(propagator, planes, frames, spectra):
-    """Each batch's |Σ_f …| into ``planes`` (one inverse FFT per plane); yields the batch's
-    plane range when done. ``frames``: (the sum's frames, the inverse FFT's output)."""
+def spectral_batches(propagator, magnitude, out, frames, spectra):
+    """Each batch's |Σ_f …| into the volume ``out`` (one inverse FFT per plane, then
+    ``magnitude``: :mod:`.magnitude`); yields the batch's plane range when done. ``frames``:
+    (the sum's frames, the inverse FFT's output)."""
     p = propagator
     c = p.computations
-    ny, nx = p.geometry.voxel_shape
     total, frame = frames
     carriers = p.allocator.to_device(
         pulse_carriers(p.frequencies, p.grid.z).astype(np.complex64))
@@ -55,6 +55,5 @@ def spectral_batches(propagator, planes, frames, spectra):
                         c.forward(scratch=frame, inverse=0, **summed, **p.kernel_source(j, p0))
         c.inverse(output=frame, input=total, inverse=1)
         p.report.inverse_ffts += p1 - p0
-        p.magnitude.plane_magnitude((p1 - p0) * ny * nx, volume=planes, frame=frame, p0=0,
-                                    valid=p1 - p0, **p._crop())
+        magnitude(frame, p0, p1, out, p._crop())
         yield p0, p1
