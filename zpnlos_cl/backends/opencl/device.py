@@ -247,9 +247,8 @@ def host_memory(shape, dtype) -> np.ndarray:
     for a buffer of the host's CPU device to use in place (``CL_MEM_USE_HOST_PTR``: PoCL runs its
     kernels on that memory). Why not PoCL's own allocation: NumPy asks Linux for huge pages for
     its large arrays (``madvise``), PoCL's buffers get 4 KiB pages, and a reconstruction's
-    frames are written for the first time by its kernels — one page fault per 4 KiB, measured
-    at 0.079 s for the first fill of a 64 MiB PoCL buffer against 0.013 s for the second, a
-    tenth of the default command's propagation on a 64² capture (docs/benchmark.md)."""
+    frames are written for the first time by its kernels — one page fault per 4 KiB page (a
+    64² LCT capture's warm command faulted about 12,000 times fewer: docs/benchmark.md)."""
     dtype = np.dtype(dtype)
     size = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
     raw = np.empty(size + HOST_PAGE, np.uint8)
