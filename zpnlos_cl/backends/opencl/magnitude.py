@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .fft.host import mapped
+
 
 class DeviceMagnitude:
     """|Φ| by ``plane_magnitude.cl`` into a device batch of planes, then copied into the volume
@@ -49,9 +51,7 @@ class HostMagnitude:
     ``voxels``."""
 
     def __init__(self, queue, batch: int, voxels: tuple[int, int]):
-        from .fft.host import HostFFT
-
-        self.mapping = HostFFT(queue)
+        self.queue = queue
         self.shape = (batch,) + tuple(voxels)
         self.host: np.ndarray | None = None  # made for the first volume that is no array
 
@@ -60,8 +60,8 @@ class HostMagnitude:
         oy, ox, ny, nx = crop["oy"], crop["ox"], crop["ny"], crop["nx"]
         direct = isinstance(out, np.ndarray)
         target = out[p0:p1] if direct else self._host()[:p1 - p0]
-        with self.mapping.mapped(frames, "read") as mapped:
-            np.abs(mapped[:p1 - p0, oy:oy + ny, ox:ox + nx], out=target)
+        with mapped(self.queue, frames, "read") as host_frames:
+            np.abs(host_frames[:p1 - p0, oy:oy + ny, ox:ox + nx], out=target)
         if not direct:
             out[p0:p1] = target
 

@@ -71,20 +71,26 @@ class HostFFT:
     def _in_place(self, frames: np.ndarray, inverse: bool) -> None:
         pocketfft().fft(frames, LAST_TWO, inverse=inverse, out=frames, workers=self.workers)
 
-    @contextlib.contextmanager
     def mapped(self, array, access: str):
-        """``array``'s frames as a host array while the block runs (blocking: after the
-        device's kernels before it), then released: ``read``, ``write`` (its old contents
-        dropped) or ``update``."""
-        import pyopencl as cl
+        """``array``'s frames as a host array while the block runs (:func:`mapped`)."""
+        return mapped(self.queue, array, access)
 
-        flags = {"read": cl.map_flags.READ, "write": cl.map_flags.WRITE_INVALIDATE_REGION,
-                 "update": cl.map_flags.READ | cl.map_flags.WRITE}[access]
-        frames = array.map_to_host(self.queue, flags=flags)
-        try:
-            yield frames
-        finally:
-            frames.base.release(self.queue)
+
+@contextlib.contextmanager
+def mapped(queue, array, access: str):
+    """The device array ``array`` as a host array while the block runs (blocking: after the
+    kernels before it on ``queue``), then released: ``read``, ``write`` (its old contents
+    dropped) or ``update``. On the host's CPU device the host array is the buffer's own memory;
+    elsewhere mapping copies."""
+    import pyopencl as cl
+
+    flags = {"read": cl.map_flags.READ, "write": cl.map_flags.WRITE_INVALIDATE_REGION,
+             "update": cl.map_flags.READ | cl.map_flags.WRITE}[access]
+    frames = array.map_to_host(queue, flags=flags)
+    try:
+        yield frames
+    finally:
+        frames.base.release(queue)
 
 
 class ScipyLibrary:
