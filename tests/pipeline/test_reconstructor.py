@@ -274,10 +274,10 @@ def test_the_set_up_is_a_frozen_record_and_compiles_its_propagator_with_its_plan
 
 
 def test_a_gated_file_capture_is_gated_once_and_its_gated_bins_held(tmp_path, device):
-    """The default set-up of a file's capture that holds the wall's return reads the file
-    once and gates each bin once: the signal's scan and the phasor field read the gated bins
-    it holds (views of one array), and the reconstruction is the one of the capture gated
-    lazily."""
+    """The default set-up of a file's capture that holds the wall's return gates it and holds
+    the gated bins: the signal's scan and the phasor field read them as views of one array (no
+    read gates a copy again), equal to the capture gated lazily, and the reconstruction is the
+    one of that lazily gated capture."""
     from zpnlos_cl import read_capture, setup, write_capture
     from zpnlos_cl.capture.cleanup import clean
 

@@ -341,24 +341,21 @@ class Device:
         import pyopencl.array as cl_array
 
         dtype = np.dtype(dtype)
-        if self.host_cpu:
+        if self.host_cpu and np.prod(shape, dtype=np.int64):  # a buffer holds at least a byte
             host = host_memory(shape, dtype)
-            if host.size:
-                return cl_array.Array(self.queue, shape, dtype, data=self._host_buffer(host))
+            return cl_array.Array(self.queue, shape, dtype, data=self._host_buffer(host))
         return cl_array.empty(self.queue, shape, dtype)
 
     def to_device(self, array: np.ndarray):
-        """Copy a host array to a new device array (on the host's CPU device, in memory of the
-        host's own, as :meth:`empty`)."""
+        """Copy a host array to a new device array (made by :meth:`empty`)."""
         import pyopencl.array as cl_array
 
         array = np.ascontiguousarray(array)
-        if self.host_cpu and array.size:
-            host = host_memory(array.shape, array.dtype)
-            host[...] = array
-            return cl_array.Array(self.queue, array.shape, array.dtype,
-                                  data=self._host_buffer(host))
-        return cl_array.to_device(self.queue, array)
+        if not (self.host_cpu and array.size):
+            return cl_array.to_device(self.queue, array)
+        copied = self.empty(array.shape, array.dtype)
+        copied.set(array)
+        return copied
 
     def _host_buffer(self, host: np.ndarray):
         """An OpenCL buffer that uses ``host``'s memory (and keeps ``host`` alive)."""
